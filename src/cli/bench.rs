@@ -1,0 +1,166 @@
+//! `gonio bench`: times the paper's workload on this machine (median of repeated runs).
+//!
+//! The criterion benchmark (`cargo bench`) measures the same steps with statistics; this command gives
+//! a quick table, all figures from one run so they can be compared with each other.
+
+use super::input::print_json;
+use crate::roughness::roughness;
+use crate::surface::synthesis::{gaussian, GaussianSpec};
+use crate::trace::{trace, EdgeMode, Heightfield, Lamp, TraceConfig};
+use serde::Serialize;
+use std::time::Instant;
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Repetitions of each step (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeat: usize,
+    /// Rays of the throughput run.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub rays: usize,
+    /// JSON on stdout instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct BenchReport {
+    threads: usize,
+    map: String,
+    read_file_s: f64,
+    load_x3p_s: f64,
+    level_and_parameters_s: f64,
+    load_level_parameters_s: f64,
+    heightfield_build_s: f64,
+    heightfield_bytes: usize,
+    trace_50k_s: f64,
+    throughput_rays: usize,
+    throughput_rays_per_second: f64,
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(|a, b| a.total_cmp(b));
+    values[values.len() / 2]
+}
+
+fn time<T>(repeat: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<(f64, T)> {
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeat.max(1) {
+        let start = Instant::now();
+        last = Some(f()?);
+        times.push(start.elapsed().as_secs_f64());
+    }
+    let value = last.ok_or_else(|| anyhow::anyhow!("no repetition ran"))?;
+    Ok((median(times), value))
+}
+
+/// The paper's map size with a Gaussian surface of alpha about 0.1 at x50 spacing.
+pub fn paper_sized_map() -> anyhow::Result<crate::surface::HeightMap> {
+    Ok(gaussian(&GaussianSpec {
+        nx: 1280,
+        ny: 1024,
+        dx: 0.16e-6,
+        sq_m: 0.05e-6,
+        lc_x_m: 1.0e-6,
+        lc_y_m: 1.0e-6,
+        seed: 1,
+    })?)
+}
+
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (1..=1000).contains(&args.repeat),
+        "--repeat must be between 1 and 1000"
+    );
+    let map = paper_sized_map()?;
+    let dir = tempfile_dir()?;
+    let path = dir.join("bench.x3p");
+    crate::formats::write_x3p(&map, &path)?;
+    let (read_file_s, _) = time(args.repeat, || Ok(std::fs::read(&path)?))?;
+    let options = crate::formats::ReadOptions::default();
+    let (load_x3p_s, loaded) = time(args.repeat, || Ok(crate::formats::load(&path, &options)?))?;
+    let (level_and_parameters_s, _) = time(args.repeat, || Ok(roughness(&loaded.levelled()?)?))?;
+    let (load_level_parameters_s, _) = time(args.repeat, || {
+        let m = crate::formats::load(&path, &options)?;
+        Ok(roughness(&m.levelled()?)?)
+    })?;
+    let (heightfield_build_s, field) =
+        time(args.repeat, || Ok(Heightfield::new(&map, EdgeMode::Clip)?))?;
+    let config = TraceConfig {
+        lamp: Lamp {
+            radius: 25e-6,
+            ..Lamp::default()
+        },
+        rays: 50_000,
+        ..TraceConfig::default()
+    };
+    let (trace_50k_s, _) = time(args.repeat, || Ok(trace(&field, &config)?))?;
+    let throughput = TraceConfig {
+        rays: args.rays,
+        ..config.clone()
+    };
+    let result = trace(&field, &throughput)?;
+    let _ = std::fs::remove_dir_all(&dir);
+    let report = BenchReport {
+        threads: rayon::current_num_threads(),
+        map: format!(
+            "synthetic Gaussian {} x {}, Sq 50 nm, Lc 1 um, dx 0.16 um",
+            map.nx(),
+            map.ny()
+        ),
+        read_file_s,
+        load_x3p_s,
+        level_and_parameters_s,
+        load_level_parameters_s,
+        heightfield_build_s,
+        heightfield_bytes: field.memory_bytes(),
+        trace_50k_s,
+        throughput_rays: args.rays,
+        throughput_rays_per_second: result.rays_per_second,
+    };
+    if args.json {
+        return print_json(&report);
+    }
+    println!(
+        "gonio bench: {} ({} threads, median of {})",
+        report.map, report.threads, args.repeat
+    );
+    println!(
+        "  read file (bytes only)          {:>9.1} ms",
+        report.read_file_s * 1e3
+    );
+    println!(
+        "  load X3P                        {:>9.1} ms",
+        report.load_x3p_s * 1e3
+    );
+    println!(
+        "  level + all parameters          {:>9.1} ms",
+        report.level_and_parameters_s * 1e3
+    );
+    println!(
+        "  load + level + all parameters   {:>9.1} ms",
+        report.load_level_parameters_s * 1e3
+    );
+    println!(
+        "  heightfield build               {:>9.1} ms ({:.1} MB)",
+        report.heightfield_build_s * 1e3,
+        report.heightfield_bytes as f64 / 1e6
+    );
+    println!(
+        "  trace 50 000 rays at 75 deg     {:>9.1} ms",
+        report.trace_50k_s * 1e3
+    );
+    println!(
+        "  throughput ({} rays)       {:>9.2} M rays/s",
+        report.throughput_rays,
+        report.throughput_rays_per_second / 1e6
+    );
+    Ok(())
+}
+
+fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
+    let dir = std::env::temp_dir().join(format!("gonio-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
+}

@@ -1,0 +1,109 @@
+//! The `gonio` command line: the desktop app by default, headless analysis and tracing sub-commands.
+//!
+//! Every sub-command prints a human table, or JSON on stdout with `--json`; errors go to stderr with
+//! a non-zero exit code.
+
+mod bench;
+mod input;
+mod model;
+mod scales;
+mod stats;
+mod synth;
+mod trace_command;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+pub use input::InputOptions;
+
+/// gonio: a virtual goniometer for paper and print gloss.
+#[derive(Debug, Parser)]
+#[command(name = "gonio", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Opens the desktop app (the default when no sub-command is given).
+    App(AppArgs),
+    /// ISO 25178 roughness parameters of a height map.
+    Stats(stats::StatsArgs),
+    /// Writes a synthetic surface (flat, plane, sine, gaussian, exponential, fractal, paper) as X3P.
+    Synth(synth::SynthArgs),
+    /// Converts any readable height map to X3P.
+    Convert(ConvertArgs),
+    /// Multiscale study: Sq and Lc per magnification, or over shrinking windows of one map.
+    Scales(scales::ScalesArgs),
+    /// Ray traces the virtual goniometer on a height map.
+    Trace(trace_command::TraceArgs),
+    /// Analytic predictions (Fresnel, Beckmann-Davies, facet model) and the validity report.
+    Model(model::ModelArgs),
+    /// Times loading, statistics and tracing on this machine.
+    Bench(bench::BenchArgs),
+}
+
+/// Options of the desktop app.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct AppArgs {
+    /// Opens this height map instead of the bundled example.
+    #[arg(long)]
+    pub surface: Option<PathBuf>,
+    /// Lamp polar angle, degrees.
+    #[arg(long)]
+    pub theta: Option<f64>,
+    /// Number of rays.
+    #[arg(long)]
+    pub rays: Option<usize>,
+    /// Waits for the trace to complete, saves the window to this PNG and exits.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// Input height map (any supported format).
+    pub input: PathBuf,
+    /// Output X3P file.
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub input_options: InputOptions,
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("gonio: error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command.unwrap_or(Command::App(AppArgs::default())) {
+        Command::App(args) => crate::app::run(args),
+        Command::Stats(args) => stats::run(&args),
+        Command::Synth(args) => synth::run(&args),
+        Command::Convert(args) => {
+            let map = args.input_options.load(&args.input)?;
+            crate::formats::write_x3p(&map, &args.output)?;
+            println!(
+                "wrote {} ({} x {} points)",
+                args.output.display(),
+                map.nx(),
+                map.ny()
+            );
+            Ok(())
+        }
+        Command::Scales(args) => scales::run(&args),
+        Command::Trace(args) => trace_command::run(&args),
+        Command::Model(args) => model::run(&args),
+        Command::Bench(args) => bench::run(&args),
+    }
+}

@@ -1,0 +1,77 @@
+use thiserror::Error;
+
+/// Why a topography file could not be read or written. Messages are written for users.
+#[derive(Debug, Error)]
+pub enum FormatError {
+    /// The operating system refused to read or write the file.
+    #[error("could not access {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The content matched no supported format.
+    #[error("unrecognised file format{hint}: supported are Alicona AL3D, ISO 25178-72 X3P, Digital Surf SUR, ISO 25178-71 SDF, Gwyddion GWY, Gwyddion ASCII export, ASCII matrix, x y z triplets, 16-bit PNG and TIFF")]
+    UnknownFormat { hint: String },
+    /// The file ends before the data its header promises.
+    #[error("{format} file is truncated: {what}")]
+    Truncated { format: &'static str, what: String },
+    /// The file is damaged or inconsistent.
+    #[error("{format} file is corrupt: {what}")]
+    Corrupt { format: &'static str, what: String },
+    /// A valid file that uses a feature gonio does not read.
+    #[error("{format} file uses an unsupported feature: {what}")]
+    Unsupported { format: &'static str, what: String },
+    /// The file holds a profile, a point cloud or something else that is not an areal height map.
+    #[error("{format} file does not hold an areal height map: {what}")]
+    NotAnArealMap { format: &'static str, what: String },
+    /// Dimensions beyond the reader's limits (checked before anything is allocated).
+    #[error("{format} file declares {nx} x {ny} points, more than the limit of {limit} points")]
+    TooLarge {
+        format: &'static str,
+        nx: u64,
+        ny: u64,
+        limit: u64,
+    },
+    /// The format stores no lateral spacing (or height scale) and none was given.
+    #[error("{format} file has no {what}; give it explicitly")]
+    MissingScale { format: &'static str, what: String },
+    /// The map itself is unusable (no valid point, zero spacing...).
+    #[error("{format} file: {source}")]
+    Surface {
+        format: &'static str,
+        #[source]
+        source: crate::surface::SurfaceError,
+    },
+}
+
+impl FormatError {
+    /// Shorthand for a `Truncated` error.
+    pub fn truncated(format: &'static str, what: impl Into<String>) -> Self {
+        FormatError::Truncated {
+            format,
+            what: what.into(),
+        }
+    }
+    /// Shorthand for a `Corrupt` error.
+    pub fn corrupt(format: &'static str, what: impl Into<String>) -> Self {
+        FormatError::Corrupt {
+            format,
+            what: what.into(),
+        }
+    }
+    /// Shorthand for an `Unsupported` error.
+    pub fn unsupported(format: &'static str, what: impl Into<String>) -> Self {
+        FormatError::Unsupported {
+            format,
+            what: what.into(),
+        }
+    }
+    /// Shorthand for a `NotAnArealMap` error.
+    pub fn not_areal(format: &'static str, what: impl Into<String>) -> Self {
+        FormatError::NotAnArealMap {
+            format,
+            what: what.into(),
+        }
+    }
+}

@@ -1,0 +1,182 @@
+//! The zip container of an X3P file: finding `main.xml`, resolving the links it holds, and
+//! decompressing members within [`Limits::max_decompressed_bytes`].
+
+use super::FORMAT;
+use crate::formats::{FormatError, Limits};
+use std::io::{Cursor, Read};
+use zip::ZipArchive;
+
+/// The opened archive with its member names (backslashes turned into slashes).
+pub(super) struct Archive<'a> {
+    zip: ZipArchive<Cursor<&'a [u8]>>,
+    names: Vec<String>,
+    max_member_bytes: u64,
+}
+
+/// Where `main.xml` sits: its member index and the folder prefix (`""` or `"folder/"`) that the
+/// relative links inside it are resolved against.
+pub(super) struct MainXml {
+    pub index: usize,
+    pub folder: String,
+}
+
+/// Names of macOS resource forks and similar debris that are never the X3P document.
+fn is_debris(name: &str) -> bool {
+    name.starts_with("__MACOSX/") || name.contains("/._") || name.starts_with("._")
+}
+
+/// `link` with backslashes as slashes, without a leading `./` or `/`.
+fn normalise_link(link: &str) -> String {
+    let mut link = link.trim().replace('\\', "/");
+    while let Some(rest) = link.strip_prefix("./") {
+        link = rest.to_string();
+    }
+    link.trim_start_matches('/').to_string()
+}
+
+impl<'a> Archive<'a> {
+    /// Opens the zip archive. A zip without a readable central directory is reported as truncated,
+    /// the usual reason for it.
+    pub fn open(bytes: &'a [u8], limits: &Limits) -> Result<Self, FormatError> {
+        if !bytes.starts_with(b"PK") {
+            return Err(FormatError::corrupt(
+                FORMAT,
+                "the file is not a zip archive (an X3P file is one)",
+            ));
+        }
+        let zip = ZipArchive::new(Cursor::new(bytes)).map_err(|error| {
+            FormatError::truncated(
+                FORMAT,
+                format!(
+                    "the zip archive cannot be opened ({error}); the file is probably cut short"
+                ),
+            )
+        })?;
+        let names = (0..zip.len())
+            .map(|index| {
+                zip.name_for_index(index)
+                    .map(|name| name.replace('\\', "/"))
+                    .unwrap_or_default()
+            })
+            .collect();
+        Ok(Self {
+            zip,
+            names,
+            max_member_bytes: limits.max_decompressed_bytes,
+        })
+    }
+
+    /// Finds `main.xml`: at the root, or else in the shallowest sub-folder (some writers zip the
+    /// folder that holds the X3P members).
+    pub fn main_xml(&self) -> Result<MainXml, FormatError> {
+        let best = self
+            .names
+            .iter()
+            .enumerate()
+            .filter(|(_, name)| {
+                (name.as_str() == "main.xml" || name.ends_with("/main.xml")) && !is_debris(name)
+            })
+            .min_by_key(|(_, name)| name.matches('/').count());
+        match best {
+            Some((index, name)) => Ok(MainXml {
+                index,
+                folder: name
+                    .strip_suffix("main.xml")
+                    .unwrap_or_default()
+                    .to_string(),
+            }),
+            None => Err(FormatError::corrupt(
+                FORMAT,
+                "the zip archive holds no main.xml, so it is not an X3P file",
+            )),
+        }
+    }
+
+    /// The member a link in `main.xml` names, relative to `folder`; tried as written, then from
+    /// the archive root, then ignoring case.
+    pub fn find(&self, folder: &str, link: &str) -> Option<usize> {
+        let link = normalise_link(link);
+        if link.is_empty() {
+            return None;
+        }
+        let in_folder = format!("{folder}{link}");
+        let exact = |wanted: &str| self.names.iter().position(|name| name == wanted);
+        let folded = |wanted: &str| {
+            self.names
+                .iter()
+                .position(|name| name.eq_ignore_ascii_case(wanted))
+        };
+        exact(&in_folder)
+            .or_else(|| exact(&link))
+            .or_else(|| folded(&in_folder))
+            .or_else(|| folded(&link))
+    }
+
+    /// Name of member `index`, for messages.
+    pub fn name(&self, index: usize) -> &str {
+        self.names.get(index).map(String::as_str).unwrap_or("?")
+    }
+
+    /// Decompresses member `index`, refusing members larger than the limit (whatever size the
+    /// archive declares, at most `limit + 1` bytes are ever inflated).
+    pub fn read(&mut self, index: usize) -> Result<Vec<u8>, FormatError> {
+        let limit = self.max_member_bytes;
+        let name = self.name(index).to_string();
+        let too_large = |size: u64| {
+            FormatError::unsupported(
+                FORMAT,
+                format!(
+                    "member {name} decompresses to {size} bytes or more, beyond the limit of {limit} bytes"
+                ),
+            )
+        };
+        let mut member = self.zip.by_index(index).map_err(|error| {
+            FormatError::corrupt(FORMAT, format!("member {name} cannot be read: {error}"))
+        })?;
+        if member.encrypted() {
+            return Err(FormatError::unsupported(
+                FORMAT,
+                format!("member {name} is encrypted"),
+            ));
+        }
+        let declared = member.size();
+        if declared > limit {
+            return Err(too_large(declared));
+        }
+        // The declared size may lie: it only sizes the first allocation, capped at 64 MiB.
+        let capacity = declared.min(64 << 20) as usize;
+        let mut bytes = Vec::with_capacity(capacity);
+        (&mut member)
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .map_err(|error| match error.kind() {
+                std::io::ErrorKind::UnexpectedEof => FormatError::truncated(
+                    FORMAT,
+                    format!("member {name} ends before its compressed data does"),
+                ),
+                _ => FormatError::corrupt(FORMAT, format!("member {name} is damaged: {error}")),
+            })?;
+        if bytes.len() as u64 > limit {
+            return Err(too_large(bytes.len() as u64));
+        }
+        Ok(bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn links_are_normalised() {
+        assert_eq!(normalise_link(" ./bindata\\data.bin "), "bindata/data.bin");
+        assert_eq!(normalise_link("/bindata/data.bin"), "bindata/data.bin");
+    }
+
+    #[test]
+    fn resource_forks_are_debris() {
+        assert!(is_debris("__MACOSX/x/main.xml"));
+        assert!(is_debris("folder/._main.xml"));
+        assert!(!is_debris("folder/main.xml"));
+    }
+}

@@ -1,0 +1,95 @@
+//! MD5 checksums of the X3P members (ISO 25178-72 Record3 and Record4). A mismatch is reported as a
+//! warning, never as an error: the data may still be what the user wants to see.
+
+use md5::{Digest, Md5};
+
+/// Lower-case hexadecimal MD5 digest of `bytes`.
+pub(crate) fn md5_hex(bytes: &[u8]) -> String {
+    Md5::digest(bytes)
+        .iter()
+        .map(|byte| format!("{byte:02x}"))
+        .collect()
+}
+
+/// The digest a `md5checksum.hex` file holds: its first word (`<hex> *main.xml` or just `<hex>`).
+pub(super) fn digest_in_checksum_file(content: &[u8]) -> Option<String> {
+    let text = String::from_utf8_lossy(content);
+    let word = text.split_whitespace().next()?;
+    is_digest(word).then(|| word.to_ascii_lowercase())
+}
+
+fn is_digest(text: &str) -> bool {
+    text.len() == 32 && text.bytes().all(|b| b.is_ascii_hexdigit())
+}
+
+/// Compares the declared digest of `what` with the one of `bytes`, pushing a warning on mismatch
+/// or when the declaration is not a digest. No declaration: nothing to check.
+pub(super) fn verify(what: &str, declared: Option<&str>, bytes: &[u8], warnings: &mut Vec<String>) {
+    let Some(declared) = declared.map(str::trim).filter(|d| !d.is_empty()) else {
+        return;
+    };
+    if !is_digest(declared) {
+        warnings.push(format!(
+            "the MD5 checksum declared for {what} ('{}') is not a 32-digit hexadecimal digest; not checked",
+            super::header::clip(declared)
+        ));
+        return;
+    }
+    let actual = md5_hex(bytes);
+    if !declared.eq_ignore_ascii_case(&actual) {
+        warnings.push(format!(
+            "MD5 checksum mismatch for {what}: the file declares {}, the content has {actual} \
+             (the file may be damaged or edited)",
+            declared.to_ascii_lowercase()
+        ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn digest_of_known_strings() {
+        // RFC 1321, appendix A.5.
+        assert_eq!(md5_hex(b""), "d41d8cd98f00b204e9800998ecf8427e");
+        assert_eq!(md5_hex(b"abc"), "900150983cd24fb0d6963f7d28e17f72");
+    }
+
+    #[test]
+    fn checksum_file_forms() {
+        let digest = "900150983cd24fb0d6963f7d28e17f72";
+        assert_eq!(
+            digest_in_checksum_file(format!("{digest} *main.xml\n").as_bytes()).as_deref(),
+            Some(digest)
+        );
+        assert_eq!(
+            digest_in_checksum_file(digest.to_uppercase().as_bytes()).as_deref(),
+            Some(digest)
+        );
+        assert_eq!(digest_in_checksum_file(b"not a digest"), None);
+    }
+
+    #[test]
+    fn mismatch_and_junk_warn_match_does_not() {
+        let mut warnings = Vec::new();
+        verify(
+            "x",
+            Some("900150983CD24FB0D6963F7D28E17F72"),
+            b"abc",
+            &mut warnings,
+        );
+        assert!(warnings.is_empty());
+        verify(
+            "x",
+            Some("d41d8cd98f00b204e9800998ecf8427e"),
+            b"abc",
+            &mut warnings,
+        );
+        assert_eq!(warnings.len(), 1);
+        verify("x", Some("xyz"), b"abc", &mut warnings);
+        assert_eq!(warnings.len(), 2);
+        verify("x", None, b"abc", &mut warnings);
+        assert_eq!(warnings.len(), 2);
+    }
+}

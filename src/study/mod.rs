@@ -1,0 +1,14 @@
+//! Studies across scales and grades: the paper's objectives ([`MAGNIFICATIONS`]), the Sq / Lc
+//! study per magnification and per window size ([`multiscale`], Section 4A, Fig. 2) and the paper's
+//! published per-grade data ([`grades`]).
+
+pub mod grades;
+mod magnification;
+pub mod multiscale;
+
+pub use crate::surface::synthesis::PaperGrade;
+pub use magnification::{Magnification, MAGNIFICATIONS, PAPER_NX, PAPER_NY};
+pub use multiscale::{
+    magnification_table, paper_magnification_study, summarize_maps, window_study, MagnificationRow,
+    ScaleRow, StudyError, WindowStudyOptions,
+};

@@ -1,0 +1,88 @@
+/// A length unit chosen for display.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LengthUnit {
+    Nanometre,
+    Micrometre,
+    Millimetre,
+    Metre,
+}
+
+impl LengthUnit {
+    /// The unit that shows `metres` with one to three digits before the decimal point.
+    pub fn for_length(metres: f64) -> Self {
+        let a = metres.abs();
+        if a == 0.0 || !a.is_finite() || a < 1e-6 {
+            LengthUnit::Nanometre
+        } else if a < 1e-3 {
+            LengthUnit::Micrometre
+        } else if a < 1.0 {
+            LengthUnit::Millimetre
+        } else {
+            LengthUnit::Metre
+        }
+    }
+    /// Metres per unit.
+    pub fn metres(self) -> f64 {
+        match self {
+            LengthUnit::Nanometre => 1e-9,
+            LengthUnit::Micrometre => 1e-6,
+            LengthUnit::Millimetre => 1e-3,
+            LengthUnit::Metre => 1.0,
+        }
+    }
+    /// Symbol as shown to users.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            LengthUnit::Nanometre => "nm",
+            LengthUnit::Micrometre => "µm",
+            LengthUnit::Millimetre => "mm",
+            LengthUnit::Metre => "m",
+        }
+    }
+}
+
+/// Formats a length with a sensible unit and three significant digits, e.g. `292 nm`, `1.60 µm`.
+pub fn format_length(metres: f64) -> String {
+    if !metres.is_finite() {
+        return "—".to_string();
+    }
+    let unit = LengthUnit::for_length(metres);
+    let value = metres / unit.metres();
+    format!("{} {}", three_significant(value), unit.symbol())
+}
+
+/// Formats two lengths in the unit of the larger, e.g. `80.0 x 64.0 µm`.
+pub fn format_length_pair(a: f64, b: f64) -> String {
+    let unit = LengthUnit::for_length(a.abs().max(b.abs()));
+    format!(
+        "{} x {} {}",
+        three_significant(a / unit.metres()),
+        three_significant(b / unit.metres()),
+        unit.symbol()
+    )
+}
+
+fn three_significant(value: f64) -> String {
+    let a = value.abs();
+    if a >= 100.0 {
+        format!("{value:.0}")
+    } else if a >= 10.0 {
+        format!("{value:.1}")
+    } else {
+        format!("{value:.2}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn picks_readable_units() {
+        assert_eq!(format_length(292e-9), "292 nm");
+        assert_eq!(format_length(1.6e-6), "1.60 µm");
+        assert_eq!(format_length(1.6e-3), "1.60 mm");
+        assert_eq!(format_length(0.0), "0.00 nm");
+        assert_eq!(format_length_pair(80e-6, 64e-6), "80.0 x 64.0 µm");
+    }
+}

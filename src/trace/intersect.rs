@@ -1,0 +1,425 @@
+//! Exact ray / heightfield intersection with hierarchical traversal of the maximum mipmap.
+//!
+//! Rays are expressed in grid space: x and y in cell units (point (i, j) at (i, j)), z in metres, and
+//! the ray parameter `t` is the physical path length in metres (the map from physical to grid space is
+//! affine, so line-plane intersections are preserved). Inside a cell the ray crosses at most two facets
+//! (split at the diagonal u = v); along each piece the signed height above the facet,
+//! `f(t) = z_ray(t) - h(x(t), y(t))`, is linear, with slope `dir . N` where `N = (-dz/dx, -dz/dy, 1)`:
+//! a sign change from positive to non-positive is a hit, computed exactly by linear interpolation.
+//!
+//! Watertightness: a ray that reaches a cell already at or below its surface (a crossing exactly on a
+//! shared edge, rounded to either side) is a hit at the entry point if it moves into the facet, so no
+//! crossing is lost between two cells. Self-hits are impossible: after a reflection the facet the ray
+//! left is excluded (a ray leaving a plane cannot meet it again), and its neighbours are only hit when
+//! the ray moves into them (a concave crease), which is physical.
+
+use super::heightfield::{EdgeMode, Heightfield};
+use glam::DVec3;
+
+/// A ray in grid space.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GridRay {
+    /// Origin: x, y in cell units (unwrapped in periodic mode), z in metres relative to the mean height.
+    pub origin: DVec3,
+    /// Physical unit direction.
+    pub direction: DVec3,
+}
+
+/// A facet identified by its (wrapped) cell and triangle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct FacetId {
+    pub cell_x: u32,
+    pub cell_y: u32,
+    pub upper: bool,
+}
+
+/// Where the ray met the surface.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SurfaceHit {
+    /// Hit point in grid space (unwrapped).
+    pub point: DVec3,
+    /// Unit facet normal (physical space, pointing up).
+    pub normal: DVec3,
+    pub facet: FacetId,
+}
+
+/// How a traversal ended.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Traversal {
+    Hit(SurfaceHit),
+    /// Left the map's bounding box moving upwards (or sideways upwards).
+    Escaped,
+    /// Left the footprint moving downwards (clip edges only).
+    LostSide,
+    /// Fell through masked points below the lowest surface point.
+    ThroughHole,
+}
+
+enum CellOutcome {
+    Hit(SurfaceHit),
+    /// Under the surface on entry, after a hole or a side entry.
+    Below,
+    Hole,
+    Miss,
+}
+
+/// Why a ray may legitimately be under the surface when it reaches a cell.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Below {
+    No,
+    Hole,
+    Side,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum ExitFace {
+    Top,
+    Bottom,
+    Side,
+}
+
+impl Heightfield {
+    /// Grid-space x, y of a physical position (map centre at 0).
+    pub(crate) fn to_grid(&self, physical: DVec3) -> DVec3 {
+        let half_x = (self.points_x - 1) as f64 * self.dx / 2.0;
+        let half_y = (self.points_y - 1) as f64 * self.dy / 2.0;
+        DVec3::new(
+            (physical.x + half_x) / self.dx,
+            (physical.y + half_y) / self.dy,
+            physical.z,
+        )
+    }
+
+    /// Physical position of a grid-space point.
+    pub(crate) fn to_physical(&self, grid: DVec3) -> DVec3 {
+        let half_x = (self.points_x - 1) as f64 * self.dx / 2.0;
+        let half_y = (self.points_y - 1) as f64 * self.dy / 2.0;
+        DVec3::new(grid.x * self.dx - half_x, grid.y * self.dy - half_y, grid.z)
+    }
+
+    /// Traces one straight ray segment until it meets the surface or leaves the map.
+    /// `exclude` is the facet the ray has just left (none for a lamp ray).
+    pub(crate) fn intersect(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
+        let o = ray.origin;
+        let d = ray.direction;
+        let g = DVec3::new(d.x / self.dx, d.y / self.dy, d.z);
+        let inv_gx = 1.0 / g.x;
+        let inv_gy = 1.0 / g.y;
+
+        // Interval of the ray inside the slab [z_min, z_max] (and the footprint for clip edges).
+        let (mut t_lo, mut t_hi, mut face) = (0.0f64, f64::INFINITY, ExitFace::Side);
+        let mut entered_side = false;
+        let (slab_min, slab_max) = (self.z_min - self.slab_pad, self.z_max + self.slab_pad);
+        if g.z != 0.0 {
+            let t_bottom = (slab_min - o.z) / g.z;
+            let t_top = (slab_max - o.z) / g.z;
+            let (enter, exit, exit_face) = if g.z > 0.0 {
+                (t_bottom, t_top, ExitFace::Top)
+            } else {
+                (t_top, t_bottom, ExitFace::Bottom)
+            };
+            t_lo = t_lo.max(enter);
+            if exit < t_hi {
+                t_hi = exit;
+                face = exit_face;
+            }
+        } else if o.z < slab_min || o.z > slab_max {
+            return if o.z > slab_max {
+                Traversal::Escaped
+            } else {
+                Traversal::ThroughHole
+            };
+        }
+        if self.edges == EdgeMode::Clip {
+            for (origin, inv, extent) in [
+                (o.x, inv_gx, self.cells_x as f64),
+                (o.y, inv_gy, self.cells_y as f64),
+            ] {
+                if inv.is_infinite() {
+                    if origin < 0.0 || origin > extent {
+                        return self.classify(ExitFace::Side, g.z);
+                    }
+                    continue;
+                }
+                let (a, b) = ((0.0 - origin) * inv, (extent - origin) * inv);
+                let (enter, exit) = if a < b { (a, b) } else { (b, a) };
+                if enter > t_lo {
+                    t_lo = enter;
+                    entered_side = true;
+                }
+                if exit < t_hi {
+                    t_hi = exit;
+                    face = ExitFace::Side;
+                }
+            }
+        }
+        if !(t_lo <= t_hi) {
+            // Misses the box entirely: it passes beside or above the map.
+            return self.classify(
+                if g.z > 0.0 {
+                    ExitFace::Top
+                } else {
+                    ExitFace::Side
+                },
+                g.z,
+            );
+        }
+
+        let top = self.levels.len() - 1;
+        let step_x: i64 = if g.x > 0.0 { 1 } else { -1 };
+        let step_y: i64 = if g.y > 0.0 { 1 } else { -1 };
+        let mut level = top;
+        let start = o + g * t_lo;
+        let mut node_x = self.node_of(start.x, self.cells_x, level, 0);
+        let mut node_y = self.node_of(start.y, self.cells_y, level, 1);
+        let mut t = t_lo;
+        // Below the surface is only possible after falling into a hole, or when a lamp ray comes in
+        // through the side of the map's block (it meets the sample's edge, not its top surface).
+        let mut below = if entered_side { Below::Side } else { Below::No };
+        let max_steps = 64 * (self.cells_x + self.cells_y) + 4096;
+        for _ in 0..max_steps {
+            let (nodes_x, nodes_y) = self.level_dims[level];
+            let (x_lo, x_hi) = span(node_x, nodes_x, self.cells_x, level);
+            let (y_lo, y_hi) = span(node_y, nodes_y, self.cells_y, level);
+            let tx = if g.x > 0.0 {
+                (x_hi - o.x) * inv_gx
+            } else if g.x < 0.0 {
+                (x_lo - o.x) * inv_gx
+            } else {
+                f64::INFINITY
+            };
+            let ty = if g.y > 0.0 {
+                (y_hi - o.y) * inv_gy
+            } else if g.y < 0.0 {
+                (y_lo - o.y) * inv_gy
+            } else {
+                f64::INFINITY
+            };
+            let t_node_exit = tx.min(ty);
+            let t_end = t_node_exit.min(t_hi);
+            let wrapped_x = node_x.rem_euclid(nodes_x as i64) as usize;
+            let wrapped_y = node_y.rem_euclid(nodes_y as i64) as usize;
+            let block_max = self.levels[level][wrapped_y * nodes_x + wrapped_x] as f64;
+            let z_low = o.z + g.z * if g.z < 0.0 { t_end } else { t };
+            if z_low > block_max {
+                below = Below::No;
+            } else if level > 0 {
+                // Descend into the child that holds the ray at t.
+                let p = o + g * t;
+                level -= 1;
+                node_x = self.child_of(node_x, nodes_x, p.x, level, 0);
+                node_y = self.child_of(node_y, nodes_y, p.y, level, 1);
+                continue;
+            } else {
+                let cell = (wrapped_x, wrapped_y, x_lo, y_lo);
+                match self.cell_test(ray, g, cell, t, t_end, exclude, below) {
+                    CellOutcome::Hit(hit) => return Traversal::Hit(hit),
+                    CellOutcome::Below => {
+                        return if below == Below::Side {
+                            Traversal::LostSide
+                        } else {
+                            Traversal::ThroughHole
+                        }
+                    }
+                    CellOutcome::Hole => below = Below::Hole,
+                    CellOutcome::Miss => below = Below::No,
+                }
+            }
+            if t_end >= t_hi {
+                return self.classify(face, g.z);
+            }
+            t = t_node_exit;
+            let (old_x, old_y) = (node_x, node_y);
+            if tx <= ty {
+                node_x += step_x;
+            } else {
+                node_y += step_y;
+            }
+            if self.edges == EdgeMode::Clip
+                && (node_x < 0
+                    || node_y < 0
+                    || node_x >= nodes_x as i64
+                    || node_y >= nodes_y as i64)
+            {
+                return self.classify(ExitFace::Side, g.z);
+            }
+            if level < top {
+                let (px_new, py_new) = (
+                    parent(node_x, nodes_x, self.level_dims[level + 1].0),
+                    parent(node_y, nodes_y, self.level_dims[level + 1].1),
+                );
+                let (px_old, py_old) = (
+                    parent(old_x, nodes_x, self.level_dims[level + 1].0),
+                    parent(old_y, nodes_y, self.level_dims[level + 1].1),
+                );
+                if (px_new, py_new) != (px_old, py_old) {
+                    level += 1;
+                    node_x = px_new;
+                    node_y = py_new;
+                }
+            }
+        }
+        // A ray skimming the surface for an absurd distance (periodic maps): decide by its direction.
+        self.classify(ExitFace::Side, g.z)
+    }
+
+    fn classify(&self, face: ExitFace, gz: f64) -> Traversal {
+        match face {
+            ExitFace::Top => Traversal::Escaped,
+            ExitFace::Bottom => Traversal::ThroughHole,
+            ExitFace::Side => {
+                if gz > 0.0 {
+                    Traversal::Escaped
+                } else {
+                    Traversal::LostSide
+                }
+            }
+        }
+    }
+
+    /// Unwrapped node index at `level` holding grid coordinate `coordinate`.
+    fn node_of(&self, coordinate: f64, cells: usize, level: usize, axis: usize) -> i64 {
+        let nodes = if axis == 0 {
+            self.level_dims[level].0
+        } else {
+            self.level_dims[level].1
+        } as i64;
+        let cell = coordinate.floor() as i64;
+        match self.edges {
+            EdgeMode::Clip => (cell.clamp(0, cells as i64 - 1) >> level).min(nodes - 1),
+            EdgeMode::Periodic => {
+                let period = cell.div_euclid(cells as i64);
+                let within = cell.rem_euclid(cells as i64);
+                period * nodes + (within >> level).min(nodes - 1)
+            }
+        }
+    }
+
+    /// Child (at `child_level`) of unwrapped node `node` (with `nodes` per period at the parent level)
+    /// that holds `coordinate`, clamped to the node's children.
+    fn child_of(
+        &self,
+        node: i64,
+        nodes: usize,
+        coordinate: f64,
+        child_level: usize,
+        axis: usize,
+    ) -> i64 {
+        let child_nodes = if axis == 0 {
+            self.level_dims[child_level].0
+        } else {
+            self.level_dims[child_level].1
+        } as i64;
+        let cells = if axis == 0 {
+            self.cells_x
+        } else {
+            self.cells_y
+        } as i64;
+        let period = node.div_euclid(nodes as i64);
+        let m = node.rem_euclid(nodes as i64);
+        let first = 2 * m;
+        let last = (2 * m + 1).min(child_nodes - 1);
+        let within = coordinate.floor() as i64 - period * cells;
+        let child = (within.max(0) >> child_level).clamp(first, last);
+        period * child_nodes + child
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn cell_test(
+        &self,
+        ray: &GridRay,
+        g: DVec3,
+        (ci, cj, x0, y0): (usize, usize, f64, f64),
+        ta: f64,
+        tb: f64,
+        exclude: Option<FacetId>,
+        below: Below,
+    ) -> CellOutcome {
+        let corners = self.cell_corners(ci, cj);
+        if corners.iter().any(|c| !c.is_finite()) {
+            return CellOutcome::Hole;
+        }
+        let [z00, z10, z01, z11] = corners;
+        let o = ray.origin;
+        let (u0, v0) = (o.x - x0, o.y - y0);
+        // Split at the diagonal u = v.
+        let e0 = u0 - v0;
+        let de = g.x - g.y;
+        let mut pieces = [(ta, tb), (tb, tb)];
+        if de != 0.0 {
+            let td = -e0 / de;
+            if td > ta && td < tb {
+                pieces = [(ta, td), (td, tb)];
+            }
+        }
+        for (a, b) in pieces {
+            if b <= a && !(a == ta && b == tb) {
+                continue;
+            }
+            let mid = 0.5 * (a + b);
+            let upper = e0 + de * mid < 0.0; // u < v
+            if let Some(ex) = exclude {
+                if ex.cell_x as usize == ci && ex.cell_y as usize == cj && ex.upper == upper {
+                    continue;
+                }
+            }
+            // Facet plane: h(u, v) = z00 + p u + q v.
+            let (p, q) = if upper {
+                (z11 - z01, z01 - z00)
+            } else {
+                (z10 - z00, z11 - z10)
+            };
+            let f = |t: f64| o.z + g.z * t - (z00 + p * (u0 + g.x * t) + q * (v0 + g.y * t));
+            let fa = f(a);
+            let slope_x = p / self.dx;
+            let slope_y = q / self.dy;
+            let n_unnormalised = DVec3::new(-slope_x, -slope_y, 1.0);
+            let t_hit = if fa > 0.0 {
+                let fb = f(b);
+                if fb > 0.0 {
+                    continue;
+                }
+                a + (b - a) * (fa / (fa - fb))
+            } else {
+                if below != Below::No {
+                    return CellOutcome::Below;
+                }
+                if ray.direction.dot(n_unnormalised) >= 0.0 {
+                    continue;
+                }
+                a
+            };
+            let point = o + g * t_hit;
+            return CellOutcome::Hit(SurfaceHit {
+                point,
+                normal: n_unnormalised.normalize(),
+                facet: FacetId {
+                    cell_x: ci as u32,
+                    cell_y: cj as u32,
+                    upper,
+                },
+            });
+        }
+        CellOutcome::Miss
+    }
+}
+
+/// Cell span [lo, hi) (unwrapped, in cell units) of unwrapped node `node` at `level`.
+#[inline(always)]
+fn span(node: i64, nodes: usize, cells: usize, level: usize) -> (f64, f64) {
+    let period = node.div_euclid(nodes as i64);
+    let m = node.rem_euclid(nodes as i64) as usize;
+    let base = period as f64 * cells as f64;
+    let lo = m << level;
+    let hi = ((m + 1) << level).min(cells);
+    (base + lo as f64, base + hi as f64)
+}
+
+/// Unwrapped parent index of unwrapped node `node`.
+#[inline(always)]
+fn parent(node: i64, nodes: usize, parent_nodes: usize) -> i64 {
+    let period = node.div_euclid(nodes as i64);
+    let m = node.rem_euclid(nodes as i64);
+    period * parent_nodes as i64 + (m >> 1)
+}

@@ -1,0 +1,191 @@
+//! The virtual lamp (paper Section 4B, Eqs. 7-10): a disk of equally distributed points facing the map,
+//! each sending one ray along -L.
+//!
+//! Geometry (conventions.md): L = (sin theta cos phi, sin theta sin phi, cos theta) points towards the
+//! lamp; the disk of radius r is centred at c + d L with c = (0, 0, mean height), and faces c. Its spot
+//! on the map is an ellipse of semi-axes r and r / cos theta. The paper's Eqs. 8-9 swap the roles of
+//! theta and phi in print; conventions.md fixes the physical meaning used here.
+
+use glam::DVec3;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// How points are laid on the lamp disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LampSampling {
+    /// Deterministic sunflower (Fibonacci) lattice: equal area per point, no randomness.
+    #[default]
+    Fibonacci,
+    /// The same lattice with each point jittered inside its own stratum (needs the seed).
+    Jittered,
+    /// Independent uniform points on the disk (plain Monte Carlo: errors fall as N^-1/2).
+    Random,
+}
+
+/// The lamp: a collimated disk source, optionally with an angular spread.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Lamp {
+    /// Polar angle from +z, radians.
+    pub theta: f64,
+    /// Azimuth from +x towards +y, radians.
+    pub phi: f64,
+    /// Disk radius, metres.
+    pub radius: f64,
+    /// Distance of the disk centre from the map centre, metres.
+    pub distance: f64,
+    /// Half-angle of the cone of directions each point emits into (0: collimated), radians.
+    /// Models a real goniometer's source aperture independently of the map size.
+    pub spread: f64,
+    /// Point layout.
+    pub sampling: LampSampling,
+}
+
+impl Default for Lamp {
+    /// The paper's TAPPI geometry at x50: 75 deg, radius 25 um at 1000 um.
+    fn default() -> Self {
+        Lamp {
+            theta: 75f64.to_radians(),
+            phi: 0.0,
+            radius: 25e-6,
+            distance: 1000e-6,
+            spread: 0.0,
+            sampling: LampSampling::Fibonacci,
+        }
+    }
+}
+
+/// The golden angle, radians.
+const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
+
+impl Lamp {
+    /// Unit vector towards the lamp, L.
+    pub fn towards_lamp(&self) -> DVec3 {
+        direction(self.theta, self.phi)
+    }
+    /// Specular direction S = (-sin theta cos phi, -sin theta sin phi, cos theta).
+    pub fn specular(&self) -> DVec3 {
+        let l = self.towards_lamp();
+        DVec3::new(-l.x, -l.y, l.z)
+    }
+    /// Two unit vectors spanning the disk: `in_plane` lies in the plane of incidence, `across` is
+    /// horizontal and perpendicular to it.
+    pub fn disk_axes(&self) -> (DVec3, DVec3) {
+        let (st, ct) = self.theta.sin_cos();
+        let (sp, cp) = self.phi.sin_cos();
+        (DVec3::new(ct * cp, ct * sp, -st), DVec3::new(-sp, cp, 0.0))
+    }
+
+    /// Semi-axes (across, along the plane of incidence) of the lamp's spot on the mean plane, metres.
+    pub fn spot_semi_axes(&self) -> (f64, f64) {
+        (self.radius, self.radius / self.theta.cos().max(1e-12))
+    }
+
+    /// Ray `k` of `count` (origin relative to c, unit direction). `rng` is used for jitter and spread only.
+    pub fn ray<R: Rng>(&self, k: usize, count: usize, rng: &mut R) -> (DVec3, DVec3) {
+        let l = self.towards_lamp();
+        let (a, b) = self.disk_axes();
+        let (radial_offset, angle_offset) = match self.sampling {
+            LampSampling::Fibonacci => (0.5, 0.0),
+            LampSampling::Jittered => (
+                rng.random::<f64>(),
+                (rng.random::<f64>() - 0.5) * GOLDEN_ANGLE,
+            ),
+            LampSampling::Random => (0.0, 0.0),
+        };
+        let (rho, psi) = if self.sampling == LampSampling::Random {
+            (
+                self.radius * rng.random::<f64>().sqrt(),
+                2.0 * PI * rng.random::<f64>(),
+            )
+        } else {
+            (
+                self.radius * ((k as f64 + radial_offset) / count.max(1) as f64).sqrt(),
+                k as f64 * GOLDEN_ANGLE + angle_offset,
+            )
+        };
+        let origin = l * self.distance + (a * psi.cos() + b * psi.sin()) * rho;
+        let mut dir = -l;
+        if self.spread > 0.0 {
+            // Uniform in solid angle inside the cone of half-angle `spread` around -L.
+            let cos_max = self.spread.cos();
+            let cos_t = 1.0 - rng.random::<f64>() * (1.0 - cos_max);
+            let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+            let az = 2.0 * PI * rng.random::<f64>();
+            dir = (-l * cos_t + (a * az.cos() + b * az.sin()) * sin_t).normalize();
+        }
+        (origin, dir)
+    }
+}
+
+/// Unit vector with polar angle `theta` from +z and azimuth `phi` from +x.
+pub fn direction(theta: f64, phi: f64) -> DVec3 {
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = phi.sin_cos();
+    DVec3::new(st * cp, st * sp, ct)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn disk_points_fill_the_disk_evenly() {
+        let lamp = Lamp {
+            theta: 0.6,
+            phi: 1.1,
+            radius: 2.0,
+            distance: 10.0,
+            ..Lamp::default()
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+        let n = 20_000;
+        let l = lamp.towards_lamp();
+        let mut inner = 0;
+        let mut centroid = DVec3::ZERO;
+        for k in 0..n {
+            let (o, d) = lamp.ray(k, n, &mut rng);
+            assert!((d + l).length() < 1e-12);
+            let r = o - l * 10.0;
+            assert!(r.dot(l).abs() < 1e-9, "point off the disk plane");
+            assert!(r.length() <= 2.0 + 1e-12);
+            if r.length() < 1.0 {
+                inner += 1;
+            }
+            centroid += r;
+        }
+        // Equal area per point: a quarter of the points lie within half the radius.
+        assert!((inner as f64 / n as f64 - 0.25).abs() < 1e-3);
+        assert!((centroid / n as f64).length() < 1e-3);
+    }
+
+    #[test]
+    fn spread_stays_inside_its_cone() {
+        let lamp = Lamp {
+            spread: 2f64.to_radians(),
+            ..Lamp::default()
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut max_angle: f64 = 0.0;
+        for k in 0..5000 {
+            let (_, d) = lamp.ray(k, 5000, &mut rng);
+            max_angle = max_angle.max(d.dot(-lamp.towards_lamp()).clamp(-1.0, 1.0).acos());
+        }
+        assert!(max_angle <= 2f64.to_radians() + 1e-12);
+        assert!(max_angle > 1.9f64.to_radians());
+    }
+
+    #[test]
+    fn spot_is_the_projected_ellipse() {
+        let lamp = Lamp {
+            theta: 60f64.to_radians(),
+            radius: 1.0,
+            ..Lamp::default()
+        };
+        assert_eq!(lamp.spot_semi_axes(), (1.0, 1.0 / 60f64.to_radians().cos()));
+        let s = lamp.specular();
+        assert!((s - DVec3::new(-(60f64.to_radians().sin()), 0.0, 0.5)).length() < 1e-12);
+    }
+}

@@ -1,0 +1,25 @@
+//! The virtual goniometer's ray tracer (paper Section 4B).
+//!
+//! [`Heightfield`] turns a map into two facets per cell with a maximum-mipmap pyramid; [`Lamp`] emits
+//! the rays; the bounce loop in [`trace`] weights each reflection by Fresnel; [`Receptor`] defines what
+//! is collected into a [`TraceResult`].
+
+mod config;
+mod heightfield;
+mod intersect;
+mod lamp;
+mod masking;
+mod receptor;
+mod reflection;
+mod result;
+mod tally;
+mod tracer;
+
+pub use config::{TraceConfig, TraceError, MAX_BOUNCES, MAX_RAYS};
+pub use heightfield::{EdgeMode, Heightfield, HeightfieldError};
+pub use lamp::{direction, Lamp, LampSampling};
+pub use masking::measure_masking;
+pub use receptor::{DiskReceptor, HemisphereBins, HemisphereMap, Receptor};
+pub use reflection::{fresnel_amplitudes, material_amplitudes, reflect, Polarisation};
+pub use result::{LobeStatistics, TraceResult};
+pub use tracer::{trace, trace_progressive, CHUNK_RAYS};

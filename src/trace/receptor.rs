@@ -1,0 +1,320 @@
+//! Receptors: what the virtual goniometer measures of the light leaving the map.
+//!
+//! - Angular receptor (far field, conventions.md): the indicatrix I(t) is the fraction of the incident
+//!   energy leaving within a cone of half-angle `aperture` around V(t) = (-sin t cos phi, -sin t sin phi,
+//!   cos t); angular gloss is I(theta), the paper's "fraction of the light scattered into Theta +- Delta theta".
+//! - Disk receptor (the paper's virtual receptor): a disk of radius r_R at distance d_R from the map
+//!   centre along V(t), facing it; a ray counts when its exit line crosses the disk.
+//! - Hemisphere map: exit directions in equal-solid-angle bins (bands uniform in cos(polar) x azimuth).
+
+use super::config::TraceError;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The paper's virtual receptor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DiskReceptor {
+    /// Radius, metres.
+    pub radius: f64,
+    /// Distance from the map centre, metres.
+    pub distance: f64,
+    /// Signed angle along the plane of incidence where the disk sits (None: the specular angle).
+    pub position: Option<f64>,
+}
+
+/// Binning of the hemisphere of exit directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HemisphereBins {
+    /// Bands uniform in cos(polar angle), from the zenith (band 0) to the horizon.
+    pub polar_bins: usize,
+    /// Azimuth sectors from +x towards +y.
+    pub azimuth_bins: usize,
+}
+
+impl Default for HemisphereBins {
+    fn default() -> Self {
+        HemisphereBins {
+            polar_bins: 45,
+            azimuth_bins: 90,
+        }
+    }
+}
+
+/// What is measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Receptor {
+    /// Half-angle of the angular receptor's acceptance cone, radians.
+    pub aperture: f64,
+    /// Viewing angles of the indicatrix: from `view_min` to `view_max` in steps of `view_step` (radians).
+    pub view_min: f64,
+    pub view_max: f64,
+    pub view_step: f64,
+    pub disk: Option<DiskReceptor>,
+    pub hemisphere: Option<HemisphereBins>,
+}
+
+impl Default for Receptor {
+    fn default() -> Self {
+        Receptor {
+            aperture: 2f64.to_radians(),
+            view_min: (-89f64).to_radians(),
+            view_max: 89f64.to_radians(),
+            view_step: 1f64.to_radians(),
+            disk: None,
+            hemisphere: Some(HemisphereBins::default()),
+        }
+    }
+}
+
+impl Receptor {
+    /// Viewing angles of the indicatrix, radians.
+    pub fn view_angles(&self) -> Vec<f64> {
+        let n = ((self.view_max - self.view_min) / self.view_step + 1e-9).floor() as usize + 1;
+        (0..n)
+            .map(|k| self.view_min + k as f64 * self.view_step)
+            .collect()
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), TraceError> {
+        let bad = |s: String| Err(TraceError::InvalidParameter(s));
+        if !(self.aperture.is_finite()
+            && self.aperture > 0.0
+            && self.aperture <= 45f64.to_radians())
+        {
+            return bad(format!(
+                "receptor aperture {:.3} deg must be in (0, 45] deg",
+                self.aperture.to_degrees()
+            ));
+        }
+        let limit = 90f64.to_radians();
+        if !(self.view_min.is_finite()
+            && self.view_max.is_finite()
+            && self.view_min >= -limit
+            && self.view_max <= limit
+            && self.view_min <= self.view_max)
+        {
+            return bad("viewing angles must lie in [-90, 90] deg, min <= max".into());
+        }
+        if !(self.view_step.is_finite() && self.view_step >= 0.001f64.to_radians()) {
+            return bad("viewing-angle step must be at least 0.001 deg".into());
+        }
+        if (self.view_max - self.view_min) / self.view_step > 1e6 {
+            return bad("too many viewing angles (more than a million)".into());
+        }
+        if let Some(disk) = &self.disk {
+            if !(disk.radius.is_finite() && disk.radius > 0.0) {
+                return bad(format!(
+                    "receptor radius {} m must be positive",
+                    disk.radius
+                ));
+            }
+            if !(disk.distance.is_finite() && disk.distance > disk.radius) {
+                return bad(format!(
+                    "receptor distance {} m must exceed its radius {} m",
+                    disk.distance, disk.radius
+                ));
+            }
+            if let Some(p) = disk.position {
+                if !(p.is_finite() && p.abs() < limit) {
+                    return bad("receptor position must be in (-90, 90) deg".into());
+                }
+            }
+        }
+        if let Some(h) = &self.hemisphere {
+            if h.polar_bins == 0 || h.azimuth_bins == 0 || h.polar_bins * h.azimuth_bins > 4_000_000
+            {
+                return bad("hemisphere bins must be positive and at most 4 million".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Energy per equal-solid-angle bin of the exit hemisphere.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HemisphereMap {
+    pub bins: HemisphereBins,
+    /// Fraction of the incident energy per bin, row-major (polar band, azimuth sector).
+    pub energy: Vec<f64>,
+}
+
+impl HemisphereMap {
+    /// Solid angle of one bin, steradians.
+    pub fn bin_solid_angle(&self) -> f64 {
+        2.0 * PI / (self.bins.polar_bins * self.bins.azimuth_bins) as f64
+    }
+    /// Bin index of a unit exit direction (upper hemisphere).
+    pub fn bin_of(bins: &HemisphereBins, direction: DVec3) -> usize {
+        let u = (1.0 - direction.z).clamp(0.0, 1.0 - 1e-15);
+        let band = ((u * bins.polar_bins as f64) as usize).min(bins.polar_bins - 1);
+        let mut az = direction.y.atan2(direction.x);
+        if az < 0.0 {
+            az += 2.0 * PI;
+        }
+        let sector =
+            ((az / (2.0 * PI) * bins.azimuth_bins as f64) as usize).min(bins.azimuth_bins - 1);
+        band * bins.azimuth_bins + sector
+    }
+    /// Centre direction of a bin.
+    pub fn bin_direction(&self, index: usize) -> DVec3 {
+        let band = index / self.bins.azimuth_bins;
+        let sector = index % self.bins.azimuth_bins;
+        let cos_polar = 1.0 - (band as f64 + 0.5) / self.bins.polar_bins as f64;
+        let az = (sector as f64 + 0.5) / self.bins.azimuth_bins as f64 * 2.0 * PI;
+        let s = (1.0 - cos_polar * cos_polar).max(0.0).sqrt();
+        DVec3::new(s * az.cos(), s * az.sin(), cos_polar)
+    }
+}
+
+/// Precomputed receptor geometry for the hot loop.
+#[derive(Debug, Clone)]
+pub(crate) struct ReceptorGeometry {
+    /// Horizontal in-plane axis along which t grows (V(90 deg)).
+    pub in_plane: DVec3,
+    /// Horizontal axis perpendicular to the plane of incidence.
+    pub across: DVec3,
+    pub cos_aperture: f64,
+    pub view_angles: Vec<f64>,
+    pub view_min: f64,
+    pub view_step: f64,
+    pub theta: f64,
+    pub disk: Option<DiskReceptor>,
+    pub disk_position: f64,
+    pub hemisphere: Option<HemisphereBins>,
+}
+
+impl ReceptorGeometry {
+    pub fn new(receptor: &Receptor, theta: f64, phi: f64) -> Self {
+        let (sp, cp) = phi.sin_cos();
+        ReceptorGeometry {
+            in_plane: DVec3::new(-cp, -sp, 0.0),
+            across: DVec3::new(-sp, cp, 0.0),
+            cos_aperture: receptor.aperture.cos(),
+            view_angles: receptor.view_angles(),
+            view_min: receptor.view_min,
+            view_step: receptor.view_step,
+            theta,
+            disk: receptor.disk,
+            disk_position: receptor.disk.and_then(|d| d.position).unwrap_or(theta),
+            hemisphere: receptor.hemisphere,
+        }
+    }
+
+    /// V(t) for this plane of incidence.
+    pub fn view(&self, t: f64) -> DVec3 {
+        self.in_plane * t.sin() + DVec3::Z * t.cos()
+    }
+
+    /// In-plane angle t_e of an exit direction, its in-plane norm rho and its out-of-plane component.
+    #[inline]
+    pub fn decompose(&self, e: DVec3) -> (f64, f64, f64) {
+        let eh = e.dot(self.in_plane);
+        let rho = (eh * eh + e.z * e.z).sqrt();
+        (eh.atan2(e.z), rho, e.dot(self.across))
+    }
+
+    /// Range of indicatrix indices whose cone contains a direction of in-plane angle `t_e` and norm `rho`.
+    #[inline]
+    pub fn cone_range(&self, t_e: f64, rho: f64) -> Option<(usize, usize, f64)> {
+        if rho <= self.cos_aperture {
+            return None;
+        }
+        let half = (self.cos_aperture / rho).min(1.0).acos();
+        let lo = ((t_e - half - self.view_min) / self.view_step)
+            .ceil()
+            .max(0.0);
+        let hi = ((t_e + half - self.view_min) / self.view_step).floor();
+        if hi < lo || lo >= self.view_angles.len() as f64 {
+            return None;
+        }
+        Some((
+            lo as usize,
+            (hi as usize).min(self.view_angles.len() - 1),
+            half,
+        ))
+    }
+
+    /// Whether the exit line from `point` (physical, relative to c) along `e` crosses the disk at angle t.
+    #[inline]
+    pub fn disk_hit(&self, disk: &DiskReceptor, t: f64, point: DVec3, e: DVec3) -> bool {
+        let v = self.view(t);
+        let ev = e.dot(v);
+        if ev <= 0.0 {
+            return false;
+        }
+        let centre = v * disk.distance;
+        let s = (centre - point).dot(v) / ev;
+        if s <= 0.0 {
+            return false;
+        }
+        let q = point + e * s;
+        (q - centre).length_squared() < disk.radius * disk.radius
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn view_directions_follow_the_conventions() {
+        let phi = 0.7f64;
+        let theta = 1.1f64;
+        let g = ReceptorGeometry::new(&Receptor::default(), theta, phi);
+        let l = super::super::lamp::direction(theta, phi);
+        let s = DVec3::new(-l.x, -l.y, l.z);
+        assert!((g.view(theta) - s).length() < 1e-12, "V(theta) = S");
+        assert!((g.view(-theta) - l).length() < 1e-12, "V(-theta) = L");
+        let (t_e, rho, across) = g.decompose(s);
+        assert!((t_e - theta).abs() < 1e-12 && (rho - 1.0).abs() < 1e-12 && across.abs() < 1e-12);
+    }
+
+    #[test]
+    fn cone_range_matches_brute_force() {
+        let r = Receptor {
+            aperture: 3f64.to_radians(),
+            ..Receptor::default()
+        };
+        let g = ReceptorGeometry::new(&r, 0.5, 0.0);
+        for (t_e, psi) in [
+            (0.3f64, 0.0f64),
+            (0.3, 0.04),
+            (-1.5, 0.01),
+            (1.54, 0.0),
+            (0.2, 0.06),
+        ] {
+            let e =
+                (g.in_plane * t_e.sin() + DVec3::Z * t_e.cos()) * psi.cos() + g.across * psi.sin();
+            let (te, rho, _) = g.decompose(e);
+            let brute: Vec<usize> = (0..g.view_angles.len())
+                .filter(|&k| e.dot(g.view(g.view_angles[k])) >= g.cos_aperture)
+                .collect();
+            let range = g.cone_range(te, rho);
+            match range {
+                None => assert!(brute.is_empty()),
+                Some((lo, hi, _)) => assert_eq!(brute, (lo..=hi).collect::<Vec<_>>()),
+            }
+        }
+    }
+
+    #[test]
+    fn hemisphere_bins_have_equal_solid_angle_and_round_trip() {
+        let bins = HemisphereBins::default();
+        let map = HemisphereMap {
+            bins,
+            energy: vec![0.0; bins.polar_bins * bins.azimuth_bins],
+        };
+        for index in [0, 17, 1000, bins.polar_bins * bins.azimuth_bins - 1] {
+            assert_eq!(
+                HemisphereMap::bin_of(&bins, map.bin_direction(index)),
+                index
+            );
+        }
+        assert!(
+            (map.bin_solid_angle() * (bins.polar_bins * bins.azimuth_bins) as f64 - 2.0 * PI).abs()
+                < 1e-12
+        );
+    }
+}

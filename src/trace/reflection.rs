@@ -1,0 +1,170 @@
+//! Mirror reflection at a facet (Snell's first law) weighted by Fresnel's equations (paper Eq. 1),
+//! with the complex index n + ik and polarisation tracked through the bounces.
+//!
+//! Unpolarised light follows the paper and conventions.md: each reflection multiplies the weight by the
+//! unpolarised reflectance (|r_s|^2 + |r_p|^2) / 2 at the local angle. For s or p light, the complex
+//! electric field vector is carried along the ray and projected on each bounce's own s and p axes, so
+//! polarisation mixing between bounces (when successive planes of incidence differ) is exact.
+
+use crate::optics::Material;
+pub use crate::optics::Polarisation;
+use glam::DVec3;
+use rustfft::num_complex::Complex64;
+
+/// Complex Fresnel amplitude coefficients (r_s, r_p) at incidence cosine `cos_i` from air onto
+/// index `n + ik`: r_s = (cos i - N cos t) / (cos i + N cos t), r_p = (N cos i - cos t) / (N cos i + cos t),
+/// with N cos t = sqrt(N^2 - sin^2 i). Reflectances are |r|^2; their mean is Eq. (1).
+pub fn fresnel_amplitudes(cos_i: f64, n: f64, k: f64) -> (Complex64, Complex64) {
+    let cos_i = cos_i.clamp(0.0, 1.0);
+    let sin2 = 1.0 - cos_i * cos_i;
+    let index = Complex64::new(n, k);
+    let index2 = index * index;
+    let n_cos_t = (index2 - sin2).sqrt();
+    let ci = Complex64::new(cos_i, 0.0);
+    let r_s = (ci - n_cos_t) / (ci + n_cos_t);
+    let r_p = (index2 * ci - n_cos_t) / (index2 * ci + n_cos_t);
+    (r_s, r_p)
+}
+
+/// Amplitude coefficients (r_s, r_p) of a material (1, 1 for the perfect mirror).
+#[inline]
+pub fn material_amplitudes(material: &Material, cos_i: f64) -> (Complex64, Complex64) {
+    match material.index() {
+        None => (Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.0)),
+        Some(index) => fresnel_amplitudes(cos_i, index.n, index.k),
+    }
+}
+
+/// Mirror reflection of `direction` about unit `normal` (Snell's first law).
+#[inline]
+pub fn reflect(direction: DVec3, normal: DVec3) -> DVec3 {
+    direction - normal * (2.0 * direction.dot(normal))
+}
+
+/// The complex electric field carried by a polarised ray (perpendicular to its direction); its squared
+/// norm is the ray's weight.
+#[derive(Debug, Clone, Copy)]
+pub struct Field {
+    pub x: Complex64,
+    pub y: Complex64,
+    pub z: Complex64,
+}
+
+impl Field {
+    /// A real field vector.
+    pub fn real(v: DVec3) -> Self {
+        Field {
+            x: Complex64::new(v.x, 0.0),
+            y: Complex64::new(v.y, 0.0),
+            z: Complex64::new(v.z, 0.0),
+        }
+    }
+    /// Squared norm (intensity).
+    pub fn intensity(&self) -> f64 {
+        self.x.norm_sqr() + self.y.norm_sqr() + self.z.norm_sqr()
+    }
+    fn dot_real(&self, v: DVec3) -> Complex64 {
+        self.x * v.x + self.y * v.y + self.z * v.z
+    }
+    fn scaled_sum(a: Complex64, u: DVec3, b: Complex64, w: DVec3) -> Field {
+        Field {
+            x: a * u.x + b * w.x,
+            y: a * u.y + b * w.y,
+            z: a * u.z + b * w.z,
+        }
+    }
+    /// Scales by a real factor (Russian roulette).
+    pub fn scale(&mut self, factor: f64) {
+        self.x *= factor;
+        self.y *= factor;
+        self.z *= factor;
+    }
+
+    /// Initial field of a ray travelling along `direction` for the lamp's plane of incidence with
+    /// macroscopic normal +z: s is perpendicular to that plane, p lies in it.
+    pub fn incident(direction: DVec3, polarisation: Polarisation) -> Option<Self> {
+        let s = s_axis(direction, DVec3::Z, DVec3::X);
+        let p = s.cross(direction);
+        match polarisation {
+            Polarisation::Unpolarised => None,
+            Polarisation::S => Some(Field::real(s)),
+            Polarisation::P => Some(Field::real(p)),
+        }
+    }
+
+    /// The field after reflection of a ray `incoming -> outgoing` at unit `normal`.
+    pub fn reflected(
+        &self,
+        incoming: DVec3,
+        outgoing: DVec3,
+        normal: DVec3,
+        amplitudes: (Complex64, Complex64),
+    ) -> Field {
+        let s = s_axis(incoming, normal, normal.any_orthonormal_vector());
+        let p_in = s.cross(incoming);
+        let p_out = s.cross(outgoing);
+        let e_s = self.dot_real(s);
+        let e_p = self.dot_real(p_in);
+        Field::scaled_sum(amplitudes.0 * e_s, s, amplitudes.1 * e_p, p_out)
+    }
+}
+
+/// Unit vector perpendicular to the plane of `direction` and `normal`; `fallback` picks one at normal
+/// incidence (where every axis is an s axis).
+fn s_axis(direction: DVec3, normal: DVec3, fallback: DVec3) -> DVec3 {
+    let c = direction.cross(normal);
+    let len = c.length();
+    if len > 1e-12 {
+        c / len
+    } else {
+        let f = fallback - direction * fallback.dot(direction);
+        f.normalize_or(direction.any_orthonormal_vector())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn amplitudes_agree_with_the_closed_form_reflectances() {
+        for (n, k) in [(1.5, 0.0), (1.2, 7.0), (0.2, 3.4), (2.0, 0.5)] {
+            let material = Material::from_index(crate::optics::ComplexIndex::new(n, k)).unwrap();
+            for deg in [0.0f64, 10.0, 45.0, 75.0, 89.0] {
+                let c = deg.to_radians().cos();
+                let (rs, rp) = fresnel_amplitudes(c, n, k);
+                let (s, p) = material.reflectances_sp(c);
+                assert!((rs.norm_sqr() - s).abs() < 1e-12, "s n={n} k={k} {deg} deg");
+                assert!((rp.norm_sqr() - p).abs() < 1e-12, "p n={n} k={k} {deg} deg");
+            }
+        }
+    }
+
+    #[test]
+    fn normal_incidence_absorbing_medium() {
+        let (rs, rp) = fresnel_amplitudes(1.0, 1.2, 7.0);
+        let expected = ((1.2f64 - 1.0).powi(2) + 49.0) / ((1.2f64 + 1.0).powi(2) + 49.0);
+        assert!((rs.norm_sqr() - expected).abs() < 1e-14);
+        assert!((rp.norm_sqr() - expected).abs() < 1e-14);
+    }
+
+    #[test]
+    fn brewster_angle_kills_p() {
+        let brewster = 1.5f64.atan();
+        let (_, rp) = fresnel_amplitudes(brewster.cos(), 1.5, 0.0);
+        assert!(rp.norm_sqr() < 1e-20);
+    }
+
+    #[test]
+    fn field_reflection_on_a_flat_surface_keeps_s_and_p() {
+        let theta = 60f64.to_radians();
+        let d = -DVec3::new(theta.sin(), 0.0, theta.cos());
+        let out = reflect(d, DVec3::Z);
+        let amp = fresnel_amplitudes(theta.cos(), 1.5, 0.0);
+        for (pol, r) in [(Polarisation::S, amp.0), (Polarisation::P, amp.1)] {
+            let f = Field::incident(d, pol).unwrap();
+            let g = f.reflected(d, out, DVec3::Z, amp);
+            assert!((g.intensity() - r.norm_sqr()).abs() < 1e-14);
+        }
+    }
+}

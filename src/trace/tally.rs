@@ -1,0 +1,158 @@
+//! Per-chunk accumulators. Chunks are summed in chunk order, so a result does not depend on how many
+//! threads traced it.
+
+use super::receptor::{HemisphereMap, ReceptorGeometry};
+use glam::DVec3;
+
+/// Energies and counts gathered over a set of rays (weights; divide by `rays` for fractions).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Tally {
+    pub rays: u64,
+    pub escaped: f64,
+    pub lost_side: f64,
+    pub trapped: f64,
+    pub through_holes: f64,
+    pub absorbed: f64,
+    pub diffuse: f64,
+    pub missed: u64,
+    pub roulette_killed: u64,
+    /// Escaped energy by bounce count (index = bounces - 1).
+    pub escaped_by_bounces: Vec<f64>,
+    /// Number of rays by bounce count when they ended (index = bounces).
+    pub bounce_histogram: Vec<u64>,
+    /// Sum over escaped energy of bounce count (for the energy-weighted mean).
+    pub bounce_weighted: f64,
+    pub indicatrix: Vec<f64>,
+    pub single_indicatrix: Vec<f64>,
+    pub disk_indicatrix: Vec<f64>,
+    pub gloss: f64,
+    pub disk_signal: f64,
+    pub hemisphere: Vec<f64>,
+    /// Weighted moments of the exit lobe: sum w, sum w dt, sum w dt^2, sum w psi, sum w psi^2.
+    pub lobe: [f64; 5],
+}
+
+impl Tally {
+    pub fn new(geometry: &ReceptorGeometry, max_bounces: u32) -> Self {
+        let n = geometry.view_angles.len();
+        Tally {
+            escaped_by_bounces: vec![0.0; max_bounces as usize],
+            bounce_histogram: vec![0; max_bounces as usize + 1],
+            indicatrix: vec![0.0; n],
+            single_indicatrix: vec![0.0; n],
+            disk_indicatrix: if geometry.disk.is_some() {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
+            hemisphere: geometry
+                .hemisphere
+                .map(|h| vec![0.0; h.polar_bins * h.azimuth_bins])
+                .unwrap_or_default(),
+            ..Tally::default()
+        }
+    }
+
+    /// Records an escaped ray: exit direction `e`, last hit point (physical, relative to c).
+    #[inline]
+    pub fn escape(
+        &mut self,
+        geometry: &ReceptorGeometry,
+        e: DVec3,
+        point: DVec3,
+        weight: f64,
+        bounces: u32,
+    ) {
+        self.escaped += weight;
+        let b = bounces as usize;
+        if b >= 1 && b <= self.escaped_by_bounces.len() {
+            self.escaped_by_bounces[b - 1] += weight;
+        }
+        self.bounce_weighted += weight * bounces as f64;
+        let (t_e, rho, across) = geometry.decompose(e);
+        if let Some((lo, hi, _)) = geometry.cone_range(t_e, rho) {
+            for k in lo..=hi {
+                self.indicatrix[k] += weight;
+            }
+            if bounces == 1 {
+                for k in lo..=hi {
+                    self.single_indicatrix[k] += weight;
+                }
+            }
+        }
+        if e.dot(geometry.view(geometry.theta)) >= geometry.cos_aperture {
+            self.gloss += weight;
+        }
+        if let Some(disk) = &geometry.disk {
+            if geometry.disk_hit(disk, geometry.disk_position, point, e) {
+                self.disk_signal += weight;
+            }
+            // Disks along the plane of incidence: only those within the angular reach of the exit line.
+            let reach = ((disk.radius + point.length()) / disk.distance)
+                .min(1.0)
+                .asin()
+                + 1e-9;
+            let lo = ((t_e - reach - geometry.view_min) / geometry.view_step)
+                .ceil()
+                .max(0.0) as usize;
+            let hi = ((t_e + reach - geometry.view_min) / geometry.view_step).floor();
+            if hi >= 0.0 {
+                let hi = (hi as usize).min(geometry.view_angles.len().saturating_sub(1));
+                for k in lo..=hi {
+                    if geometry.disk_hit(disk, geometry.view_angles[k], point, e) {
+                        self.disk_indicatrix[k] += weight;
+                    }
+                }
+            }
+        }
+        if let Some(bins) = &geometry.hemisphere {
+            if e.z > 0.0 {
+                self.hemisphere[HemisphereMap::bin_of(bins, e)] += weight;
+            }
+        }
+        let dt = t_e - geometry.theta;
+        let psi = across.clamp(-1.0, 1.0).asin();
+        self.lobe[0] += weight;
+        self.lobe[1] += weight * dt;
+        self.lobe[2] += weight * dt * dt;
+        self.lobe[3] += weight * psi;
+        self.lobe[4] += weight * psi * psi;
+    }
+
+    /// Adds another tally (fixed order keeps results bit-identical).
+    pub fn merge(&mut self, other: &Tally) {
+        self.rays += other.rays;
+        self.escaped += other.escaped;
+        self.lost_side += other.lost_side;
+        self.trapped += other.trapped;
+        self.through_holes += other.through_holes;
+        self.absorbed += other.absorbed;
+        self.diffuse += other.diffuse;
+        self.missed += other.missed;
+        self.roulette_killed += other.roulette_killed;
+        self.bounce_weighted += other.bounce_weighted;
+        self.gloss += other.gloss;
+        self.disk_signal += other.disk_signal;
+        add(&mut self.escaped_by_bounces, &other.escaped_by_bounces);
+        for (a, b) in self
+            .bounce_histogram
+            .iter_mut()
+            .zip(&other.bounce_histogram)
+        {
+            *a += b;
+        }
+        add(&mut self.indicatrix, &other.indicatrix);
+        add(&mut self.single_indicatrix, &other.single_indicatrix);
+        add(&mut self.disk_indicatrix, &other.disk_indicatrix);
+        add(&mut self.hemisphere, &other.hemisphere);
+        for (a, b) in self.lobe.iter_mut().zip(&other.lobe) {
+            *a += b;
+        }
+    }
+}
+
+fn add(a: &mut [f64], b: &[f64]) {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x += y;
+    }
+}

@@ -1,0 +1,318 @@
+//! The bounce loop (paper Section 4B) and the parallel, deterministic, progressive driver.
+//!
+//! Each lamp ray is followed through its reflections: at each hit the facet normal gives the mirror
+//! direction (Snell's first law) and Fresnel's equations (Eq. 1) the weight, until the ray escapes, is
+//! lost through the side, falls through a hole, reaches the bounce limit (trapped) or is ended by
+//! Russian roulette (survivors are re-weighted, so the estimate stays unbiased).
+//!
+//! Rays are traced in fixed chunks of `CHUNK_RAYS`, each with its own random stream derived from the
+//! seed and the chunk index, and chunk tallies are summed in chunk order: the same seed gives
+//! bit-identical results whatever the number of threads.
+
+use super::config::{TraceConfig, TraceError};
+use super::heightfield::Heightfield;
+use super::intersect::{FacetId, GridRay, Traversal};
+use super::receptor::{HemisphereMap, ReceptorGeometry};
+use super::reflection::{material_amplitudes, reflect, Field, Polarisation};
+use super::result::{LobeStatistics, TraceResult};
+use super::tally::Tally;
+use glam::DVec3;
+use rand::Rng;
+use rand_pcg::Pcg64;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Rays per deterministic chunk.
+pub const CHUNK_RAYS: usize = 2048;
+
+/// The random stream of one chunk.
+fn chunk_rng(seed: u64, chunk: usize) -> Pcg64 {
+    // SplitMix64 of (seed, chunk) gives well-separated streams.
+    let mut z = seed ^ (chunk as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    Pcg64::new(
+        ((z as u128) << 64) | chunk as u128,
+        0xa02b_dbf7_bb3c_0a7a_c28f_a16a_64ab_f96d,
+    )
+}
+
+/// Traces `config.rays` rays over `field` and returns the full result.
+pub fn trace(field: &Heightfield, config: &TraceConfig) -> Result<TraceResult, TraceError> {
+    trace_progressive(field, config, &AtomicBool::new(false), |_| {})
+}
+
+/// Traces in batches, calling `on_batch` with the result so far after each batch, and stops with
+/// `TraceError::Cancelled` as soon as `cancel` is set (checked between batches).
+pub fn trace_progressive(
+    field: &Heightfield,
+    config: &TraceConfig,
+    cancel: &AtomicBool,
+    mut on_batch: impl FnMut(&TraceResult),
+) -> Result<TraceResult, TraceError> {
+    config.validate()?;
+    if field.edges() != config.edges {
+        return Err(TraceError::InvalidParameter(
+            "the heightfield was built for another edge mode".into(),
+        ));
+    }
+    let geometry = ReceptorGeometry::new(&config.receptor, config.lamp.theta, config.lamp.phi);
+    let chunks = config.rays.div_ceil(CHUNK_RAYS);
+    let chunks_per_batch = config.batch_rays.div_ceil(CHUNK_RAYS).max(1);
+    let started = Instant::now();
+    let mut total = Tally::new(&geometry, config.max_bounces);
+    let mut next = 0;
+    while next < chunks {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(TraceError::Cancelled);
+        }
+        let end = (next + chunks_per_batch).min(chunks);
+        let tallies: Vec<Tally> = (next..end)
+            .into_par_iter()
+            .map(|chunk| trace_chunk(field, config, &geometry, chunk))
+            .collect();
+        for t in &tallies {
+            total.merge(t);
+        }
+        next = end;
+        let result = TraceResult::from_tally(
+            &total,
+            config,
+            &geometry,
+            started.elapsed().as_secs_f64(),
+            next == chunks,
+        );
+        on_batch(&result);
+        if next == chunks {
+            return Ok(result);
+        }
+    }
+    Ok(TraceResult::from_tally(
+        &total,
+        config,
+        &geometry,
+        started.elapsed().as_secs_f64(),
+        true,
+    ))
+}
+
+fn trace_chunk(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    chunk: usize,
+) -> Tally {
+    let mut rng = chunk_rng(config.seed, chunk);
+    let mut tally = Tally::new(geometry, config.max_bounces);
+    let first = chunk * CHUNK_RAYS;
+    let last = (first + CHUNK_RAYS).min(config.rays);
+    for k in first..last {
+        trace_ray(field, config, geometry, k, &mut rng, &mut tally);
+    }
+    tally
+}
+
+fn trace_ray(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    index: usize,
+    rng: &mut Pcg64,
+    tally: &mut Tally,
+) {
+    tally.rays += 1;
+    let (origin, mut direction) = config.lamp.ray(index, config.rays, rng);
+    let mut ray = GridRay {
+        origin: field.to_grid(origin),
+        direction,
+    };
+    let mut field_vector = Field::incident(direction, config.polarisation);
+    let mut weight = 1.0f64;
+    let mut bounces = 0u32;
+    let mut exclude: Option<FacetId> = None;
+    let mut last_point = DVec3::ZERO;
+    loop {
+        match field.intersect(&ray, exclude) {
+            Traversal::Hit(hit) => {
+                bounces += 1;
+                let cos_i = -direction.dot(hit.normal);
+                let outgoing = reflect(direction, hit.normal);
+                let new_weight = match (&mut field_vector, config.polarisation) {
+                    (Some(f), Polarisation::S | Polarisation::P) => {
+                        *f = f.reflected(
+                            direction,
+                            outgoing,
+                            hit.normal,
+                            material_amplitudes(&config.material, cos_i),
+                        );
+                        f.intensity()
+                    }
+                    _ => {
+                        weight
+                            * config
+                                .material
+                                .reflectance(cos_i, Polarisation::Unpolarised)
+                    }
+                };
+                let entering = (weight - new_weight).max(0.0);
+                tally.diffuse += entering * config.diffuse_albedo;
+                tally.absorbed += entering * (1.0 - config.diffuse_albedo);
+                weight = new_weight;
+                direction = outgoing;
+                last_point = hit.point;
+                ray = GridRay {
+                    origin: hit.point,
+                    direction,
+                };
+                exclude = Some(hit.facet);
+                if bounces >= config.max_bounces {
+                    tally.trapped += weight;
+                    break;
+                }
+                if weight < config.roulette_threshold {
+                    // Survive with probability weight / threshold, carrying the threshold weight.
+                    let survive = weight / config.roulette_threshold;
+                    if weight <= 0.0 || rng.random::<f64>() >= survive {
+                        tally.roulette_killed += 1;
+                        break;
+                    }
+                    let boost = config.roulette_threshold / weight;
+                    if let Some(f) = &mut field_vector {
+                        f.scale(boost.sqrt());
+                    }
+                    weight = config.roulette_threshold;
+                }
+            }
+            Traversal::Escaped => {
+                if bounces == 0 {
+                    // Passed beside the map without touching it.
+                    tally.missed += 1;
+                    tally.lost_side += weight;
+                } else {
+                    let point = field.to_physical(last_point);
+                    tally.escape(geometry, direction, point, weight, bounces);
+                }
+                break;
+            }
+            Traversal::LostSide => {
+                if bounces == 0 {
+                    tally.missed += 1;
+                }
+                tally.lost_side += weight;
+                break;
+            }
+            Traversal::ThroughHole => {
+                tally.through_holes += weight;
+                break;
+            }
+        }
+    }
+    let b = (bounces as usize).min(tally.bounce_histogram.len() - 1);
+    tally.bounce_histogram[b] += 1;
+}
+
+impl TraceResult {
+    fn from_tally(
+        tally: &Tally,
+        config: &TraceConfig,
+        geometry: &ReceptorGeometry,
+        elapsed_s: f64,
+        complete: bool,
+    ) -> Self {
+        let n = tally.rays.max(1) as f64;
+        let scale = |v: &[f64]| v.iter().map(|x| x / n).collect::<Vec<f64>>();
+        // Lambertian bulk term: the fraction of a cosine emitter inside a cone of half-angle a around
+        // a direction at polar angle t is cos(t) sin^2(a) (cone above the horizon).
+        let sin2_a = config.receptor.aperture.sin().powi(2);
+        let diffuse = tally.diffuse / n;
+        let lambert = |t: f64| diffuse * t.cos().max(0.0) * sin2_a;
+        let mut indicatrix = scale(&tally.indicatrix);
+        for (value, &t) in indicatrix.iter_mut().zip(&geometry.view_angles) {
+            *value += lambert(t);
+        }
+        let mut bounce_fractions = scale(&tally.escaped_by_bounces);
+        while bounce_fractions.len() > 1 && bounce_fractions.last() == Some(&0.0) {
+            bounce_fractions.pop();
+        }
+        let mut bounce_histogram = tally.bounce_histogram.clone();
+        while bounce_histogram.len() > 1 && bounce_histogram.last() == Some(&0) {
+            bounce_histogram.pop();
+        }
+        let lobe = if tally.lobe[0] > 0.0 {
+            let w = tally.lobe[0];
+            let mean_t = tally.lobe[1] / w;
+            let mean_psi = tally.lobe[3] / w;
+            LobeStatistics {
+                in_plane_mean_deg: (geometry.theta + mean_t).to_degrees(),
+                in_plane_std_deg: (tally.lobe[2] / w - mean_t * mean_t)
+                    .max(0.0)
+                    .sqrt()
+                    .to_degrees(),
+                out_of_plane_std_deg: (tally.lobe[4] / w - mean_psi * mean_psi)
+                    .max(0.0)
+                    .sqrt()
+                    .to_degrees(),
+            }
+        } else {
+            LobeStatistics::default()
+        };
+        let hemisphere = geometry.hemisphere.map(|bins| {
+            let mut energy = scale(&tally.hemisphere);
+            if diffuse > 0.0 {
+                for band in 0..bins.polar_bins {
+                    let mu_hi = 1.0 - band as f64 / bins.polar_bins as f64;
+                    let mu_lo = 1.0 - (band + 1) as f64 / bins.polar_bins as f64;
+                    let share = (mu_hi * mu_hi - mu_lo * mu_lo) / bins.azimuth_bins as f64;
+                    for s in 0..bins.azimuth_bins {
+                        energy[band * bins.azimuth_bins + s] += diffuse * share;
+                    }
+                }
+            }
+            HemisphereMap { bins, energy }
+        });
+        let disk = geometry.disk.is_some();
+        TraceResult {
+            rays: tally.rays,
+            requested_rays: config.rays as u64,
+            complete,
+            reflectance: tally.escaped / n + diffuse,
+            specular_reflectance: tally.escaped / n,
+            diffuse,
+            lost_side: tally.lost_side / n,
+            trapped: tally.trapped / n,
+            through_holes: tally.through_holes / n,
+            absorbed: tally.absorbed / n,
+            missed_fraction: tally.missed as f64 / n,
+            roulette_killed: tally.roulette_killed,
+            mean_bounces: if tally.escaped > 0.0 {
+                tally.bounce_weighted / tally.escaped
+            } else {
+                0.0
+            },
+            bounce_fractions,
+            bounce_histogram,
+            view_angles_deg: geometry
+                .view_angles
+                .iter()
+                .map(|t| t.to_degrees())
+                .collect(),
+            indicatrix,
+            single_scatter_indicatrix: scale(&tally.single_indicatrix),
+            disk_indicatrix: disk.then(|| scale(&tally.disk_indicatrix)),
+            gloss: tally.gloss / n + lambert(geometry.theta),
+            receptor: disk.then(|| tally.disk_signal / n),
+            hemisphere,
+            lobe,
+            theta_deg: config.lamp.theta.to_degrees(),
+            aperture_deg: config.receptor.aperture.to_degrees(),
+            elapsed_s,
+            rays_per_second: if elapsed_s > 0.0 {
+                tally.rays as f64 / elapsed_s
+            } else {
+                0.0
+            },
+        }
+    }
+}

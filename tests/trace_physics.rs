@@ -1,0 +1,581 @@
+//! The tracer against closed forms and physics.md (V1, V2, V4, V5, V6), energy conservation,
+//! reciprocity, convergence and determinism.
+
+use gonio::optics::{self, ComplexIndex, Material, Polarisation};
+use gonio::surface::synthesis::{gaussian, GaussianSpec};
+use gonio::surface::HeightMap;
+use gonio::trace::{
+    measure_masking, trace, trace_progressive, EdgeMode, Heightfield, Lamp, LampSampling, Receptor,
+    TraceConfig, TraceError,
+};
+use std::sync::atomic::AtomicBool;
+
+fn flat_map() -> HeightMap {
+    HeightMap::from_fn(64, 48, 1e-6, 1e-6, |_, _| 0.0).unwrap()
+}
+
+fn config(theta_deg: f64, rays: usize, edges: EdgeMode) -> TraceConfig {
+    TraceConfig {
+        lamp: Lamp {
+            theta: theta_deg.to_radians(),
+            radius: 10e-6,
+            ..Lamp::default()
+        },
+        rays,
+        edges,
+        ..TraceConfig::default()
+    }
+}
+
+fn rough_map(sq: f64, lc: f64, n: usize, seed: u64) -> HeightMap {
+    gaussian(&GaussianSpec {
+        nx: n,
+        ny: n,
+        dx: 0.25e-6,
+        sq_m: sq,
+        lc_x_m: lc,
+        lc_y_m: lc,
+        seed,
+    })
+    .unwrap()
+}
+
+#[test]
+fn flat_map_reflects_exactly_fresnel() {
+    let map = flat_map();
+    let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
+    for theta in [0.0, 20.0, 45.0, 60.0, 75.0, 85.0, 89.9] {
+        let cos = f64::cos(f64::to_radians(theta));
+        for (polarisation, expected) in [
+            (
+                Polarisation::Unpolarised,
+                optics::fresnel_unpolarised(cos, 1.5),
+            ),
+            (Polarisation::S, optics::fresnel_s(cos, 1.5)),
+            (Polarisation::P, optics::fresnel_p(cos, 1.5)),
+        ] {
+            let mut c = config(theta, 500, EdgeMode::Periodic);
+            // Small enough that the disk stays above the map plane at 89.9 deg (r < d cos theta).
+            c.lamp.radius = 1e-6;
+            c.polarisation = polarisation;
+            let r = trace(&field, &c).unwrap();
+            let rel = (r.reflectance - expected).abs() / expected;
+            assert!(
+                rel < 1e-6,
+                "{theta} deg {polarisation:?}: {} vs {expected}",
+                r.reflectance
+            );
+            let rel_gloss = (r.gloss - expected).abs() / expected;
+            assert!(rel_gloss < 1e-6, "gloss at {theta} deg");
+            assert_eq!(r.bounce_histogram.get(1), Some(&500));
+            assert!(r.lobe.in_plane_std_deg < 1e-6);
+            assert!((r.lobe.in_plane_mean_deg - theta).abs() < 1e-6);
+        }
+        // An absorbing medium against the Born & Wolf closed form.
+        let index = ComplexIndex::new(1.2, 7.0);
+        let mut c = config(theta, 200, EdgeMode::Periodic);
+        c.lamp.radius = 1e-6;
+        c.material = Material::from_index(index).unwrap();
+        let expected = optics::fresnel_complex(cos, index).unpolarised();
+        let r = trace(&field, &c).unwrap();
+        assert!(
+            (r.reflectance - expected).abs() / expected < 1e-6,
+            "complex at {theta} deg"
+        );
+        for polarisation in [Polarisation::S, Polarisation::P] {
+            c.polarisation = polarisation;
+            let sp = optics::fresnel_complex(cos, index);
+            let expected = if polarisation == Polarisation::S {
+                sp.s
+            } else {
+                sp.p
+            };
+            let r = trace(&field, &c).unwrap();
+            assert!(
+                (r.reflectance - expected).abs() / expected < 1e-6,
+                "complex {polarisation:?} at {theta} deg"
+            );
+        }
+    }
+}
+
+#[test]
+fn clip_edges_lose_a_spot_larger_than_the_map() {
+    // A 63 um wide map under a lamp of radius 20 um at 75 deg: the spot (77 um long) overflows.
+    let field = Heightfield::new(&flat_map(), EdgeMode::Clip).unwrap();
+    let mut c = config(75.0, 20_000, EdgeMode::Clip);
+    c.lamp.radius = 20e-6;
+    c.material = Material::perfect_mirror();
+    let r = trace(&field, &c).unwrap();
+    assert!(r.lost_side > 0.05 && r.missed_fraction > 0.05, "{r:?}");
+    assert!((r.reflectance + r.lost_side - 1.0).abs() < 1e-12);
+    // The lost fraction is the part of the ellipse outside the map: check against a direct count.
+    let (a, b) = c.lamp.spot_semi_axes();
+    let mut inside = 0usize;
+    let n = 400;
+    let mut total = 0usize;
+    for i in 0..n {
+        for j in 0..n {
+            let x = (i as f64 + 0.5) / n as f64 * 2.0 - 1.0;
+            let y = (j as f64 + 0.5) / n as f64 * 2.0 - 1.0;
+            if x * x + y * y <= 1.0 {
+                total += 1;
+                if (x * b).abs() <= 31.5e-6 && (y * a).abs() <= 23.5e-6 {
+                    inside += 1;
+                }
+            }
+        }
+    }
+    let expected_lost = 1.0 - inside as f64 / total as f64;
+    assert!(
+        (r.lost_side - expected_lost).abs() < 0.01,
+        "{} vs {expected_lost}",
+        r.lost_side
+    );
+}
+
+#[test]
+fn perfect_mirror_conserves_energy_on_rough_maps() {
+    for (sq, edges) in [
+        (0.1e-6, EdgeMode::Clip),
+        (0.4e-6, EdgeMode::Clip),
+        (0.4e-6, EdgeMode::Periodic),
+    ] {
+        let mut map = rough_map(sq, 1.0e-6, 96, 3);
+        // Holes: a masked block and scattered points.
+        for j in 40..46 {
+            for i in 30..38 {
+                map.heights_mut()[j * 96 + i] = f64::NAN;
+            }
+        }
+        map.heights_mut()[5 * 96 + 70] = f64::NAN;
+        let field = Heightfield::new(&map, edges).unwrap();
+        for theta in [0.0, 45.0, 75.0, 85.0] {
+            let mut c = config(theta, 20_000, edges);
+            c.material = Material::perfect_mirror();
+            c.lamp.radius = 8e-6;
+            c.max_bounces = 20;
+            let r = trace(&field, &c).unwrap();
+            let total = r.reflectance + r.lost_side + r.trapped + r.through_holes;
+            assert!(
+                (total - 1.0).abs() < 1e-6,
+                "sq {sq} {edges:?} {theta}: {total}"
+            );
+            assert!(r.absorbed.abs() < 1e-12);
+            if theta < 80.0 {
+                assert!(r.through_holes > 0.0, "the holes must swallow some rays");
+            }
+        }
+    }
+}
+
+#[test]
+fn fresnel_energy_accounting_closes() {
+    let map = rough_map(0.3e-6, 1.0e-6, 96, 5);
+    let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
+    let mut c = config(60.0, 20_000, EdgeMode::Periodic);
+    c.roulette_threshold = 0.0;
+    c.diffuse_albedo = 0.3;
+    let r = trace(&field, &c).unwrap();
+    assert!(
+        (r.energy_total() - 1.0).abs() < 1e-9,
+        "{}",
+        r.energy_total()
+    );
+    assert!(r.diffuse > 0.0 && r.absorbed > 0.0);
+    assert!((r.diffuse / (r.diffuse + r.absorbed) - 0.3).abs() < 1e-9);
+}
+
+#[test]
+fn a_watertight_surface_never_leaks() {
+    // No masked point: a ray that got below the lowest point would have passed through a facet.
+    let map = rough_map(0.5e-6, 0.8e-6, 128, 11);
+    for edges in [EdgeMode::Clip, EdgeMode::Periodic] {
+        let field = Heightfield::new(&map, edges).unwrap();
+        for (theta, phi) in [
+            (0.0, 0.0),
+            (33.0, 17.0),
+            (60.0, 90.0),
+            (75.0, 211.0),
+            (88.0, 45.0),
+            (45.0, 45.0),
+        ] {
+            let mut c = config(theta, 20_000, edges);
+            c.lamp.phi = f64::to_radians(phi);
+            c.material = Material::perfect_mirror();
+            c.lamp.radius = 6e-6;
+            c.lamp.sampling = LampSampling::Random;
+            let r = trace(&field, &c).unwrap();
+            assert_eq!(
+                r.through_holes, 0.0,
+                "{edges:?} theta {theta} phi {phi}: rays leaked"
+            );
+        }
+    }
+}
+
+/// V-grooves along y: walls at `wall_deg` from the horizontal, period of `2 m` cells.
+fn v_grooves(wall_deg: f64, cells_per_wall: usize) -> HeightMap {
+    let dx = 1e-6;
+    let nx = 2 * cells_per_wall * 16 + 1;
+    let depth = cells_per_wall as f64 * dx * f64::tan(f64::to_radians(wall_deg));
+    let mut heights = Vec::new();
+    for _ in 0..64 {
+        for i in 0..nx {
+            let k = i % (2 * cells_per_wall);
+            let d = if k <= cells_per_wall {
+                k
+            } else {
+                2 * cells_per_wall - k
+            };
+            heights.push(-depth + depth * d as f64 / cells_per_wall as f64);
+        }
+    }
+    HeightMap::new(nx, 64, dx, dx, heights).unwrap()
+}
+
+#[test]
+fn v_grooves_follow_their_closed_form_paths() {
+    let n = 1.5;
+    let r = |deg: f64| optics::fresnel_unpolarised(f64::cos(f64::to_radians(deg)), n);
+    // 45 deg walls: two bounces at 45 deg, retro-reflection. 60 deg walls: three bounces at 60, 0, 60 deg.
+    for (wall, bounces, energy) in [
+        (45.0, 2usize, r(45.0) * r(45.0)),
+        (60.0, 3usize, r(60.0) * r(0.0) * r(60.0)),
+    ] {
+        let map = v_grooves(wall, 8);
+        let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+        let mut c = config(0.0, 5000, EdgeMode::Clip);
+        c.lamp.radius = 20e-6;
+        c.receptor.view_min = f64::to_radians(-10.0);
+        c.receptor.view_max = f64::to_radians(10.0);
+        let result = trace(&field, &c).unwrap();
+        let at = result.bounce_histogram.get(bounces).copied().unwrap_or(0) as f64;
+        // Rays striking within rounding of a ridge or valley line may do otherwise: allow 0.5 %.
+        assert!(
+            at / 5000.0 > 0.995,
+            "{wall} deg walls: {:?}",
+            result.bounce_histogram
+        );
+        assert!(
+            (result.reflectance - energy).abs() / energy < 5e-3,
+            "{wall}: {} vs {energy}",
+            result.reflectance
+        );
+        if wall == 45.0 {
+            // Straight back to the lamp: the indicatrix peaks at t = -theta = 0.
+            assert!((result.lobe.in_plane_mean_deg).abs() < 0.2);
+            assert!(result.lobe.in_plane_std_deg < 1.0);
+        }
+    }
+}
+
+#[test]
+fn sinusoid_single_bounce_matches_its_closed_form() {
+    // z = A sin(2 pi x / lambda), normal incidence: each ray leaves at t = 2 atan(slope), once.
+    let (a, lambda, dx) = (0.125e-6, 16e-6, 0.125e-6);
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let nx = (4.0 * lambda / dx) as usize + 1;
+    let ny = (3.2 * lambda / dx) as usize;
+    let map = HeightMap::from_fn(nx, ny, dx, dx, |x, _| a * (k * x).sin()).unwrap();
+    let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+    let mut c = config(0.0, 40_000, EdgeMode::Clip);
+    c.lamp.radius = 1.5 * lambda;
+    c.lamp.phi = 0.0;
+    let r = trace(&field, &c).unwrap();
+    assert_eq!(r.bounce_histogram.get(1).copied(), Some(40_000));
+    // Closed forms by quadrature over one period (the disk samples x non-uniformly, so weight by the
+    // disk's chord length at each x: rays land at x with density proportional to sqrt(R^2 - x^2)).
+    let radius = c.lamp.radius;
+    let steps = 200_000;
+    let (mut w_sum, mut r_sum, mut t2_sum) = (0.0, 0.0, 0.0);
+    for s in 0..steps {
+        let x = -radius + (s as f64 + 0.5) / steps as f64 * 2.0 * radius;
+        let w = (radius * radius - x * x).sqrt();
+        let slope = a * k * (k * x).cos();
+        let incidence = slope.atan();
+        let t = 2.0 * incidence;
+        w_sum += w;
+        r_sum += w * optics::fresnel_unpolarised(incidence.cos(), 1.5);
+        t2_sum += w * optics::fresnel_unpolarised(incidence.cos(), 1.5) * t * t;
+    }
+    let expected_r = r_sum / w_sum;
+    let expected_std = (t2_sum / r_sum).sqrt().to_degrees();
+    assert!(
+        (r.reflectance - expected_r).abs() / expected_r < 2e-3,
+        "{} vs {expected_r}",
+        r.reflectance
+    );
+    assert!(
+        (r.lobe.in_plane_std_deg - expected_std).abs() / expected_std < 1e-2,
+        "{} vs {expected_std}",
+        r.lobe.in_plane_std_deg
+    );
+    let max_angle = 2.0 * (a * k).atan().to_degrees();
+    for [t, v] in r.indicatrix_points() {
+        if t.abs() > max_angle + c.receptor.aperture.to_degrees() + 1.0 {
+            assert_eq!(v, 0.0, "light beyond the steepest facet at t = {t}");
+        }
+    }
+}
+
+/// A Gaussian map with total rms slope about `alpha` (Sdq = 2 Sq / Lc), periodic.
+fn gaussian_for_alpha(alpha: f64, seed: u64) -> (Heightfield, f64) {
+    let lc = 2.0e-6;
+    let map = rough_map(alpha * lc / 2.0, lc, 256, seed);
+    let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
+    let measured = field.facet_rms_slope();
+    (field, measured)
+}
+
+#[test]
+fn small_slope_lobe_width_v2() {
+    // physics.md V2: std in plane = sqrt(2) alpha, out of plane = sqrt(2) alpha cos(theta_i).
+    let (field, alpha) = gaussian_for_alpha(0.01, 21);
+    let mut c = config(75.0, 100_000, EdgeMode::Periodic);
+    c.lamp.radius = 20e-6;
+    c.material = Material::perfect_mirror();
+    let r = trace(&field, &c).unwrap();
+    let expected_in = (2f64.sqrt() * alpha).to_degrees();
+    let expected_out = (2f64.sqrt() * alpha * f64::to_radians(75.0).cos()).to_degrees();
+    assert!(
+        (r.lobe.in_plane_std_deg - expected_in).abs() / expected_in < 0.05,
+        "{} vs {expected_in}",
+        r.lobe.in_plane_std_deg
+    );
+    assert!(
+        (r.lobe.out_of_plane_std_deg - expected_out).abs() / expected_out < 0.05,
+        "{} vs {expected_out}",
+        r.lobe.out_of_plane_std_deg
+    );
+}
+
+#[test]
+fn masking_matches_smith_v4() {
+    // Smith's G1 neglects the correlation of heights along the ray; on real Gaussian maps the visible
+    // fraction comes out a few per cent lower, most at grazing angles (measured here: -2 % at 75 deg,
+    // -4 % at 80, -7 % at 85 for alpha 0.3, about 1.5 times that for alpha 0.5, whatever the sampling of
+    // Lc). physics.md: "expect agreement of a few per cent"; the bound below allows 10 %.
+    for alpha_wanted in [0.3, 0.5] {
+        let (field, alpha) = gaussian_for_alpha(alpha_wanted, 7);
+        let mut previous = 1.0;
+        for theta in [75.0, 80.0, 85.0] {
+            let measured = measure_masking(&field, f64::to_radians(theta), 0.3, 40_000, 9);
+            let smith = optics::smith_g1(f64::to_radians(theta), alpha);
+            assert!(
+                (measured - smith).abs() / smith < 0.10,
+                "alpha {alpha} at {theta}: {measured} vs {smith}"
+            );
+            assert!(
+                measured < previous,
+                "masking grows towards grazing incidence"
+            );
+            previous = measured;
+        }
+    }
+}
+
+#[test]
+fn single_and_multiple_scattering_match_v5_v6() {
+    // (alpha, theta, physics.md V6 fractions after 1 / 2 / 3+ bounces, mean bounces)
+    let cases = [
+        (0.3, 75.0, [0.902, 0.093, 0.005], 1.103),
+        (0.5, 45.0, [0.874, 0.117, 0.009], 1.135),
+        (1.0, 45.0, [0.651, 0.310, 0.039], 1.390),
+        (1.0, 0.0, [0.464, 0.454, 0.082], 1.624),
+    ];
+    for (alpha_wanted, theta, v6, mean_v6) in cases {
+        let (field, alpha) = gaussian_for_alpha(alpha_wanted, 5);
+        let mut c = config(theta, 100_000, EdgeMode::Periodic);
+        c.lamp.radius = 25e-6;
+        c.material = Material::perfect_mirror();
+        let r = trace(&field, &c).unwrap();
+        assert!(
+            (r.reflectance - 1.0).abs() < 1e-3,
+            "all energy escapes: {}",
+            r.reflectance
+        );
+        let single = r.bounce_fractions[0];
+        // V5 at the map's own alpha (Smith, height-correlated).
+        let smith = optics::single_scattering_albedo(f64::to_radians(theta), alpha);
+        assert!(
+            (single - smith).abs() < 0.03,
+            "alpha {alpha} theta {theta}: single {single} vs Smith {smith}"
+        );
+        let double = r.bounce_fractions.get(1).copied().unwrap_or(0.0);
+        let more: f64 = r.bounce_fractions.iter().skip(2).sum();
+        // A real Gaussian map differs from Smith by a few per cent (physics.md); the table is at the
+        // nominal alpha, so compare loosely there and tightly to the map's own Smith prediction above.
+        assert!(
+            (single - v6[0]).abs() < 0.05,
+            "V6 single {single} vs {}",
+            v6[0]
+        );
+        assert!(
+            (double - v6[1]).abs() < 0.05,
+            "V6 double {double} vs {}",
+            v6[1]
+        );
+        assert!((more - v6[2]).abs() < 0.03, "V6 3+ {more} vs {}", v6[2]);
+        assert!(
+            (r.mean_bounces - mean_v6).abs() / mean_v6 < 0.06,
+            "mean bounces {} vs {mean_v6}",
+            r.mean_bounces
+        );
+    }
+}
+
+#[test]
+fn angular_reciprocity() {
+    let (field, _) = gaussian_for_alpha(0.3, 13);
+    let measure = |theta: f64, phi: f64, view: f64| {
+        let mut c = config(theta, 400_000, EdgeMode::Periodic);
+        c.lamp.phi = f64::to_radians(phi);
+        c.lamp.radius = 25e-6;
+        c.material = Material::perfect_mirror();
+        c.receptor = Receptor {
+            aperture: f64::to_radians(5.0),
+            view_min: f64::to_radians(view),
+            view_max: f64::to_radians(view),
+            hemisphere: None,
+            ..Receptor::default()
+        };
+        let r = trace(&field, &c).unwrap();
+        r.indicatrix[0]
+    };
+    // Lamp at 30 deg, view at 50 deg on the far side  <->  lamp at 50 deg there, view at 30 deg.
+    let a = measure(30.0, 0.0, 50.0) / f64::to_radians(50.0).cos();
+    let b = measure(50.0, 180.0, 30.0) / f64::to_radians(30.0).cos();
+    // Monte-Carlo error of a fraction p from N rays: sqrt(p (1 - p) / N); allow 4 sigma of the difference.
+    let sigma = |p: f64, cos: f64| (p * cos * (1.0 - p * cos) / 400_000.0).sqrt() / cos;
+    let tolerance = 4.0
+        * (sigma(a, f64::to_radians(50.0).cos()).powi(2)
+            + sigma(b, f64::to_radians(30.0).cos()).powi(2))
+        .sqrt();
+    assert!(a > 0.0 && b > 0.0);
+    assert!(
+        (a - b).abs() < tolerance.max(0.02 * a),
+        "{a} vs {b} (tolerance {tolerance})"
+    );
+}
+
+#[test]
+fn error_falls_as_inverse_square_root_of_rays() {
+    let (field, _) = gaussian_for_alpha(0.3, 17);
+    let spread = |rays: usize| {
+        let estimates: Vec<f64> = (0..16)
+            .map(|seed| {
+                let mut c = config(60.0, rays, EdgeMode::Periodic);
+                c.lamp.sampling = LampSampling::Random;
+                c.lamp.radius = 25e-6;
+                c.seed = seed;
+                c.receptor.hemisphere = None;
+                trace(&field, &c).unwrap().gloss
+            })
+            .collect();
+        let mean = estimates.iter().sum::<f64>() / 16.0;
+        (estimates.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / 15.0).sqrt()
+    };
+    let ratio = spread(1000) / spread(16_000);
+    // Expected 4 (sqrt 16); the spread of a 16-sample standard deviation is about 18 %.
+    assert!(ratio > 2.7 && ratio < 5.8, "error ratio {ratio}");
+}
+
+#[test]
+fn same_seed_same_result_whatever_the_threads() {
+    let (field, _) = gaussian_for_alpha(0.5, 19);
+    let mut c = config(75.0, 30_000, EdgeMode::Periodic);
+    c.lamp.sampling = LampSampling::Jittered;
+    c.lamp.spread = f64::to_radians(1.0);
+    c.roulette_threshold = 0.02;
+    c.seed = 42;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut r = pool.install(|| trace(&field, &c).unwrap());
+        r.elapsed_s = 0.0;
+        r.rays_per_second = 0.0;
+        serde_json::to_string(&r).unwrap()
+    };
+    let one = run(1);
+    assert_eq!(one, run(3));
+    assert_eq!(one, run(2));
+    c.seed = 43;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let other = pool.install(|| trace(&field, &c).unwrap());
+    assert_ne!(
+        serde_json::from_str::<gonio::trace::TraceResult>(&one)
+            .unwrap()
+            .gloss,
+        other.gloss
+    );
+}
+
+#[test]
+fn progressive_batches_and_cancellation() {
+    let (field, _) = gaussian_for_alpha(0.3, 23);
+    let mut c = config(75.0, 20_000, EdgeMode::Periodic);
+    c.batch_rays = 4096;
+    let mut seen = Vec::new();
+    let final_result = trace_progressive(&field, &c, &AtomicBool::new(false), |r| {
+        seen.push((r.rays, r.complete))
+    })
+    .unwrap();
+    assert!(seen.len() >= 4);
+    assert!(seen.windows(2).all(|w| w[0].0 < w[1].0));
+    assert_eq!(seen.last(), Some(&(20_000, true)));
+    let mut plain = trace(&field, &c).unwrap();
+    plain.elapsed_s = final_result.elapsed_s;
+    plain.rays_per_second = final_result.rays_per_second;
+    assert_eq!(plain, final_result);
+    let cancel = AtomicBool::new(false);
+    let mut batches = 0;
+    let outcome = trace_progressive(&field, &c, &cancel, |_| {
+        batches += 1;
+        cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    assert!(matches!(outcome, Err(TraceError::Cancelled)));
+    assert_eq!(batches, 1);
+}
+
+#[test]
+fn absurd_parameters_are_refused() {
+    let field = Heightfield::new(&flat_map(), EdgeMode::Clip).unwrap();
+    let base = config(75.0, 100, EdgeMode::Clip);
+    let mut bad = Vec::new();
+    let mut c = base.clone();
+    c.lamp.theta = f64::to_radians(95.0);
+    bad.push(c);
+    let mut c = base.clone();
+    c.lamp.radius = f64::NAN;
+    bad.push(c);
+    let mut c = base.clone();
+    c.rays = 0;
+    bad.push(c);
+    let mut c = base.clone();
+    c.rays = usize::MAX;
+    bad.push(c);
+    let mut c = base.clone();
+    c.receptor.aperture = 0.0;
+    bad.push(c);
+    let mut c = base.clone();
+    c.max_bounces = 0;
+    bad.push(c);
+    let mut c = base.clone();
+    c.diffuse_albedo = 2.0;
+    bad.push(c);
+    let mut c = base.clone();
+    c.edges = EdgeMode::Periodic;
+    bad.push(c);
+    for c in bad {
+        assert!(
+            matches!(trace(&field, &c), Err(TraceError::InvalidParameter(_))),
+            "{c:?}"
+        );
+    }
+}
