@@ -219,3 +219,27 @@ fn timing_full() {
         );
     }
 }
+
+#[test]
+#[ignore]
+fn timing_small() {
+    use gonio::surface::synthesis::*;
+    for grade in [PaperGrade::JetPlus, PaperGrade::QMinus] {
+        for m in MAGNIFICATIONS.iter() {
+            let mm = m.with_points_across(256);
+            let t = std::time::Instant::now();
+            let _ = paper(grade, &mm, 256, 204, 1).unwrap();
+            let full = t.elapsed().as_secs_f64();
+            let mut model = grade.model();
+            model.fibres.coverage = 0.0;
+            let t = std::time::Instant::now();
+            let _ = model.generate(256, 204, mm.spacing_m, 1).unwrap();
+            println!(
+                "{grade} {} full {:.3}s no-fibres {:.3}s",
+                m.label,
+                full,
+                t.elapsed().as_secs_f64()
+            );
+        }
+    }
+}

@@ -2,6 +2,8 @@
 //! area ratio Sdr, with the finite-difference schemes of surfalize 0.19.2 (the reference tool of
 //! tests/data/REFERENCE-VALUES.md).
 
+use rayon::prelude::*;
+
 use super::RoughnessError;
 use crate::surface::HeightMap;
 
@@ -37,73 +39,105 @@ pub fn slopes(map: &HeightMap) -> Result<SlopeParameters, RoughnessError> {
         });
     }
     let (dx, dy) = (map.dx(), map.dy());
-    let z = map.heights();
-    let at = |i: usize, j: usize| z.get(j * nx + i).copied().unwrap_or(f64::NAN);
-
-    let (mut sum_x, mut count_x) = (0.0f64, 0usize);
-    let (mut sum_y, mut count_y) = (0.0f64, 0usize);
-    for j in 0..ny {
-        for i in 0..nx {
-            let h = at(i, j);
-            if i + 1 < nx {
-                let d = (at(i + 1, j) - h) / dx;
-                if d.is_finite() {
-                    sum_x += d * d;
-                    count_x += 1;
-                }
-            }
-            if j + 1 < ny {
-                let d = (at(i, j + 1) - h) / dy;
-                if d.is_finite() {
-                    sum_y += d * d;
-                    count_y += 1;
-                }
-            }
-        }
-    }
-    if count_x == 0 || count_y == 0 {
+    let sums = (0..ny)
+        .into_par_iter()
+        .map(|j| {
+            row_sums(
+                map.row(j),
+                map.heights().get((j + 1) * nx..(j + 2) * nx),
+                dx,
+                dy,
+            )
+        })
+        .reduce(Sums::default, Sums::add);
+    if sums.count_x == 0 || sums.count_y == 0 {
         return Err(RoughnessError::TooFewValidPoints {
             valid: map.valid_count(),
             required: 2,
             operation: "Sdq (a valid neighbour pair along x and along y)",
         });
     }
-    let sdq = (sum_x / count_x as f64 + sum_y / count_y as f64).sqrt();
-
-    // Sdr: a corner triangle spanned by an x edge (dx, 0, Δz_x) and a y edge (0, dy, Δz_y) has area
-    // |(-dy Δz_x, -dx Δz_y, dx dy)| / 2.
-    let cz = (dx * dy) * (dx * dy);
-    let (mut area, mut cells) = (0.0f64, 0usize);
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
-            let (z00, z10, z01, z11) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
-            if !(z00.is_finite() && z10.is_finite() && z01.is_finite() && z11.is_finite()) {
-                continue;
-            }
-            let bottom = (dy * (z10 - z00)).powi(2);
-            let top = (dy * (z11 - z01)).powi(2);
-            let left = (dx * (z01 - z00)).powi(2);
-            let right = (dx * (z11 - z10)).powi(2);
-            area += 0.25
-                * ((bottom + left + cz).sqrt()
-                    + (bottom + right + cz).sqrt()
-                    + (top + right + cz).sqrt()
-                    + (top + left + cz).sqrt());
-            cells += 1;
-        }
-    }
-    if cells == 0 {
+    let sdq = (sums.sum_x / sums.count_x as f64 + sums.sum_y / sums.count_y as f64).sqrt();
+    if sums.cells == 0 {
         return Err(RoughnessError::TooFewValidPoints {
             valid: map.valid_count(),
             required: 4,
             operation: "Sdr (a grid cell with four measured corners)",
         });
     }
-    let projected = cells as f64 * dx * dy;
     Ok(SlopeParameters {
         sdq,
-        sdr_percent: (area / projected - 1.0) * 100.0,
+        sdr_percent: sums.excess_area / sums.cells as f64 * 100.0,
     })
+}
+
+/// Partial sums of one row (and the cells between it and the next row).
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    sum_x: f64,
+    count_x: usize,
+    sum_y: f64,
+    count_y: usize,
+    /// Σ over cells of (cell area / (dx dy) - 1).
+    excess_area: f64,
+    cells: usize,
+}
+
+impl Sums {
+    fn add(self, other: Self) -> Self {
+        Self {
+            sum_x: self.sum_x + other.sum_x,
+            count_x: self.count_x + other.count_x,
+            sum_y: self.sum_y + other.sum_y,
+            count_y: self.count_y + other.count_y,
+            excess_area: self.excess_area + other.excess_area,
+            cells: self.cells + other.cells,
+        }
+    }
+}
+
+/// Sums of row `row` and, when there is one, the row `next` after it.
+fn row_sums(row: &[f64], next: Option<&[f64]>, dx: f64, dy: f64) -> Sums {
+    let mut sums = Sums::default();
+    for pair in row.windows(2) {
+        let d = (pair[1] - pair[0]) / dx;
+        if d.is_finite() {
+            sums.sum_x += d * d;
+            sums.count_x += 1;
+        }
+    }
+    let Some(next) = next else {
+        return sums;
+    };
+    for (a, b) in row.iter().zip(next) {
+        let d = (b - a) / dy;
+        if d.is_finite() {
+            sums.sum_y += d * d;
+            sums.count_y += 1;
+        }
+    }
+    // Sdr: the corner triangle spanned by an x edge (dx, 0, Δz_x) and a y edge (0, dy, Δz_y) has
+    // area |(-dy Δz_x, -dx Δz_y, dx dy)| / 2 = (dx dy / 2) sqrt(1 + (Δz_x/dx)² + (Δz_y/dy)²); a
+    // cell is the mean of its four corner triangles, doubled. The excess over dx dy is summed in
+    // the cancellation-free form sqrt(1 + q) - 1 = q / (sqrt(1 + q) + 1).
+    let excess = |q: f64| q / ((1.0 + q).sqrt() + 1.0);
+    for (top, bottom) in row.windows(2).zip(next.windows(2)) {
+        let (z00, z10, z01, z11) = (top[0], top[1], bottom[0], bottom[1]);
+        if !(z00.is_finite() && z10.is_finite() && z01.is_finite() && z11.is_finite()) {
+            continue;
+        }
+        let x_low = ((z10 - z00) / dx).powi(2);
+        let x_high = ((z11 - z01) / dx).powi(2);
+        let y_left = ((z01 - z00) / dy).powi(2);
+        let y_right = ((z11 - z10) / dy).powi(2);
+        sums.excess_area += 0.25
+            * (excess(x_low + y_left)
+                + excess(x_low + y_right)
+                + excess(x_high + y_right)
+                + excess(x_high + y_left));
+        sums.cells += 1;
+    }
+    sums
 }
 
 #[cfg(test)]

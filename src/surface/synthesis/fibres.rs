@@ -13,6 +13,7 @@
 
 use rand::Rng;
 use rand_pcg::Pcg64;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::surface::SurfaceError;
@@ -152,6 +153,7 @@ impl FibreNetwork {
         let count = wanted.min(MAX_FIBRES as f64) as usize;
         // Fewer fibres, each sqrt(wanted / count) stronger, keep the PSD (variance ∝ ρ a²).
         let boost = (wanted / count as f64).sqrt();
+        let mut fibres = Vec::with_capacity(count);
         for _ in 0..count {
             let centre_x = x_min + span_x * rng.random::<f64>();
             let centre_y = y_min + span_y * rng.random::<f64>();
@@ -166,7 +168,7 @@ impl FibreNetwork {
             } else {
                 1.0
             };
-            let fibre = Fibre {
+            fibres.push(Fibre {
                 centre_x,
                 centre_y,
                 cos: angle.cos(),
@@ -174,9 +176,19 @@ impl FibreNetwork {
                 half_length: 0.5 * length,
                 half_width: 0.5 * width,
                 amplitude: sign * magnitude,
-            };
-            fibre.add_to(heights, nx, ny, d);
+            });
         }
+        // Bands of rows in parallel; every band adds the fibres in the same order, so each point's
+        // sum (and the map) is the same whatever the number of threads.
+        const BAND_ROWS: usize = 8;
+        heights
+            .par_chunks_mut(nx * BAND_ROWS)
+            .enumerate()
+            .for_each(|(band, rows)| {
+                for fibre in &fibres {
+                    fibre.add_rows(rows, band * BAND_ROWS, nx, d);
+                }
+            });
         Ok(())
     }
 }
@@ -194,13 +206,26 @@ struct Fibre {
 }
 
 impl Fibre {
-    /// Adds the fibre's heights to the grid, visiting only the points inside its cut-off rectangle.
-    fn add_to(&self, heights: &mut [f64], nx: usize, ny: usize, d: f64) {
+    /// Adds the fibre's heights to the whole grid.
+    #[cfg(test)]
+    fn add_to(&self, heights: &mut [f64], nx: usize, _ny: usize, d: f64) {
+        self.add_rows(heights, 0, nx, d);
+    }
+
+    /// Adds the fibre's heights to `rows`, the consecutive grid rows from `first_row` on, visiting only
+    /// the points inside its cut-off rectangle.
+    fn add_rows(&self, rows: &mut [f64], first_row: usize, nx: usize, d: f64) {
+        let row_count = rows.len() / nx.max(1);
+        if row_count == 0 {
+            return;
+        }
         let along = self.half_length + CUTOFF * self.half_width;
         let across = CUTOFF * self.half_width;
         let reach_y = along * self.sin.abs() + across * self.cos.abs();
-        let j_lo = ((self.centre_y - reach_y) / d).ceil().max(0.0);
-        let j_hi = ((self.centre_y + reach_y) / d).floor().min(ny as f64 - 1.0);
+        let j_lo = ((self.centre_y - reach_y) / d).ceil().max(first_row as f64);
+        let j_hi = ((self.centre_y + reach_y) / d)
+            .floor()
+            .min((first_row + row_count - 1) as f64);
         if !(j_lo <= j_hi) {
             return;
         }
@@ -221,7 +246,8 @@ impl Fibre {
             if !(i_lo <= i_hi) {
                 continue;
             }
-            let row = &mut heights[j * nx..(j + 1) * nx];
+            let local = j - first_row;
+            let row = &mut rows[local * nx..(local + 1) * nx];
             for (i, h) in row
                 .iter_mut()
                 .enumerate()

@@ -33,6 +33,7 @@ use std::str::FromStr;
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
+use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 use serde::{Deserialize, Serialize};
 
@@ -408,21 +409,32 @@ impl PaperModel {
         let qy = frequencies(gy, spacing_m);
         let cell = 1.0 / (gx as f64 * spacing_m) / (gy as f64 * spacing_m);
         let inverse_total = 1.0 / total as f64;
-        for (j, &fy) in qy.iter().enumerate() {
-            for (i, &fx) in qx.iter().enumerate() {
-                let k = j * gx + i;
-                let q = (fx * fx + fy * fy).sqrt();
-                let base_power = self.formation.psd(q) + self.fines.psd(q);
-                let base = spectrum[k] * inverse_total + base_noise[k] * (base_power * cell).sqrt();
-                spectrum[k] = match (&self.coating, &coating_noise) {
-                    (Some(coating), Some(noise)) => {
-                        base * coating.transfer(q)
-                            + noise[k] * (coating.roughness.psd(q) * cell).sqrt()
-                    }
-                    _ => base,
-                };
-            }
-        }
+        let coating = self.coating;
+        let formation = self.formation;
+        let fines = self.fines;
+        spectrum
+            .par_chunks_mut(gx)
+            .zip(base_noise.par_chunks(gx))
+            .enumerate()
+            .for_each(|(j, (row, base_row))| {
+                let fy = qy[j];
+                let coating_row = coating_noise
+                    .as_ref()
+                    .map(|noise| &noise[j * gx..(j + 1) * gx]);
+                for (i, value) in row.iter_mut().enumerate() {
+                    let fx = qx[i];
+                    let q = (fx * fx + fy * fy).sqrt();
+                    let base_power = formation.psd(q) + fines.psd(q);
+                    let base = *value * inverse_total + base_row[i] * (base_power * cell).sqrt();
+                    *value = match (&coating, coating_row) {
+                        (Some(coating), Some(noise)) => {
+                            base * coating.transfer(q)
+                                + noise[i] * (coating.roughness.psd(q) * cell).sqrt()
+                        }
+                        _ => base,
+                    };
+                }
+            });
         spectrum[0] = Complex::new(0.0, 0.0);
         fft_2d(&mut spectrum, gx, gy, true);
 

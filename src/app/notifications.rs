@@ -1,0 +1,109 @@
+//! Notifications: readable messages for errors and finished background work, shown as toasts.
+
+use egui::{Color32, RichText};
+
+/// How serious a notification is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Info,
+    Warning,
+    Error,
+}
+
+/// One message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Notification {
+    pub level: Level,
+    pub text: String,
+    /// egui time when it was posted, seconds.
+    pub posted_at: f64,
+}
+
+/// Seconds an info message stays (warnings and errors stay until dismissed).
+const INFO_SECONDS: f64 = 6.0;
+
+/// The list of notifications on screen.
+#[derive(Debug, Default)]
+pub struct Notifications {
+    items: Vec<Notification>,
+    /// Every message ever posted (for tests and the log window).
+    history: Vec<Notification>,
+}
+
+impl Notifications {
+    pub fn post(&mut self, level: Level, text: impl Into<String>, now: f64) {
+        let notification = Notification {
+            level,
+            text: text.into(),
+            posted_at: now,
+        };
+        self.history.push(notification.clone());
+        self.items.push(notification);
+        if self.items.len() > 8 {
+            self.items.remove(0);
+        }
+    }
+
+    pub fn info(&mut self, text: impl Into<String>, now: f64) {
+        self.post(Level::Info, text, now);
+    }
+
+    pub fn error(&mut self, text: impl Into<String>, now: f64) {
+        self.post(Level::Error, text, now);
+    }
+
+    pub fn warning(&mut self, text: impl Into<String>, now: f64) {
+        self.post(Level::Warning, text, now);
+    }
+
+    /// Messages on screen now.
+    pub fn visible(&self) -> &[Notification] {
+        &self.items
+    }
+
+    /// Every message posted since start.
+    pub fn history(&self) -> &[Notification] {
+        &self.history
+    }
+
+    /// Draws the toasts in the bottom-right corner; expires info messages.
+    pub fn show(&mut self, ctx: &egui::Context) {
+        let now = ctx.input(|i| i.time);
+        self.items
+            .retain(|n| n.level != Level::Info || now - n.posted_at < INFO_SECONDS);
+        if self.items.is_empty() {
+            return;
+        }
+        if self.items.iter().any(|n| n.level == Level::Info) {
+            ctx.request_repaint_after(std::time::Duration::from_millis(500));
+        }
+        let mut dismiss = None;
+        egui::Area::new(egui::Id::new("gonio-notifications"))
+            .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-12.0, -12.0))
+            .order(egui::Order::Foreground)
+            .show(ctx, |ui| {
+                ui.set_max_width(420.0);
+                for (index, item) in self.items.iter().enumerate() {
+                    let (colour, tag) = match item.level {
+                        Level::Info => (Color32::from_rgb(40, 90, 160), "ℹ"),
+                        Level::Warning => (Color32::from_rgb(170, 120, 0), "⚠"),
+                        Level::Error => (Color32::from_rgb(180, 40, 40), "⛔ Error"),
+                    };
+                    egui::Frame::popup(ui.style())
+                        .stroke(egui::Stroke::new(1.5, colour))
+                        .show(ui, |ui| {
+                            ui.horizontal(|ui| {
+                                ui.label(RichText::new(tag).color(colour).strong());
+                                ui.label(&item.text);
+                                if item.level != Level::Info && ui.small_button("✖").clicked() {
+                                    dismiss = Some(index);
+                                }
+                            });
+                        });
+                }
+            });
+        if let Some(index) = dismiss {
+            self.items.remove(index);
+        }
+    }
+}

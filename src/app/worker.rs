@@ -1,0 +1,305 @@
+//! The trace worker: one background thread owns every trace.
+//!
+//! Each change of the scene sends a [`TraceRequest`] (one job per visible surface). Submitting
+//! raises the cancel flag of the request in flight, so the tracer stops at its next batch; the
+//! thread then drains the channel and keeps only the newest request (bursts of slider events
+//! coalesce into one trace). Progressive results stream back after each batch and the UI is asked to
+//! repaint. The facet-model prediction of each job is computed here too (it integrates numerically).
+
+use crate::optics::facet_indicatrix;
+use crate::surface::HeightMap;
+use crate::trace::{trace_progressive, EdgeMode, Heightfield, TraceConfig, TraceError, TraceResult};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+
+/// One surface to trace.
+#[derive(Debug, Clone)]
+pub struct TraceJob {
+    pub slot: u64,
+    /// The levelled map.
+    pub map: Arc<HeightMap>,
+    pub config: TraceConfig,
+    /// Total rms slope for the facet model (None: no model curve).
+    pub model_slope: Option<f64>,
+}
+
+/// Everything to trace for one state of the scene.
+#[derive(Debug, Clone)]
+pub struct TraceRequest {
+    pub generation: u64,
+    pub jobs: Vec<TraceJob>,
+}
+
+/// What the worker reports.
+#[derive(Debug, Clone)]
+pub enum WorkerMessage {
+    /// A progress snapshot (`result.complete` on the last one).
+    Progress {
+        generation: u64,
+        slot: u64,
+        result: TraceResult,
+    },
+    /// The facet model I(t) at the tracer's viewing angles.
+    Model {
+        generation: u64,
+        slot: u64,
+        values: Vec<f64>,
+    },
+    Failed {
+        generation: u64,
+        slot: u64,
+        error: String,
+    },
+    /// Every job of this generation is done (or failed).
+    Finished { generation: u64 },
+}
+
+impl WorkerMessage {
+    pub fn generation(&self) -> u64 {
+        match self {
+            WorkerMessage::Progress { generation, .. }
+            | WorkerMessage::Model { generation, .. }
+            | WorkerMessage::Failed { generation, .. }
+            | WorkerMessage::Finished { generation } => *generation,
+        }
+    }
+}
+
+/// Handle of the worker thread.
+pub struct TraceWorker {
+    requests: Sender<(TraceRequest, Arc<AtomicBool>)>,
+    messages: Receiver<WorkerMessage>,
+    current_cancel: Mutex<Arc<AtomicBool>>,
+    /// Newest generation submitted and newest finished.
+    submitted: AtomicU64,
+    finished: Arc<AtomicU64>,
+}
+
+struct CachedField {
+    slot: u64,
+    map: Arc<HeightMap>,
+    edges: EdgeMode,
+    field: Arc<Heightfield>,
+}
+
+fn field_for(cache: &mut Vec<CachedField>, job: &TraceJob) -> Result<Arc<Heightfield>, String> {
+    if let Some(hit) = cache
+        .iter()
+        .find(|c| c.slot == job.slot && Arc::ptr_eq(&c.map, &job.map) && c.edges == job.config.edges)
+    {
+        return Ok(hit.field.clone());
+    }
+    let field = Arc::new(Heightfield::new(&job.map, job.config.edges).map_err(|e| e.to_string())?);
+    cache.retain(|c| c.slot != job.slot || c.edges != job.config.edges);
+    cache.push(CachedField {
+        slot: job.slot,
+        map: job.map.clone(),
+        edges: job.config.edges,
+        field: field.clone(),
+    });
+    if cache.len() > 16 {
+        cache.remove(0);
+    }
+    Ok(field)
+}
+
+fn run_request(
+    request: &TraceRequest,
+    cancel: &AtomicBool,
+    cache: &mut Vec<CachedField>,
+    send: &dyn Fn(WorkerMessage),
+) {
+    let generation = request.generation;
+    for job in &request.jobs {
+        if cancel.load(Ordering::Relaxed) {
+            return;
+        }
+        let field = match field_for(cache, job) {
+            Ok(field) => field,
+            Err(error) => {
+                send(WorkerMessage::Failed {
+                    generation,
+                    slot: job.slot,
+                    error,
+                });
+                continue;
+            }
+        };
+        let outcome = trace_progressive(&field, &job.config, cancel, |partial| {
+            send(WorkerMessage::Progress {
+                generation,
+                slot: job.slot,
+                result: partial.clone(),
+            });
+        });
+        match outcome {
+            Ok(result) => send(WorkerMessage::Progress {
+                generation,
+                slot: job.slot,
+                result,
+            }),
+            Err(TraceError::Cancelled) => return,
+            Err(error) => {
+                send(WorkerMessage::Failed {
+                    generation,
+                    slot: job.slot,
+                    error: error.to_string(),
+                });
+                continue;
+            }
+        }
+        if let Some(alpha) = job.model_slope {
+            if cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            let angles = job.config.receptor.view_angles();
+            let angles_deg: Vec<f64> = angles.iter().map(|a| a.to_degrees()).collect();
+            let values = facet_indicatrix(
+                job.config.lamp.theta,
+                alpha,
+                &job.config.material,
+                job.config.receptor.aperture,
+                &angles_deg,
+            );
+            send(WorkerMessage::Model {
+                generation,
+                slot: job.slot,
+                values,
+            });
+        }
+    }
+    send(WorkerMessage::Finished { generation });
+}
+
+impl TraceWorker {
+    /// Starts the thread; `repaint` is called after each message.
+    pub fn spawn(repaint: impl Fn() + Send + Sync + 'static) -> std::io::Result<Self> {
+        let (request_sender, request_receiver) = channel::<(TraceRequest, Arc<AtomicBool>)>();
+        let (message_sender, message_receiver) = channel();
+        let finished = Arc::new(AtomicU64::new(0));
+        let finished_thread = finished.clone();
+        std::thread::Builder::new()
+            .name("gonio-tracer".into())
+            .spawn(move || {
+                let mut cache = Vec::new();
+                let send = |message: WorkerMessage| {
+                    if let WorkerMessage::Finished { generation } = &message {
+                        finished_thread.fetch_max(*generation, Ordering::SeqCst);
+                    }
+                    // The UI may have gone; the next recv ends the thread then.
+                    let _ = message_sender.send(message);
+                    repaint();
+                };
+                while let Ok(mut newest) = request_receiver.recv() {
+                    // Coalesce a burst: keep only the newest request.
+                    while let Ok(newer) = request_receiver.try_recv() {
+                        newest = newer;
+                    }
+                    let (request, cancel) = newest;
+                    if cancel.load(Ordering::Relaxed) {
+                        continue;
+                    }
+                    run_request(&request, &cancel, &mut cache, &send);
+                }
+            })?;
+        Ok(TraceWorker {
+            requests: request_sender,
+            messages: message_receiver,
+            current_cancel: Mutex::new(Arc::new(AtomicBool::new(false))),
+            submitted: AtomicU64::new(0),
+            finished,
+        })
+    }
+
+    /// Cancels the trace in flight and queues `request`.
+    pub fn submit(&self, request: TraceRequest) {
+        let flag = Arc::new(AtomicBool::new(false));
+        if let Ok(mut current) = self.current_cancel.lock() {
+            current.store(true, Ordering::SeqCst);
+            *current = flag.clone();
+        }
+        self.submitted.fetch_max(request.generation, Ordering::SeqCst);
+        let _ = self.requests.send((request, flag));
+    }
+
+    /// Messages received so far.
+    pub fn poll(&self) -> Vec<WorkerMessage> {
+        self.messages.try_iter().collect()
+    }
+
+    /// Blocks for the next message up to `timeout`.
+    pub fn wait(&self, timeout: std::time::Duration) -> Option<WorkerMessage> {
+        self.messages.recv_timeout(timeout).ok()
+    }
+
+    /// Whether the newest submitted generation has finished.
+    pub fn is_idle(&self) -> bool {
+        self.finished.load(Ordering::SeqCst) >= self.submitted.load(Ordering::SeqCst)
+    }
+}
+
+impl Drop for TraceWorker {
+    fn drop(&mut self) {
+        if let Ok(current) = self.current_cancel.lock() {
+            current.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::synthesis::flat;
+    use std::time::{Duration, Instant};
+
+    fn flat_job(slot: u64, rays: usize) -> TraceJob {
+        let map = flat(32, 32, 1e-6).unwrap();
+        TraceJob {
+            slot,
+            map: Arc::new(map),
+            config: TraceConfig {
+                rays,
+                batch_rays: 2048,
+                lamp: crate::trace::Lamp {
+                    radius: 2e-6,
+                    ..Default::default()
+                },
+                ..TraceConfig::default()
+            },
+            model_slope: None,
+        }
+    }
+
+    #[test]
+    fn bursts_coalesce_and_the_newest_generation_finishes() {
+        let worker = TraceWorker::spawn(|| {}).unwrap();
+        for generation in 1..=5 {
+            worker.submit(TraceRequest {
+                generation,
+                jobs: vec![flat_job(7, 20_000)],
+            });
+        }
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let mut finished = Vec::new();
+        let mut last_complete = None;
+        while Instant::now() < deadline && !finished.contains(&5) {
+            match worker.wait(Duration::from_millis(100)) {
+                Some(WorkerMessage::Finished { generation }) => finished.push(generation),
+                Some(WorkerMessage::Progress {
+                    generation, result, ..
+                }) if result.complete => last_complete = Some((generation, result)),
+                _ => {}
+            }
+        }
+        assert!(finished.contains(&5), "the newest request finished");
+        assert!(finished.len() < 5, "stale requests were dropped: {finished:?}");
+        let (generation, result) = last_complete.unwrap();
+        assert_eq!(generation, 5);
+        assert_eq!(result.rays, 20_000);
+        // A flat dielectric map at 75 deg: gloss is Fresnel's R(75 deg, 1.5) (Eq. 1).
+        let fresnel = crate::optics::fresnel_unpolarised(75f64.to_radians().cos(), 1.5);
+        assert!((result.gloss - fresnel).abs() < 1e-3, "{} vs {fresnel}", result.gloss);
+        assert!(worker.is_idle());
+    }
+}

@@ -1,0 +1,250 @@
+//! The command line as a user runs it: JSON keys, exit codes, error messages.
+
+use std::path::Path;
+use std::process::Command;
+
+fn gonio(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gonio"))
+        .args(args)
+        .output()
+        .expect("run gonio");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn data(path: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(path)
+        .display()
+        .to_string()
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
+}
+
+#[test]
+fn stats_json_has_every_key_and_matches_the_reference() {
+    let (code, out, err) = gonio(&["stats", &data("al3d/al3d-1.al3d"), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    for key in [
+        "nx",
+        "ny",
+        "dx_m",
+        "dy_m",
+        "valid_fraction",
+        "sa_m",
+        "sq_m",
+        "ssk",
+        "sku",
+        "sp_m",
+        "sv_m",
+        "sz_m",
+        "sdq",
+        "sdr_percent",
+        "lc_x_m",
+        "lc_y_m",
+        "lc_min_m",
+        "lc_max_m",
+        "sal_m",
+        "str",
+    ] {
+        assert!(v.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(v["nx"], 200);
+    assert_eq!(v["ny"], 296);
+    // REFERENCE-VALUES.md, al3d-1 levelled: Sq 0.289822 um.
+    let sq = v["sq_m"].as_f64().unwrap();
+    assert!((sq - 0.289822e-6).abs() / 0.289822e-6 < 1e-4, "{sq}");
+    let (code, out, _) = gonio(&[
+        "stats",
+        &data("al3d/al3d-1.al3d"),
+        "--json",
+        "--level",
+        "none",
+    ]);
+    assert_eq!(code, 0);
+    let raw = json(&out)["sq_m"].as_f64().unwrap();
+    assert!((raw - 7.68827e-6).abs() / 7.68827e-6 < 1e-4, "{raw}");
+}
+
+#[test]
+fn synth_convert_and_stats_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g.x3p");
+    let out_s = out.display().to_string();
+    let (code, _, err) = gonio(&[
+        "synth", "gaussian", "--nx", "256", "--ny", "200", "--dx-um", "0.2", "--sq-um", "0.15",
+        "--lc-um", "2", "--seed", "4", "-o", &out_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, text, err) = gonio(&["stats", &out_s, "--json", "--level", "none"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&text);
+    assert_eq!(v["nx"], 256);
+    assert_eq!(v["synthetic"], true);
+    let sq = v["sq_m"].as_f64().unwrap();
+    assert!((sq - 0.15e-6).abs() / 0.15e-6 < 1e-6, "{sq}");
+    let converted = dir.path().join("c.x3p").display().to_string();
+    let (code, _, err) = gonio(&["convert", &data("sdf/sdf-1.sdf"), &converted]);
+    assert_eq!(code, 0, "{err}");
+    let (code, text, _) = gonio(&["stats", &converted, "--json", "--level", "none"]);
+    assert_eq!(code, 0);
+    assert_eq!(json(&text)["nx"], 7);
+    let (code, _, err) = gonio(&[
+        "synth",
+        "paper",
+        "--grade",
+        "JET+",
+        "--magnification",
+        "x100",
+        "--nx",
+        "128",
+        "--ny",
+        "100",
+        "-o",
+        &out_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = gonio(&["synth", "paper", "--grade", "nonsense", "-o", &out_s]);
+    assert_ne!(code, 0);
+    assert!(err.contains("--grade"), "{err}");
+}
+
+#[test]
+fn trace_json_has_the_documented_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g.x3p").display().to_string();
+    let (code, _, err) = gonio(&[
+        "synth", "gaussian", "--nx", "200", "--ny", "200", "--dx-um", "0.25", "--sq-um", "0.1",
+        "--lc-um", "2", "-o", &out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, text, err) = gonio(&[
+        "trace",
+        &out,
+        "--rays",
+        "20000",
+        "--lamp-radius-um",
+        "10",
+        "--receptor-radius-um",
+        "25",
+        "--json",
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&text);
+    for key in [
+        "rays",
+        "reflectance",
+        "lost_side",
+        "trapped",
+        "through_holes",
+        "mean_bounces",
+        "bounce_fractions",
+        "gloss",
+        "gloss_units",
+        "gloss_standard",
+        "receptor",
+        "indicatrix",
+        "single_scatter_indicatrix",
+        "elapsed_s",
+        "rays_per_second",
+    ] {
+        assert!(v.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(v["rays"], 20000);
+    assert_eq!(v["indicatrix"].as_array().unwrap().len(), 179);
+    assert!(v["gloss_standard"].as_str().unwrap().contains("TAPPI"));
+    let gloss = v["gloss"].as_f64().unwrap();
+    let gu = v["gloss_units"].as_f64().unwrap();
+    // GU = 100 x signal / R_Fresnel(75 deg, 1.540).
+    let reference = gonio::optics::fresnel_unpolarised(f64::to_radians(75.0).cos(), 1.540);
+    assert!((gu - 100.0 * gloss / reference).abs() < 1e-9);
+    assert!(v["receptor"].as_f64().unwrap() > 0.0);
+    let (code, text, _) = gonio(&["model", &out, "--theta", "75", "--json"]);
+    assert_eq!(code, 0);
+    let m = json(&text);
+    assert!(m["validity"]["geometric_optics_tracer"]["reason"]
+        .as_str()
+        .is_some());
+}
+
+#[test]
+fn bad_input_gives_a_message_and_a_failure_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.x3p");
+    std::fs::write(&junk, b"PK\x03\x04 this is not really a zip main.xml").unwrap();
+    let (code, out, err) = gonio(&["stats", &junk.display().to_string()]);
+    assert_ne!(code, 0);
+    assert!(out.is_empty());
+    assert!(err.contains("error"), "{err}");
+    let (code, _, err) = gonio(&["stats", "/no/such/file.al3d"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("/no/such/file.al3d"), "{err}");
+    let (code, _, err) = gonio(&["trace", &data("al3d/al3d-1.al3d"), "--theta", "120"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("polar angle"), "{err}");
+    let (code, _, err) = gonio(&["stats", &data("ascii/matrix-5.txt")]);
+    assert_ne!(code, 0, "an ASCII matrix without spacing must be refused");
+    assert!(err.to_lowercase().contains("spacing"), "{err}");
+    let (code, _, err) = gonio(&[
+        "stats",
+        &data("ascii/matrix-5.txt"),
+        "--spacing-um",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn scales_tabulates_groups_and_windows() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (i, dx) in ["0.4", "0.4", "0.16"].iter().enumerate() {
+        let f = dir.path().join(format!("m{i}.x3p")).display().to_string();
+        let (code, _, err) = gonio(&[
+            "synth",
+            "gaussian",
+            "--nx",
+            "128",
+            "--ny",
+            "128",
+            "--dx-um",
+            dx,
+            "--sq-um",
+            "0.1",
+            "--lc-um",
+            "2",
+            "--seed",
+            &i.to_string(),
+            "-o",
+            &f,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        files.push(f);
+    }
+    let mut args = vec!["scales"];
+    args.extend(files.iter().map(|s| s.as_str()));
+    args.extend(["--windows", "3", "--json"]);
+    let (code, text, err) = gonio(&args);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&text);
+    let groups = v["magnifications"].as_array().unwrap();
+    assert_eq!(groups.len(), 2, "two spacings, two groups");
+    assert_eq!(
+        groups
+            .iter()
+            .map(|g| g["count"].as_u64().unwrap())
+            .sum::<u64>(),
+        3
+    );
+    assert_eq!(v["windows"].as_array().unwrap().len(), 3);
+}
