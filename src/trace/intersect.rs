@@ -176,11 +176,12 @@ impl Heightfield {
         // Below the surface is only possible after falling into a hole, or when a lamp ray comes in
         // through the side of the map's block (it meets the sample's edge, not its top surface).
         let mut below = if entered_side { Below::Side } else { Below::No };
+        let periodic = self.edges == EdgeMode::Periodic;
         let max_steps = 64 * (self.cells_x + self.cells_y) + 4096;
         for _ in 0..max_steps {
             let (nodes_x, nodes_y) = self.level_dims[level];
-            let (x_lo, x_hi) = span(node_x, nodes_x, self.cells_x, level);
-            let (y_lo, y_hi) = span(node_y, nodes_y, self.cells_y, level);
+            let (x_lo, x_hi) = node_x.span(self.cells_x, level);
+            let (y_lo, y_hi) = node_y.span(self.cells_y, level);
             let tx = if g.x > 0.0 {
                 (x_hi - o.x) * inv_gx
             } else if g.x < 0.0 {
@@ -197,9 +198,8 @@ impl Heightfield {
             };
             let t_node_exit = tx.min(ty);
             let t_end = t_node_exit.min(t_hi);
-            let wrapped_x = node_x.rem_euclid(nodes_x as i64) as usize;
-            let wrapped_y = node_y.rem_euclid(nodes_y as i64) as usize;
-            let block_max = self.levels[level][wrapped_y * nodes_x + wrapped_x] as f64;
+            let block_max =
+                self.levels[level][node_y.index as usize * nodes_x + node_x.index as usize] as f64;
             let z_low = o.z + g.z * if g.z < 0.0 { t_end } else { t };
             if z_low > block_max {
                 below = Below::No;
@@ -207,11 +207,12 @@ impl Heightfield {
                 // Descend into the child that holds the ray at t.
                 let p = o + g * t;
                 level -= 1;
-                node_x = self.child_of(node_x, nodes_x, p.x, level, 0);
-                node_y = self.child_of(node_y, nodes_y, p.y, level, 1);
+                let (child_x, child_y) = self.level_dims[level];
+                node_x = node_x.child(p.x, self.cells_x, child_x, level);
+                node_y = node_y.child(p.y, self.cells_y, child_y, level);
                 continue;
             } else {
-                let cell = (wrapped_x, wrapped_y, x_lo, y_lo);
+                let cell = (node_x.index as usize, node_y.index as usize, x_lo, y_lo);
                 match self.cell_test(ray, g, cell, t, t_end, exclude, below) {
                     CellOutcome::Hit(hit) => return Traversal::Hit(hit),
                     CellOutcome::Below => {
@@ -229,34 +230,19 @@ impl Heightfield {
                 return self.classify(face, g.z);
             }
             t = t_node_exit;
-            let (old_x, old_y) = (node_x, node_y);
-            if tx <= ty {
-                node_x += step_x;
+            let crossed_parent = if tx <= ty {
+                node_x.step(step_x, nodes_x, periodic)
             } else {
-                node_y += step_y;
-            }
-            if self.edges == EdgeMode::Clip
-                && (node_x < 0
-                    || node_y < 0
-                    || node_x >= nodes_x as i64
-                    || node_y >= nodes_y as i64)
-            {
-                return self.classify(ExitFace::Side, g.z);
-            }
-            if level < top {
-                let (px_new, py_new) = (
-                    parent(node_x, nodes_x, self.level_dims[level + 1].0),
-                    parent(node_y, nodes_y, self.level_dims[level + 1].1),
-                );
-                let (px_old, py_old) = (
-                    parent(old_x, nodes_x, self.level_dims[level + 1].0),
-                    parent(old_y, nodes_y, self.level_dims[level + 1].1),
-                );
-                if (px_new, py_new) != (px_old, py_old) {
+                node_y.step(step_y, nodes_y, periodic)
+            };
+            match crossed_parent {
+                None => return self.classify(ExitFace::Side, g.z),
+                Some(true) if level < top => {
                     level += 1;
-                    node_x = px_new;
-                    node_y = py_new;
+                    node_x.index >>= 1;
+                    node_y.index >>= 1;
                 }
+                Some(_) => {}
             }
         }
         // A ray skimming the surface for an absurd distance (periodic maps): decide by its direction.
@@ -277,8 +263,8 @@ impl Heightfield {
         }
     }
 
-    /// Unwrapped node index at `level` holding grid coordinate `coordinate`.
-    fn node_of(&self, coordinate: f64, cells: usize, level: usize, axis: usize) -> i64 {
+    /// The node at `level` holding grid coordinate `coordinate` along one axis.
+    fn node_of(&self, coordinate: f64, cells: usize, level: usize, axis: usize) -> Node {
         let nodes = if axis == 0 {
             self.level_dims[level].0
         } else {
@@ -286,42 +272,15 @@ impl Heightfield {
         } as i64;
         let cell = coordinate.floor() as i64;
         match self.edges {
-            EdgeMode::Clip => (cell.clamp(0, cells as i64 - 1) >> level).min(nodes - 1),
-            EdgeMode::Periodic => {
-                let period = cell.div_euclid(cells as i64);
-                let within = cell.rem_euclid(cells as i64);
-                period * nodes + (within >> level).min(nodes - 1)
-            }
+            EdgeMode::Clip => Node {
+                period: 0,
+                index: (cell.clamp(0, cells as i64 - 1) >> level).min(nodes - 1),
+            },
+            EdgeMode::Periodic => Node {
+                period: cell.div_euclid(cells as i64),
+                index: (cell.rem_euclid(cells as i64) >> level).min(nodes - 1),
+            },
         }
-    }
-
-    /// Child (at `child_level`) of unwrapped node `node` (with `nodes` per period at the parent level)
-    /// that holds `coordinate`, clamped to the node's children.
-    fn child_of(
-        &self,
-        node: i64,
-        nodes: usize,
-        coordinate: f64,
-        child_level: usize,
-        axis: usize,
-    ) -> i64 {
-        let child_nodes = if axis == 0 {
-            self.level_dims[child_level].0
-        } else {
-            self.level_dims[child_level].1
-        } as i64;
-        let cells = if axis == 0 {
-            self.cells_x
-        } else {
-            self.cells_y
-        } as i64;
-        let period = node.div_euclid(nodes as i64);
-        let m = node.rem_euclid(nodes as i64);
-        let first = 2 * m;
-        let last = (2 * m + 1).min(child_nodes - 1);
-        let within = coordinate.floor() as i64 - period * cells;
-        let child = (within.max(0) >> child_level).clamp(first, last);
-        period * child_nodes + child
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -405,21 +364,50 @@ impl Heightfield {
     }
 }
 
-/// Cell span [lo, hi) (unwrapped, in cell units) of unwrapped node `node` at `level`.
-#[inline(always)]
-fn span(node: i64, nodes: usize, cells: usize, level: usize) -> (f64, f64) {
-    let period = node.div_euclid(nodes as i64);
-    let m = node.rem_euclid(nodes as i64) as usize;
-    let base = period as f64 * cells as f64;
-    let lo = m << level;
-    let hi = ((m + 1) << level).min(cells);
-    (base + lo as f64, base + hi as f64)
+/// A node of the pyramid along one axis: which copy of the map (`period`, always 0 for clip edges)
+/// and its index within the level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Node {
+    period: i64,
+    index: i64,
 }
 
-/// Unwrapped parent index of unwrapped node `node`.
-#[inline(always)]
-fn parent(node: i64, nodes: usize, parent_nodes: usize) -> i64 {
-    let period = node.div_euclid(nodes as i64);
-    let m = node.rem_euclid(nodes as i64);
-    period * parent_nodes as i64 + (m >> 1)
+impl Node {
+    /// Cell span [lo, hi) in unwrapped cell units.
+    #[inline(always)]
+    fn span(&self, cells: usize, level: usize) -> (f64, f64) {
+        let base = self.period as f64 * cells as f64;
+        let lo = (self.index as usize) << level;
+        let hi = ((self.index as usize + 1) << level).min(cells);
+        (base + lo as f64, base + hi as f64)
+    }
+
+    /// The child (at `child_level`, with `child_nodes` per row) that holds `coordinate`.
+    #[inline(always)]
+    fn child(&self, coordinate: f64, cells: usize, child_nodes: usize, child_level: usize) -> Node {
+        let first = 2 * self.index;
+        let last = (2 * self.index + 1).min(child_nodes as i64 - 1);
+        let within = coordinate.floor() as i64 - self.period * cells as i64;
+        Node {
+            period: self.period,
+            index: (within.max(0) >> child_level).clamp(first, last),
+        }
+    }
+
+    /// Moves one node along the axis. Returns None when the ray leaves a clipped map, otherwise
+    /// whether the move crossed into another parent node.
+    #[inline(always)]
+    fn step(&mut self, step: i64, nodes: usize, periodic: bool) -> Option<bool> {
+        let old_parent = self.index >> 1;
+        self.index += step;
+        if self.index < 0 || self.index >= nodes as i64 {
+            if !periodic {
+                return None;
+            }
+            self.period += step;
+            self.index = if step > 0 { 0 } else { nodes as i64 - 1 };
+            return Some(true);
+        }
+        Some(self.index >> 1 != old_parent)
+    }
 }
