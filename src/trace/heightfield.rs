@@ -11,6 +11,7 @@
 //! above the block's maximum, so a ray only visits cells near the surface.
 
 use crate::surface::HeightMap;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// What happens at the edges of the map.
@@ -98,39 +99,41 @@ impl Heightfield {
         // Level 0: the maximum of each cell's valid corners (a hole cell still bounds its valid corners,
         // so a block is never skipped while the ray is below a point on its border).
         let mut level0 = vec![f32::NEG_INFINITY; cells_x * cells_y];
-        let mut hole_cells = 0;
-        let mut valid_cells = 0;
-        for cj in 0..cells_y {
-            let j1 = (cj + 1) % py;
-            for ci in 0..cells_x {
-                let i1 = (ci + 1) % px;
-                let corners = [
-                    z[cj * px + ci],
-                    z[cj * px + i1],
-                    z[j1 * px + ci],
-                    z[j1 * px + i1],
-                ];
-                let mut m = f64::NEG_INFINITY;
-                let mut hole = false;
-                for c in corners {
-                    if c.is_finite() {
-                        m = m.max(c);
-                    } else {
-                        hole = true;
+        let counts: Vec<(usize, usize)> = level0
+            .par_chunks_mut(cells_x)
+            .enumerate()
+            .map(|(cj, row)| {
+                let j1 = if cj + 1 == py { 0 } else { cj + 1 };
+                let (below, above) = (&z[cj * px..(cj + 1) * px], &z[j1 * px..(j1 + 1) * px]);
+                let (mut holes, mut valid) = (0, 0);
+                for (ci, cell) in row.iter_mut().enumerate() {
+                    let i1 = if ci + 1 == px { 0 } else { ci + 1 };
+                    let corners = [below[ci], below[i1], above[ci], above[i1]];
+                    let mut m = f64::NEG_INFINITY;
+                    let mut hole = false;
+                    for c in corners {
+                        if c.is_finite() {
+                            m = m.max(c);
+                        } else {
+                            hole = true;
+                        }
                     }
+                    if hole {
+                        holes += 1;
+                    } else {
+                        valid += 1;
+                    }
+                    *cell = if m.is_finite() {
+                        round_up_f32(m)
+                    } else {
+                        f32::NEG_INFINITY
+                    };
                 }
-                if hole {
-                    hole_cells += 1;
-                } else {
-                    valid_cells += 1;
-                }
-                level0[cj * cells_x + ci] = if m.is_finite() {
-                    round_up_f32(m)
-                } else {
-                    f32::NEG_INFINITY
-                };
-            }
-        }
+                (holes, valid)
+            })
+            .collect();
+        let hole_cells: usize = counts.iter().map(|c| c.0).sum();
+        let valid_cells: usize = counts.iter().map(|c| c.1).sum();
         if valid_cells == 0 {
             return Err(HeightfieldError::NoSurface(
                 "every cell touches a masked point".into(),

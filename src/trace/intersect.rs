@@ -168,7 +168,16 @@ impl Heightfield {
         let top = self.levels.len() - 1;
         let step_x: i64 = if g.x > 0.0 { 1 } else { -1 };
         let step_y: i64 = if g.y > 0.0 { 1 } else { -1 };
-        let mut level = top;
+        // Start at the level whose blocks are about as wide as the ray's path through the slab: the
+        // levels above would only be descended through.
+        let extent = g.x.abs().max(g.y.abs()) * (t_hi - t_lo);
+        let mut level = if extent.is_finite() && extent >= 1.0 {
+            (extent.log2().ceil() as usize + 1).min(top)
+        } else if extent.is_finite() {
+            1.min(top)
+        } else {
+            top
+        };
         let start = o + g * t_lo;
         let mut node_x = self.node_of(start.x, self.cells_x, level, 0);
         let mut node_y = self.node_of(start.y, self.cells_y, level, 1);

@@ -56,6 +56,14 @@ impl Default for Lamp {
     }
 }
 
+/// The lamp's axes: L and the two disk axes.
+#[derive(Debug, Clone, Copy)]
+pub struct LampFrame {
+    pub towards_lamp: DVec3,
+    pub in_plane: DVec3,
+    pub across: DVec3,
+}
+
 /// The golden angle, radians.
 const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 
@@ -84,8 +92,28 @@ impl Lamp {
 
     /// Ray `k` of `count` (origin relative to c, unit direction). `rng` is used for jitter and spread only.
     pub fn ray<R: Rng>(&self, k: usize, count: usize, rng: &mut R) -> (DVec3, DVec3) {
-        let l = self.towards_lamp();
-        let (a, b) = self.disk_axes();
+        self.ray_in_frame(&self.frame(), k, count, rng)
+    }
+
+    /// The lamp's axes, computed once for many rays.
+    pub fn frame(&self) -> LampFrame {
+        let (across_plane, across) = self.disk_axes();
+        LampFrame {
+            towards_lamp: self.towards_lamp(),
+            in_plane: across_plane,
+            across,
+        }
+    }
+
+    /// [`Lamp::ray`] with precomputed axes.
+    pub fn ray_in_frame<R: Rng>(
+        &self,
+        frame: &LampFrame,
+        k: usize,
+        count: usize,
+        rng: &mut R,
+    ) -> (DVec3, DVec3) {
+        let (l, a, b) = (frame.towards_lamp, frame.in_plane, frame.across);
         let (radial_offset, angle_offset) = match self.sampling {
             LampSampling::Fibonacci => (0.5, 0.0),
             LampSampling::Jittered => (

@@ -83,13 +83,15 @@ impl Field {
     /// Initial field of a ray travelling along `direction` for the lamp's plane of incidence with
     /// macroscopic normal +z: s is perpendicular to that plane, p lies in it.
     pub fn incident(direction: DVec3, polarisation: Polarisation) -> Option<Self> {
-        let s = s_axis(direction, DVec3::Z, DVec3::X);
-        let p = s.cross(direction);
-        match polarisation {
-            Polarisation::Unpolarised => None,
-            Polarisation::S => Some(Field::real(s)),
-            Polarisation::P => Some(Field::real(p)),
+        if polarisation == Polarisation::Unpolarised {
+            return None;
         }
+        let s = s_axis(direction, DVec3::Z, DVec3::X);
+        Some(Field::real(if polarisation == Polarisation::S {
+            s
+        } else {
+            s.cross(direction)
+        }))
     }
 
     /// The field after reflection of a ray `incoming -> outgoing` at unit `normal`.

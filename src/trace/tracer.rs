@@ -12,6 +12,7 @@
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::Heightfield;
 use super::intersect::{FacetId, GridRay, Traversal};
+use super::lamp::LampFrame;
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use super::reflection::{material_amplitudes, reflect, Field, Polarisation};
 use super::result::{LobeStatistics, TraceResult};
@@ -108,8 +109,9 @@ fn trace_chunk(
     let mut tally = Tally::new(geometry, config.max_bounces);
     let first = chunk * CHUNK_RAYS;
     let last = (first + CHUNK_RAYS).min(config.rays);
+    let frame = config.lamp.frame();
     for k in first..last {
-        trace_ray(field, config, geometry, k, &mut rng, &mut tally);
+        trace_ray(field, config, geometry, &frame, k, &mut rng, &mut tally);
     }
     tally
 }
@@ -118,12 +120,13 @@ fn trace_ray(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
+    frame: &LampFrame,
     index: usize,
     rng: &mut Pcg64,
     tally: &mut Tally,
 ) {
     tally.rays += 1;
-    let (origin, mut direction) = config.lamp.ray(index, config.rays, rng);
+    let (origin, mut direction) = config.lamp.ray_in_frame(frame, index, config.rays, rng);
     let mut ray = GridRay {
         origin: field.to_grid(origin),
         direction,
