@@ -171,10 +171,9 @@ impl Heightfield {
         // Start at the level whose blocks are about as wide as the ray's path through the slab: the
         // levels above would only be descended through.
         let extent = g.x.abs().max(g.y.abs()) * (t_hi - t_lo);
-        let mut level = if extent.is_finite() && extent >= 1.0 {
-            (extent.log2().ceil() as usize + 1).min(top)
-        } else if extent.is_finite() {
-            1.min(top)
+        let mut level = if extent.is_finite() && extent < 1e15 {
+            // ceil(log2(extent)) + 1, by the bit length of the integer extent.
+            (65 - (extent.ceil() as u64).max(1).leading_zeros() as usize).min(top)
         } else {
             top
         };
@@ -279,7 +278,7 @@ impl Heightfield {
         } else {
             self.level_dims[level].1
         } as i64;
-        let cell = coordinate.floor() as i64;
+        let cell = fast_floor(coordinate);
         match self.edges {
             EdgeMode::Clip => Node {
                 period: 0,
@@ -396,7 +395,7 @@ impl Node {
     fn child(&self, coordinate: f64, cells: usize, child_nodes: usize, child_level: usize) -> Node {
         let first = 2 * self.index;
         let last = (2 * self.index + 1).min(child_nodes as i64 - 1);
-        let within = coordinate.floor() as i64 - self.period * cells as i64;
+        let within = fast_floor(coordinate) - self.period * cells as i64;
         Node {
             period: self.period,
             index: (within.max(0) >> child_level).clamp(first, last),
@@ -418,5 +417,16 @@ impl Node {
             return Some(true);
         }
         Some(self.index >> 1 != old_parent)
+    }
+}
+
+/// floor() without the libm call (the cast truncates towards zero; values here are far below 2^53).
+#[inline(always)]
+fn fast_floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
+    } else {
+        t
     }
 }
