@@ -31,11 +31,11 @@ fn mean_sq(grade: PaperGrade, objective: &Magnification, nx: usize, seeds: u64) 
 #[test]
 fn jet_plus_reproduces_the_two_published_sq_values() {
     // "S_q value can be divided by a factor of 6 from 292 nm (x20) down to 44 nm (x100)", each the
-    // mean of 20 measurements: here the mean of 20 synthetic maps of 256 x 204 over the same fields.
+    // mean of 20 measurements: here the mean of 20 synthetic maps of 192 x 153 over the same fields.
     for factor in [20, 100] {
         let objective = Magnification::by_factor(factor).unwrap();
         let published = published_sq_m(PaperGrade::JetPlus, factor).unwrap();
-        let measured = mean_sq(PaperGrade::JetPlus, objective, 256, 20);
+        let measured = mean_sq(PaperGrade::JetPlus, objective, 192, 20);
         assert!(
             (measured / published - 1.0).abs() < 0.15,
             "x{factor}: {measured:e} m vs {published:e} m"
@@ -246,4 +246,27 @@ fn paper_study_has_one_row_per_objective() {
         title.contains("synthetic") && title.contains("C") && title.contains("x20"),
         "{title}"
     );
+}
+
+/// The synthetic Fig. 2: mean levelled Sq per grade and objective (`cargo test --test study --
+/// --ignored --nocapture`). Small maps (256 x 204 over the paper's fields), 20 per point as in the paper.
+#[test]
+#[ignore]
+fn print_synthetic_fig2() {
+    for grade in PaperGrade::SMOOTHEST_FIRST {
+        let rows = paper_magnification_study(grade, 256, 204, 20, 0).unwrap();
+        let cells: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} Sq {:.0} ± {:.0} nm, Lc {:.1} µm",
+                    r.label,
+                    r.sq_mean_m * 1e9,
+                    r.sq_std_m * 1e9,
+                    r.lc_mean_m * 1e6
+                )
+            })
+            .collect();
+        println!("{:5} {}", grade.name(), cells.join(" | "));
+    }
 }

@@ -33,7 +33,10 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 pub fn indicatrix_csv(curves: &[(String, &TraceResult)]) -> String {
     let mut out = String::from("angle_deg");
     for (name, _) in curves {
-        let clean: String = name.chars().map(|c| if c == ',' { ';' } else { c }).collect();
+        let clean: String = name
+            .chars()
+            .map(|c| if c == ',' { ';' } else { c })
+            .collect();
         out.push_str(&format!(",{clean} total,{clean} single"));
     }
     out.push('\n');

@@ -72,8 +72,9 @@ pub fn load_surface(source: &SurfaceSource, levelling: Levelling) -> Result<Load
                 .ok_or_else(|| format!("no objective number {magnification}"))?;
             paper(*grade, objective, *nx, *ny, *seed).map_err(|e| e.to_string())?
         }
-        SurfaceSource::File(path) => load(path, &ReadOptions::default())
-            .map_err(|e| format!("{}: {e}", path.display()))?,
+        SurfaceSource::File(path) => {
+            load(path, &ReadOptions::default()).map_err(|e| format!("{}: {e}", path.display()))?
+        }
     };
     let map = raw
         .apply_levelling(levelling)
@@ -103,10 +104,7 @@ pub fn load_surface(source: &SurfaceSource, levelling: Levelling) -> Result<Load
         description.push_str(&format!(" ({format})"));
     }
     if map.has_masked_points() {
-        description.push_str(&format!(
-            ", {:.1} % measured",
-            100.0 * map.valid_fraction()
-        ));
+        description.push_str(&format!(", {:.1} % measured", 100.0 * map.valid_fraction()));
     }
     Ok(LoadedSurface {
         synthetic: metadata.synthetic,

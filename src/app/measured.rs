@@ -89,9 +89,10 @@ mod tests {
 
     #[test]
     fn header_comments_and_separators() {
-        let curve =
-            parse_measured_csv("# goniometer run 3\nangle_deg,value,sd\n70,0.1,0.01\n75;0.5\n80\t0.2\n")
-                .unwrap();
+        let curve = parse_measured_csv(
+            "# goniometer run 3\nangle_deg,value,sd\n70,0.1,0.01\n75;0.5\n80\t0.2\n",
+        )
+        .unwrap();
         assert_eq!(curve.points, vec![[70.0, 0.1], [75.0, 0.5], [80.0, 0.2]]);
         assert_eq!(curve.columns, ["angle_deg", "value", "sd"]);
         assert_eq!(curve.max_value(), 0.5);
@@ -106,7 +107,10 @@ mod tests {
                 found: "x,y".into()
             })
         );
-        assert_eq!(parse_measured_csv("angle,value\n"), Err(MeasuredCurveError::Empty));
+        assert_eq!(
+            parse_measured_csv("angle,value\n"),
+            Err(MeasuredCurveError::Empty)
+        );
         assert!(parse_measured_csv("100,1\n").is_err());
     }
 }

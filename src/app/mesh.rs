@@ -97,9 +97,11 @@ pub fn build_mesh(
         return None;
     }
     let mean = valid.iter().sum::<f64>() / valid.len() as f64;
-    let (low, high) = valid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| {
-        (lo.min(h - mean), hi.max(h - mean))
-    });
+    let (low, high) = valid
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| {
+            (lo.min(h - mean), hi.max(h - mean))
+        });
     let width = (nx - 1) as f64 * dx;
     let depth = (ny - 1) as f64 * dy;
     let metres_per_unit = (0.5 * width.max(depth)).max(f64::MIN_POSITIVE);
@@ -196,7 +198,10 @@ mod tests {
                 assert!((vertex.normal[axis] as f64 - expected[axis]).abs() < 1e-5);
             }
         }
-        assert!((mesh.half_x - 1.0).abs() < 1e-6, "larger side spans [-1, 1]");
+        assert!(
+            (mesh.half_x - 1.0).abs() < 1e-6,
+            "larger side spans [-1, 1]"
+        );
     }
 
     #[test]
@@ -206,7 +211,10 @@ mod tests {
         let mesh = build_mesh(2, n, n, 1e-6, 1e-6, &heights).unwrap();
         assert!(mesh.points_x <= MAX_MESH_POINTS && mesh.points_y <= MAX_MESH_POINTS);
         assert_eq!(mesh.vertices.len(), mesh.points_x * mesh.points_y);
-        assert_eq!(mesh.vertex_bytes().len(), mesh.vertices.len() * MeshVertex::STRIDE);
+        assert_eq!(
+            mesh.vertex_bytes().len(),
+            mesh.vertices.len() * MeshVertex::STRIDE
+        );
     }
 
     #[test]

@@ -1,6 +1,90 @@
-//! The desktop app (being written).
+//! The desktop app: a virtual goniometer you drive by hand (issue 4).
+//!
+//! One file per concern: [`state`] (the scene, persisted), [`loader`] and [`worker`] (background
+//! threads: the UI thread never loads files or traces), [`controls`], [`plots`], [`surface_panel`],
+//! [`view3d`] (wgpu mesh in an egui paint callback), [`screenshot`] (`--screenshot`), [`export`]
+//! (atomic writes), [`notifications`].
 
-/// Opens the app.
-pub fn run(_args: crate::cli::AppArgs) -> anyhow::Result<()> {
-    anyhow::bail!("the desktop app is not built yet; use the sub-commands (gonio --help)")
+pub mod controls;
+pub mod export;
+mod gonio_app;
+mod layout;
+pub mod loader;
+pub mod measured;
+pub mod mesh;
+pub mod notifications;
+pub mod plots;
+pub mod screenshot;
+pub mod state;
+pub mod surface_panel;
+pub mod view3d;
+pub mod worker;
+
+pub use gonio_app::{AppOptions, CurveSlot, GonioApp, SlotStatus, SurfaceSlot};
+pub use state::{Scene, SurfaceEntry, SurfaceSource, ViewSettings};
+
+use eframe::egui;
+use std::sync::Arc;
+
+/// Opens the app window (`gonio`, `gonio app`, `cargo run`).
+pub fn run(args: crate::cli::AppArgs) -> anyhow::Result<()> {
+    let mut scene = None;
+    if args.surface.is_some()
+        || args.theta.is_some()
+        || args.rays.is_some()
+        || args.screenshot.is_some()
+    {
+        let mut custom = Scene::default();
+        if let Some(path) = &args.surface {
+            custom.surfaces[0].source = SurfaceSource::File(path.clone());
+        }
+        if let Some(theta) = args.theta {
+            anyhow::ensure!(
+                theta.is_finite() && (0.0..=89.9).contains(&theta),
+                "--theta {theta} must be between 0 and 89.9 degrees"
+            );
+            custom.lamp_theta_deg = theta;
+        }
+        if let Some(rays) = args.rays {
+            anyhow::ensure!(rays >= 1, "--rays must be at least 1");
+            custom.rays = rays;
+        }
+        scene = Some(custom);
+    }
+    let screenshot = args.screenshot.clone();
+    let outcome: screenshot::ScreenshotOutcome = Default::default();
+    let outcome_for_app = outcome.clone();
+    let native_options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("gonio — virtual goniometer")
+            .with_inner_size([1600.0, 1000.0]),
+        renderer: eframe::Renderer::Wgpu,
+        persist_window: screenshot.is_none(),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "gonio",
+        native_options,
+        Box::new(move |cc| {
+            let mut app = GonioApp::new(cc, AppOptions { scene, screenshot });
+            if let Some(task) = &mut app.screenshot {
+                task.outcome = outcome_for_app;
+            }
+            Ok(Box::new(app) as Box<dyn eframe::App>)
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("the window could not be opened: {e}"))?;
+    if args.screenshot.is_some() {
+        let saved = outcome
+            .lock()
+            .map_err(|_| anyhow::anyhow!("screenshot state poisoned"))?
+            .take();
+        match saved {
+            Some(Ok(path)) => println!("saved {}", path.display()),
+            Some(Err(e)) => anyhow::bail!(e),
+            None => anyhow::bail!("the window closed before the screenshot was taken"),
+        }
+    }
+    let _ = Arc::new(());
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! Notifications: readable messages for errors and finished background work, shown as toasts.
 
+use eframe::egui;
 use egui::{Color32, RichText};
 
 /// How serious a notification is.
@@ -78,16 +79,16 @@ impl Notifications {
             ctx.request_repaint_after(std::time::Duration::from_millis(500));
         }
         let mut dismiss = None;
-        egui::Area::new(egui::Id::new("gonio-notifications"))
+        egui::Area::new(egui::Id::unique("gonio-notifications"))
             .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-12.0, -12.0))
             .order(egui::Order::Foreground)
             .show(ctx, |ui| {
                 ui.set_max_width(420.0);
                 for (index, item) in self.items.iter().enumerate() {
                     let (colour, tag) = match item.level {
-                        Level::Info => (Color32::from_rgb(40, 90, 160), "ℹ"),
-                        Level::Warning => (Color32::from_rgb(170, 120, 0), "⚠"),
-                        Level::Error => (Color32::from_rgb(180, 40, 40), "⛔ Error"),
+                        Level::Info => (Color32::from_rgb(40, 90, 160), "Info"),
+                        Level::Warning => (Color32::from_rgb(170, 120, 0), "Warning"),
+                        Level::Error => (Color32::from_rgb(180, 40, 40), "Error"),
                     };
                     egui::Frame::popup(ui.style())
                         .stroke(egui::Stroke::new(1.5, colour))
@@ -95,7 +96,7 @@ impl Notifications {
                             ui.horizontal(|ui| {
                                 ui.label(RichText::new(tag).color(colour).strong());
                                 ui.label(&item.text);
-                                if item.level != Level::Info && ui.small_button("✖").clicked() {
+                                if item.level != Level::Info && ui.small_button("x").clicked() {
                                     dismiss = Some(index);
                                 }
                             });

@@ -171,28 +171,32 @@ pub const ANGLE_PRESETS: [GeometryPreset; 4] = [
         label: "TAPPI 75°",
         theta_deg: 75.0,
         aperture_deg: 2.0,
-        tooltip: "TAPPI T480 / ISO 8254-1: paper gloss at 75° from the normal, the paper's set-up. \
+        tooltip:
+            "TAPPI T480 / ISO 8254-1: paper gloss at 75° from the normal, the paper's set-up. \
                   100 GU = black glass of n = 1.540.",
     },
     GeometryPreset {
         label: "ISO 20°",
         theta_deg: 20.0,
         aperture_deg: 0.9,
-        tooltip: "ISO 2813 / ASTM D523 at 20°: for high-gloss surfaces. Receptor 1.8° in the plane of \
+        tooltip:
+            "ISO 2813 / ASTM D523 at 20°: for high-gloss surfaces. Receptor 1.8° in the plane of \
                   incidence (half-angle 0.9°). 100 GU = black glass of n = 1.567.",
     },
     GeometryPreset {
         label: "ISO 60°",
         theta_deg: 60.0,
         aperture_deg: 2.2,
-        tooltip: "ISO 2813 / ASTM D523 at 60°: the general-purpose angle. Receptor 4.4° in the plane \
+        tooltip:
+            "ISO 2813 / ASTM D523 at 60°: the general-purpose angle. Receptor 4.4° in the plane \
                   of incidence (half-angle 2.2°).",
     },
     GeometryPreset {
         label: "ISO 85°",
         theta_deg: 85.0,
         aperture_deg: 2.0,
-        tooltip: "ISO 2813 / ASTM D523 at 85° (grazing): separates matte surfaces. Receptor 4.0° in \
+        tooltip:
+            "ISO 2813 / ASTM D523 at 85° (grazing): separates matte surfaces. Receptor 4.0° in \
                   the plane of incidence (half-angle 2.0°).",
     },
 ];
@@ -217,7 +221,8 @@ impl Scene {
 
     /// The material of the surface, or an error message for an impossible index.
     pub fn material(&self) -> Result<Material, String> {
-        Material::from_index(ComplexIndex::new(self.index_n, self.index_k)).map_err(|e| e.to_string())
+        Material::from_index(ComplexIndex::new(self.index_n, self.index_k))
+            .map_err(|e| e.to_string())
     }
 
     /// The engine's trace request for this scene. Progress is reported about 16 times per trace.
@@ -300,7 +305,10 @@ mod tests {
         assert!((config.lamp.theta.to_degrees() - 75.0).abs() < 1e-12);
         assert_eq!(config.rays, 50_000);
         assert_eq!(config.batch_rays % CHUNK_RAYS, 0);
-        assert!(config.batch_rays < config.rays, "progress comes in several batches");
+        assert!(
+            config.batch_rays < config.rays,
+            "progress comes in several batches"
+        );
     }
 
     #[test]

@@ -8,7 +8,9 @@
 
 use crate::optics::facet_indicatrix;
 use crate::surface::HeightMap;
-use crate::trace::{trace_progressive, EdgeMode, Heightfield, TraceConfig, TraceError, TraceResult};
+use crate::trace::{
+    trace_progressive, EdgeMode, Heightfield, TraceConfig, TraceError, TraceResult,
+};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
@@ -84,10 +86,9 @@ struct CachedField {
 }
 
 fn field_for(cache: &mut Vec<CachedField>, job: &TraceJob) -> Result<Arc<Heightfield>, String> {
-    if let Some(hit) = cache
-        .iter()
-        .find(|c| c.slot == job.slot && Arc::ptr_eq(&c.map, &job.map) && c.edges == job.config.edges)
-    {
+    if let Some(hit) = cache.iter().find(|c| {
+        c.slot == job.slot && Arc::ptr_eq(&c.map, &job.map) && c.edges == job.config.edges
+    }) {
         return Ok(hit.field.clone());
     }
     let field = Arc::new(Heightfield::new(&job.map, job.config.edges).map_err(|e| e.to_string())?);
@@ -219,7 +220,8 @@ impl TraceWorker {
             current.store(true, Ordering::SeqCst);
             *current = flag.clone();
         }
-        self.submitted.fetch_max(request.generation, Ordering::SeqCst);
+        self.submitted
+            .fetch_max(request.generation, Ordering::SeqCst);
         let _ = self.requests.send((request, flag));
     }
 
@@ -293,13 +295,20 @@ mod tests {
             }
         }
         assert!(finished.contains(&5), "the newest request finished");
-        assert!(finished.len() < 5, "stale requests were dropped: {finished:?}");
+        assert!(
+            finished.len() < 5,
+            "stale requests were dropped: {finished:?}"
+        );
         let (generation, result) = last_complete.unwrap();
         assert_eq!(generation, 5);
         assert_eq!(result.rays, 20_000);
         // A flat dielectric map at 75 deg: gloss is Fresnel's R(75 deg, 1.5) (Eq. 1).
         let fresnel = crate::optics::fresnel_unpolarised(75f64.to_radians().cos(), 1.5);
-        assert!((result.gloss - fresnel).abs() < 1e-3, "{} vs {fresnel}", result.gloss);
+        assert!(
+            (result.gloss - fresnel).abs() < 1e-3,
+            "{} vs {fresnel}",
+            result.gloss
+        );
         assert!(worker.is_idle());
     }
 }

@@ -101,7 +101,9 @@ impl BoundedParameters {
 /// [`Roughness`] with the flags that tell which of its lengths are bounds.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RoughnessReport {
+    /// The parameters (bounds where flagged).
     pub parameters: Roughness,
+    /// Which parameters are bounds rather than values.
     pub bounded: BoundedParameters,
 }
 
@@ -117,19 +119,26 @@ pub fn roughness(map: &HeightMap) -> Result<Roughness, RoughnessError> {
 
 /// [`roughness`] with the flags of the parameters that are only bounds.
 pub fn roughness_report(map: &HeightMap) -> Result<RoughnessReport, RoughnessError> {
-    let heights = amplitude(map)?;
-    let slope = slopes(map)?;
-    let centred = autocorrelation::complete_centred(map)?;
     let (nx, ny, dx, dy) = (map.nx(), map.ny(), map.dx(), map.dy());
-    let (areal, (profile_x, profile_y)) = rayon::join(
-        || Autocorrelation::from_centred(&centred, nx, ny, dx, dy),
-        || {
-            rayon::join(
-                || autocorrelation::profile_autocorrelation_x_of(&centred, nx, ny, dx),
-                || autocorrelation::profile_autocorrelation_y_of(&centred, nx, ny, dy),
-            )
+    // The point-wise parameters run beside the FFT work.
+    let ((heights, slope), spectral) = rayon::join(
+        || (amplitude(map), slopes(map)),
+        || -> Result<_, RoughnessError> {
+            let centred = autocorrelation::complete_centred(map)?;
+            let (areal, (profile_x, profile_y)) = rayon::join(
+                || Autocorrelation::from_centred(&centred, nx, ny, dx, dy),
+                || {
+                    rayon::join(
+                        || autocorrelation::profile_autocorrelation_x_of(&centred, nx, ny, dx),
+                        || autocorrelation::profile_autocorrelation_y_of(&centred, nx, ny, dy),
+                    )
+                },
+            );
+            Ok((areal, profile_x, profile_y))
         },
     );
+    let (heights, slope) = (heights?, slope?);
+    let (areal, profile_x, profile_y) = spectral?;
     let areal = areal?;
     let mut bounded = BoundedParameters::default();
     let profile_length = |acf, len: usize, spacing: f64, flag: &mut bool| {

@@ -98,9 +98,10 @@ impl Sums {
 
 /// Sums of row `row` and, when there is one, the row `next` after it.
 fn row_sums(row: &[f64], next: Option<&[f64]>, dx: f64, dy: f64) -> Sums {
+    let (inv_dx, inv_dy) = (1.0 / dx, 1.0 / dy);
     let mut sums = Sums::default();
     for pair in row.windows(2) {
-        let d = (pair[1] - pair[0]) / dx;
+        let d = (pair[1] - pair[0]) * inv_dx;
         if d.is_finite() {
             sums.sum_x += d * d;
             sums.count_x += 1;
@@ -110,7 +111,7 @@ fn row_sums(row: &[f64], next: Option<&[f64]>, dx: f64, dy: f64) -> Sums {
         return sums;
     };
     for (a, b) in row.iter().zip(next) {
-        let d = (b - a) / dy;
+        let d = (b - a) * inv_dy;
         if d.is_finite() {
             sums.sum_y += d * d;
             sums.count_y += 1;
@@ -126,10 +127,10 @@ fn row_sums(row: &[f64], next: Option<&[f64]>, dx: f64, dy: f64) -> Sums {
         if !(z00.is_finite() && z10.is_finite() && z01.is_finite() && z11.is_finite()) {
             continue;
         }
-        let x_low = ((z10 - z00) / dx).powi(2);
-        let x_high = ((z11 - z01) / dx).powi(2);
-        let y_left = ((z01 - z00) / dy).powi(2);
-        let y_right = ((z11 - z10) / dy).powi(2);
+        let x_low = ((z10 - z00) * inv_dx).powi(2);
+        let x_high = ((z11 - z01) * inv_dx).powi(2);
+        let y_left = ((z01 - z00) * inv_dy).powi(2);
+        let y_right = ((z11 - z10) * inv_dy).powi(2);
         sums.excess_area += 0.25
             * (excess(x_low + y_left)
                 + excess(x_low + y_right)

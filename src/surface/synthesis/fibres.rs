@@ -178,15 +178,29 @@ impl FibreNetwork {
                 amplitude: sign * magnitude,
             });
         }
-        // Bands of rows in parallel; every band adds the fibres in the same order, so each point's
-        // sum (and the map) is the same whatever the number of threads.
+        // Bands of rows in parallel; each band adds its fibres in drawing order, so each point's sum
+        // (and the map) is the same whatever the number of threads.
         const BAND_ROWS: usize = 8;
+        let band_count = ny.div_ceil(BAND_ROWS);
+        let mut bands: Vec<Vec<usize>> = vec![Vec::new(); band_count];
+        for (index, fibre) in fibres.iter().enumerate() {
+            if let Some((first, last)) = fibre.row_range(ny, d) {
+                for band in bands
+                    .iter_mut()
+                    .take(last / BAND_ROWS + 1)
+                    .skip(first / BAND_ROWS)
+                {
+                    band.push(index);
+                }
+            }
+        }
         heights
             .par_chunks_mut(nx * BAND_ROWS)
+            .zip(bands.par_iter())
             .enumerate()
-            .for_each(|(band, rows)| {
-                for fibre in &fibres {
-                    fibre.add_rows(rows, band * BAND_ROWS, nx, d);
+            .for_each(|(band, (rows, members))| {
+                for &index in members {
+                    fibres[index].add_rows(rows, band * BAND_ROWS, nx, d);
                 }
             });
         Ok(())
@@ -212,6 +226,25 @@ impl Fibre {
         self.add_rows(heights, 0, nx, d);
     }
 
+    /// Half-extent of the fibre's cut-off rectangle along y, metres.
+    fn reach_y(&self) -> f64 {
+        let along = self.half_length + CUTOFF * self.half_width;
+        let across = CUTOFF * self.half_width;
+        along * self.sin.abs() + across * self.cos.abs()
+    }
+
+    /// First and last grid rows (of `ny`) the fibre touches, or None.
+    fn row_range(&self, ny: usize, d: f64) -> Option<(usize, usize)> {
+        let reach_y = self.reach_y();
+        let first = ((self.centre_y - reach_y) / d).ceil().max(0.0);
+        let last = ((self.centre_y + reach_y) / d).floor().min(ny as f64 - 1.0);
+        if first.is_nan() || last.is_nan() || first > last {
+            None
+        } else {
+            Some((first as usize, last as usize))
+        }
+    }
+
     /// Adds the fibre's heights to `rows`, the consecutive grid rows from `first_row` on, visiting only
     /// the points inside its cut-off rectangle.
     fn add_rows(&self, rows: &mut [f64], first_row: usize, nx: usize, d: f64) {
@@ -221,12 +254,12 @@ impl Fibre {
         }
         let along = self.half_length + CUTOFF * self.half_width;
         let across = CUTOFF * self.half_width;
-        let reach_y = along * self.sin.abs() + across * self.cos.abs();
+        let reach_y = self.reach_y();
         let j_lo = ((self.centre_y - reach_y) / d).ceil().max(first_row as f64);
         let j_hi = ((self.centre_y + reach_y) / d)
             .floor()
             .min((first_row + row_count - 1) as f64);
-        if !(j_lo <= j_hi) {
+        if j_lo.is_nan() || j_hi.is_nan() || j_lo > j_hi {
             return;
         }
         let inverse_width = 1.0 / self.half_width;
@@ -243,7 +276,7 @@ impl Fibre {
             let x_hi = a_hi.min(b_hi) + self.centre_x;
             let i_lo = (x_lo / d).ceil().max(0.0);
             let i_hi = (x_hi / d).floor().min(nx as f64 - 1.0);
-            if !(i_lo <= i_hi) {
+            if i_lo.is_nan() || i_hi.is_nan() || i_lo > i_hi {
                 continue;
             }
             let local = j - first_row;

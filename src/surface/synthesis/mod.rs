@@ -3,8 +3,14 @@
 //! grades, sampled as each objective would see it (Section 4A, Fig. 2).
 //!
 //! Every generator is deterministic: random ones take a `u64` seed for a PCG-64 generator
-//! (`rand_pcg::Pcg64`), and the same seed gives a bit-identical map. Every map is marked
+//! (`rand_pcg::Pcg64`), and the same seed gives a bit-identical map (on one platform: the maps go
+//! through `f64` transcendental functions and rustfft, whose last bits may differ between CPUs and
+//! libm implementations; parallel loops never change the result). Every map is marked
 //! `metadata.synthetic = true` and its title contains the word "synthetic".
+//!
+//! The random generators ([`gaussian`], [`exponential`], [`fractal`]) produce periodic maps on their
+//! own grid, so their spectra and autocorrelations are exact; the paper model ([`paper`]) is cut from a
+//! larger grid, so it is not periodic and holds partial long wavelengths like a real measurement.
 
 mod exponential;
 mod fibres;

@@ -26,7 +26,20 @@
 //! numbers the paper states (292 nm at x20, 44 nm at x100, Section 4A), the Sq of office paper Q- is a
 //! few µm at x5 and some hundreds of nm at x100, and the ranking JET+ < C < Q+ < JET- < Q- (the
 //! order of the PPS roughness of Table 1 and of the gloss of Table 2) holds at every magnification.
-//! The other grades' values are order-of-magnitude guesses, not the paper's curves.
+//! The other grades' values are order-of-magnitude guesses, not the paper's curves. The model's own
+//! prediction ([`PaperModel::expected_sq`], root mean square over maps, 1280 x 1024 points) is, in nm:
+//!
+//! | grade | x5 | x10 | x20 | x50 | x100 |
+//! |---|---|---|---|---|---|
+//! | Q-   | 4674 | 3047 | 1978 | 1204 | 850 |
+//! | JET- | 3453 | 2259 | 1477 | 915 | 658 |
+//! | Q+   | 2935 | 1898 | 1211 | 709 | 486 |
+//! | C    | 2200 | 1421 | 898 | 491 | 284 |
+//! | JET+ | 998 | 595 | 302 | 88 | 44 |
+//!
+//! Single maps scatter around these values by 10–25 % (most at x5, where few formation wavelengths fit
+//! in the field); the mean of 20 maps, as in the paper, is within a few per cent (for JET+ at x20 the
+//! mean Sq of 20 maps came out between 269 and 297 nm over five sets of seeds).
 
 use std::fmt;
 use std::str::FromStr;

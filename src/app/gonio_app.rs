@@ -1,0 +1,680 @@
+//! The app's state machine: surfaces and curves being loaded, traces being run, and the small public
+//! API the egui_kittest tests drive it through. Drawing lives in `layout.rs` and the panels.
+
+use super::export::{indicatrix_csv, write_atomically};
+use super::loader::{LoadMessage, LoadRequest, LoadedSurface, Loader};
+use super::measured::MeasuredCurve;
+use super::notifications::Notifications;
+use super::screenshot::ScreenshotTask;
+use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};
+use super::view3d::{Camera, View3d};
+use super::worker::{TraceJob, TraceRequest, TraceWorker, WorkerMessage};
+use crate::surface::Levelling;
+use crate::trace::{TraceConfig, TraceResult};
+use eframe::egui;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Storage keys.
+const SCENE_KEY: &str = "gonio-scene";
+const VIEW_KEY: &str = "gonio-view";
+
+/// Where a surface is in its life.
+#[derive(Debug, Clone)]
+pub enum SlotStatus {
+    Loading,
+    Ready(Arc<LoadedSurface>),
+    Failed(String),
+}
+
+/// A surface of the scene with its loaded data and its latest trace.
+#[derive(Debug, Clone)]
+pub struct SurfaceSlot {
+    pub id: u64,
+    pub entry: SurfaceEntry,
+    pub status: SlotStatus,
+    /// Levelling the loaded map was made with.
+    pub levelling: Levelling,
+    /// Latest (possibly partial) trace result of the current generation, or the last one shown.
+    pub result: Option<TraceResult>,
+    /// Generation `result` belongs to.
+    pub result_generation: u64,
+    /// Facet-model I(t) at the result's viewing angles.
+    pub model: Option<Vec<f64>>,
+    pub trace_error: Option<String>,
+}
+
+impl SurfaceSlot {
+    /// The loaded surface, when ready.
+    pub fn loaded(&self) -> Option<&Arc<LoadedSurface>> {
+        match &self.status {
+            SlotStatus::Ready(surface) => Some(surface),
+            _ => None,
+        }
+    }
+    /// Name for lists and legends.
+    pub fn label(&self) -> String {
+        self.entry.source.label()
+    }
+}
+
+/// A measured curve of the scene.
+#[derive(Debug, Clone)]
+pub struct CurveSlot {
+    pub id: u64,
+    pub entry: CurveEntry,
+    pub curve: Option<MeasuredCurve>,
+    pub error: Option<String>,
+}
+
+impl CurveSlot {
+    pub fn label(&self) -> String {
+        self.entry
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| self.entry.path.display().to_string())
+    }
+}
+
+/// How the app is started.
+#[derive(Debug, Clone, Default)]
+pub struct AppOptions {
+    /// The scene to start with (None: the persisted scene, else the default example).
+    pub scene: Option<Scene>,
+    /// Save a screenshot here once the trace is complete, then close.
+    pub screenshot: Option<PathBuf>,
+}
+
+/// The desktop app.
+pub struct GonioApp {
+    pub(crate) scene: Scene,
+    pub(crate) view: ViewSettings,
+    pub(crate) surfaces: Vec<SurfaceSlot>,
+    pub(crate) curves: Vec<CurveSlot>,
+    pub(crate) notifications: Notifications,
+    pub(crate) worker: Option<TraceWorker>,
+    pub(crate) loader: Option<Loader>,
+    /// Generation of the newest trace request.
+    pub(crate) generation: u64,
+    /// What the newest request traced (to notice changes).
+    last_request: Option<(Result<TraceConfig, String>, Vec<(u64, usize)>)>,
+    pub(crate) solo: Option<u64>,
+    /// Surface shown in the 3D view and the surface panel.
+    pub(crate) selected: Option<u64>,
+    pub(crate) camera: Camera,
+    pub(crate) view3d: Option<View3d>,
+    pub(crate) screenshot: Option<ScreenshotTask>,
+    next_id: u64,
+    /// egui time for notifications posted outside a frame.
+    pub(crate) now: f64,
+}
+
+impl GonioApp {
+    /// Builds the app inside eframe: restores the persisted scene unless `options` gives one, starts
+    /// the loader and the tracer, and prepares the 3D view when a wgpu render state is present.
+    pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> Self {
+        let restored_scene: Option<Scene> =
+            if options.scene.is_none() && options.screenshot.is_none() {
+                cc.storage.and_then(|s| eframe::get_value(s, SCENE_KEY))
+            } else {
+                None
+            };
+        let view: ViewSettings = cc
+            .storage
+            .and_then(|s| eframe::get_value(s, VIEW_KEY))
+            .unwrap_or_default();
+        let scene = options.scene.or(restored_scene).unwrap_or_default();
+        let view3d = cc.wgpu_render_state.as_ref().map(View3d::new);
+        let mut app = Self::with_context(&cc.egui_ctx, scene, view, options.screenshot);
+        app.view3d = view3d;
+        app
+    }
+
+    /// The app on a small, quick scene for tests: a 128 x 128 synthetic JET+ x50 map and 8192 rays.
+    pub fn new_for_test(cc: &eframe::CreationContext<'_>, scene: Scene) -> Self {
+        let mut app = Self::new(
+            cc,
+            AppOptions {
+                scene: Some(scene),
+                screenshot: None,
+            },
+        );
+        app.view.show_facet_model = false;
+        app
+    }
+
+    /// A small scene for tests (128 x 128 points, 8192 rays).
+    pub fn test_scene() -> Scene {
+        let mut scene = Scene {
+            rays: 8192,
+            ..Scene::default()
+        };
+        scene.surfaces[0].source = SurfaceSource::Synthetic {
+            grade: crate::surface::synthesis::PaperGrade::JetPlus,
+            magnification: 3,
+            nx: 128,
+            ny: 128,
+            seed: 1,
+        };
+        scene
+    }
+
+    fn with_context(
+        ctx: &egui::Context,
+        scene: Scene,
+        view: ViewSettings,
+        screenshot: Option<PathBuf>,
+    ) -> Self {
+        let mut notifications = Notifications::default();
+        let repaint_ctx = ctx.clone();
+        let worker = TraceWorker::spawn(move || repaint_ctx.request_repaint())
+            .map_err(|e| notifications.error(format!("cannot start the tracer thread: {e}"), 0.0))
+            .ok();
+        let repaint_ctx = ctx.clone();
+        let loader = Loader::spawn(move || repaint_ctx.request_repaint())
+            .map_err(|e| notifications.error(format!("cannot start the loader thread: {e}"), 0.0))
+            .ok();
+        let entries = scene.surfaces.clone();
+        let curve_entries = scene.curves.clone();
+        let mut app = GonioApp {
+            scene,
+            view,
+            surfaces: Vec::new(),
+            curves: Vec::new(),
+            notifications,
+            worker,
+            loader,
+            generation: 0,
+            last_request: None,
+            solo: None,
+            selected: None,
+            camera: Camera::default(),
+            view3d: None,
+            screenshot: screenshot.map(ScreenshotTask::new),
+            next_id: 1,
+            now: 0.0,
+        };
+        app.scene.surfaces.clear();
+        app.scene.curves.clear();
+        for entry in entries {
+            app.add_surface_entry(entry);
+        }
+        for entry in curve_entries {
+            app.add_curve_entry(entry);
+        }
+        app
+    }
+
+    fn fresh_id(&mut self) -> u64 {
+        let id = self.next_id;
+        self.next_id += 1;
+        id
+    }
+
+    fn add_surface_entry(&mut self, entry: SurfaceEntry) -> u64 {
+        let id = self.fresh_id();
+        let levelling = self.scene.levelling;
+        if let Some(loader) = &self.loader {
+            loader.request(LoadRequest::Surface {
+                slot: id,
+                source: entry.source.clone(),
+                levelling,
+            });
+        }
+        self.scene.surfaces.push(entry.clone());
+        self.surfaces.push(SurfaceSlot {
+            id,
+            entry,
+            status: SlotStatus::Loading,
+            levelling,
+            result: None,
+            result_generation: 0,
+            model: None,
+            trace_error: None,
+        });
+        if self.selected.is_none() {
+            self.selected = Some(id);
+        }
+        id
+    }
+
+    fn add_curve_entry(&mut self, entry: CurveEntry) -> u64 {
+        let id = self.fresh_id();
+        if let Some(loader) = &self.loader {
+            loader.request(LoadRequest::Curve {
+                slot: id,
+                path: entry.path.clone(),
+            });
+        }
+        self.scene.curves.push(entry.clone());
+        self.curves.push(CurveSlot {
+            id,
+            entry,
+            curve: None,
+            error: None,
+        });
+        id
+    }
+
+    fn remember_recent(&mut self, path: &Path) {
+        self.view.recent_files.retain(|p| p != path);
+        self.view.recent_files.insert(0, path.to_path_buf());
+        self.view.recent_files.truncate(10);
+    }
+
+    /// Adds a height-map file to the scene (loaded in the background). Returns its slot id.
+    pub fn open_surface(&mut self, path: impl AsRef<Path>) -> u64 {
+        let path = path.as_ref().to_path_buf();
+        self.remember_recent(&path);
+        let colour = self.scene.next_colour();
+        let id = self.add_surface_entry(SurfaceEntry {
+            source: SurfaceSource::File(path),
+            colour,
+            visible: true,
+        });
+        self.selected = Some(id);
+        id
+    }
+
+    /// Adds a synthetic surface to the scene.
+    pub fn add_synthetic(&mut self, source: SurfaceSource) -> u64 {
+        let colour = self.scene.next_colour();
+        let id = self.add_surface_entry(SurfaceEntry {
+            source,
+            colour,
+            visible: true,
+        });
+        self.selected = Some(id);
+        id
+    }
+
+    /// Adds a measured-curve CSV (angle_deg,value) to the plot. Returns its slot id.
+    pub fn open_curve(&mut self, path: impl AsRef<Path>) -> u64 {
+        let path = path.as_ref().to_path_buf();
+        self.remember_recent(&path);
+        let colour = self.scene.next_colour();
+        self.add_curve_entry(CurveEntry {
+            path,
+            colour,
+            visible: true,
+        })
+    }
+
+    /// Opens a file by its extension: `.csv` is a measured curve, `.json` a scene, anything else a
+    /// height map.
+    pub fn open_any(&mut self, path: impl AsRef<Path>) {
+        let path = path.as_ref();
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
+            Some("csv") => {
+                self.open_curve(path);
+            }
+            Some("json") => self.open_scene(path),
+            _ => {
+                self.open_surface(path);
+            }
+        }
+    }
+
+    /// Removes a surface.
+    pub fn remove_surface(&mut self, id: u64) {
+        if let Some(index) = self.surfaces.iter().position(|s| s.id == id) {
+            self.surfaces.remove(index);
+            if index < self.scene.surfaces.len() {
+                self.scene.surfaces.remove(index);
+            }
+        }
+        if self.solo == Some(id) {
+            self.solo = None;
+        }
+        if self.selected == Some(id) {
+            self.selected = self.surfaces.first().map(|s| s.id);
+        }
+    }
+
+    /// Removes a measured curve.
+    pub fn remove_curve(&mut self, id: u64) {
+        if let Some(index) = self.curves.iter().position(|c| c.id == id) {
+            self.curves.remove(index);
+            if index < self.scene.curves.len() {
+                self.scene.curves.remove(index);
+            }
+        }
+    }
+
+    /// Replaces the whole scene (surfaces are reloaded).
+    pub fn set_scene(&mut self, scene: Scene) {
+        let entries = scene.surfaces.clone();
+        let curves = scene.curves.clone();
+        self.scene = Scene {
+            surfaces: Vec::new(),
+            curves: Vec::new(),
+            ..scene
+        };
+        self.surfaces.clear();
+        self.curves.clear();
+        self.selected = None;
+        self.solo = None;
+        for entry in entries {
+            self.add_surface_entry(entry);
+        }
+        for entry in curves {
+            self.add_curve_entry(entry);
+        }
+    }
+
+    /// Reads a scene JSON file; errors become notifications.
+    pub fn open_scene(&mut self, path: &Path) {
+        let parsed = std::fs::read_to_string(path)
+            .map_err(|e| e.to_string())
+            .and_then(|text| serde_json::from_str::<Scene>(&text).map_err(|e| e.to_string()));
+        match parsed {
+            Ok(scene) => {
+                self.set_scene(scene);
+                self.notifications
+                    .info(format!("opened scene {}", path.display()), self.now);
+            }
+            Err(e) => self.notifications.error(
+                format!("cannot open scene {}: {e}", path.display()),
+                self.now,
+            ),
+        }
+    }
+
+    /// Saves the scene as JSON (atomically).
+    pub fn save_scene(&mut self, path: &Path) -> Result<(), String> {
+        self.sync_scene_lists();
+        let json = serde_json::to_string_pretty(&self.scene).map_err(|e| e.to_string())?;
+        let outcome = write_atomically(path, json.as_bytes()).map_err(|e| e.to_string());
+        self.report(outcome.clone(), &format!("saved scene {}", path.display()));
+        outcome
+    }
+
+    /// Writes the indicatrices of the visible surfaces as CSV (atomically).
+    pub fn export_indicatrix(&mut self, path: &Path) -> Result<(), String> {
+        let curves: Vec<(String, &TraceResult)> = self
+            .surfaces
+            .iter()
+            .filter(|s| self.is_shown(s))
+            .filter_map(|s| s.result.as_ref().map(|r| (s.label(), r)))
+            .collect();
+        let outcome = if curves.is_empty() {
+            Err("no indicatrix to export yet".to_string())
+        } else {
+            write_atomically(path, indicatrix_csv(&curves).as_bytes()).map_err(|e| e.to_string())
+        };
+        self.report(outcome.clone(), &format!("exported {}", path.display()));
+        outcome
+    }
+
+    fn report(&mut self, outcome: Result<(), String>, success: &str) {
+        match outcome {
+            Ok(()) => self.notifications.info(success, self.now),
+            Err(e) => self.notifications.error(e, self.now),
+        }
+    }
+
+    /// Whether a surface is drawn (its visibility and the solo choice).
+    pub fn is_shown(&self, slot: &SurfaceSlot) -> bool {
+        match self.solo {
+            Some(id) => slot.id == id,
+            None => slot.entry.visible,
+        }
+    }
+
+    // ---- background work ----
+
+    /// Handles loader and worker answers and sends a new trace request when the scene changed.
+    pub(crate) fn pump(&mut self) {
+        self.sync_scene_lists();
+        let load_messages = self.loader.as_ref().map(|l| l.poll()).unwrap_or_default();
+        for message in load_messages {
+            self.handle_load(message);
+        }
+        self.reload_for_levelling();
+        let worker_messages = self.worker.as_ref().map(|w| w.poll()).unwrap_or_default();
+        for message in worker_messages {
+            self.handle_worker(message);
+        }
+        self.dispatch_if_changed();
+    }
+
+    /// The scene's lists mirror the slots (the panels edit the slots' entries).
+    fn sync_scene_lists(&mut self) {
+        self.scene.surfaces = self.surfaces.iter().map(|s| s.entry.clone()).collect();
+        self.scene.curves = self.curves.iter().map(|c| c.entry.clone()).collect();
+    }
+
+    fn reload_for_levelling(&mut self) {
+        let levelling = self.scene.levelling;
+        let Some(loader) = &self.loader else { return };
+        for slot in &mut self.surfaces {
+            if slot.levelling != levelling && !matches!(slot.status, SlotStatus::Loading) {
+                slot.levelling = levelling;
+                slot.status = SlotStatus::Loading;
+                loader.request(LoadRequest::Surface {
+                    slot: slot.id,
+                    source: slot.entry.source.clone(),
+                    levelling,
+                });
+            }
+        }
+    }
+
+    fn handle_load(&mut self, message: LoadMessage) {
+        match message {
+            LoadMessage::Surface { slot, result } => {
+                let now = self.now;
+                let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) else {
+                    return;
+                };
+                match result {
+                    Ok(surface) => {
+                        for warning in &surface.warnings {
+                            self.notifications
+                                .warning(format!("{}: {warning}", target.label()), now);
+                        }
+                        if let Err(e) = &surface.roughness {
+                            self.notifications.warning(
+                                format!("{}: no roughness parameters: {e}", target.label()),
+                                now,
+                            );
+                        }
+                        self.notifications
+                            .info(format!("loaded {}", target.label()), now);
+                        target.status = SlotStatus::Ready(surface);
+                    }
+                    Err(error) => {
+                        self.notifications
+                            .error(format!("cannot load {}: {error}", target.label()), now);
+                        target.status = SlotStatus::Failed(error);
+                    }
+                }
+            }
+            LoadMessage::Curve { slot, result } => {
+                let now = self.now;
+                let Some(target) = self.curves.iter_mut().find(|c| c.id == slot) else {
+                    return;
+                };
+                match result {
+                    Ok(curve) => {
+                        self.notifications.info(
+                            format!(
+                                "loaded measured curve {} ({} points)",
+                                target.label(),
+                                curve.points.len()
+                            ),
+                            now,
+                        );
+                        target.curve = Some(curve);
+                    }
+                    Err(error) => {
+                        self.notifications
+                            .error(format!("cannot read measured curve: {error}"), now);
+                        target.error = Some(error);
+                    }
+                }
+            }
+        }
+    }
+
+    fn handle_worker(&mut self, message: WorkerMessage) {
+        if message.generation() != self.generation {
+            return;
+        }
+        match message {
+            WorkerMessage::Progress { slot, result, .. } => {
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    if target.result_generation != self.generation {
+                        target.model = None;
+                    }
+                    target.result = Some(result);
+                    target.result_generation = self.generation;
+                    target.trace_error = None;
+                }
+            }
+            WorkerMessage::Model { slot, values, .. } => {
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    target.model = Some(values);
+                }
+            }
+            WorkerMessage::Failed { slot, error, .. } => {
+                let now = self.now;
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    self.notifications
+                        .error(format!("trace of {} failed: {error}", target.label()), now);
+                    target.trace_error = Some(error);
+                }
+            }
+            WorkerMessage::Finished { .. } => {}
+        }
+    }
+
+    fn dispatch_if_changed(&mut self) {
+        let config = self.scene.trace_config();
+        let ready: Vec<(u64, Arc<LoadedSurface>)> = self
+            .surfaces
+            .iter()
+            .filter(|s| self.is_shown(s))
+            .filter_map(|s| s.loaded().map(|l| (s.id, l.clone())))
+            .collect();
+        let key = (
+            config.clone(),
+            ready
+                .iter()
+                .map(|(id, l)| (*id, Arc::as_ptr(&l.map) as usize))
+                .collect::<Vec<_>>(),
+        );
+        if self.last_request.as_ref() == Some(&key) {
+            return;
+        }
+        let previous_config_error = matches!(&self.last_request, Some((Err(_), _)));
+        self.last_request = Some(key);
+        let config = match config {
+            Ok(config) => config,
+            Err(error) => {
+                if !previous_config_error {
+                    self.notifications
+                        .error(format!("cannot trace: {error}"), self.now);
+                }
+                return;
+            }
+        };
+        let Some(worker) = &self.worker else { return };
+        self.generation += 1;
+        let jobs = ready
+            .into_iter()
+            .map(|(slot, loaded)| TraceJob {
+                slot,
+                map: loaded.map.clone(),
+                config: config.clone(),
+                model_slope: loaded
+                    .roughness
+                    .as_ref()
+                    .ok()
+                    .map(|r| r.parameters.sdq)
+                    .filter(|_| self.view.show_facet_model),
+            })
+            .collect();
+        worker.submit(TraceRequest {
+            generation: self.generation,
+            jobs,
+        });
+    }
+
+    /// True while a surface or curve is loading or a trace of the current scene is running.
+    pub fn is_busy(&self) -> bool {
+        let loading = self
+            .surfaces
+            .iter()
+            .any(|s| matches!(s.status, SlotStatus::Loading))
+            || self
+                .curves
+                .iter()
+                .any(|c| c.curve.is_none() && c.error.is_none())
+            || self.loader.as_ref().is_some_and(|l| l.pending() > 0);
+        let tracing = self.surfaces.iter().any(|s| {
+            self.is_shown(s)
+                && s.loaded().is_some()
+                && s.trace_error.is_none()
+                && !(s.result_generation == self.generation
+                    && s.result.as_ref().is_some_and(|r| r.complete))
+        });
+        loading || tracing
+    }
+
+    /// Blocks (processing background answers) until nothing is loading or tracing, or `timeout`.
+    /// Returns whether the app became idle. Tests call this between harness steps.
+    pub fn wait_until_idle(&mut self, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        loop {
+            self.pump();
+            if !self.is_busy() {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    // ---- read-only views for tests and panels ----
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    pub fn scene_mut(&mut self) -> &mut Scene {
+        &mut self.scene
+    }
+    pub fn surfaces(&self) -> &[SurfaceSlot] {
+        &self.surfaces
+    }
+    pub fn curves(&self) -> &[CurveSlot] {
+        &self.curves
+    }
+    /// Every notification posted since start.
+    pub fn notifications(&self) -> &[super::notifications::Notification] {
+        self.notifications.history()
+    }
+    /// Generation of the newest trace request.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+    /// Whether the 3D view has a GPU to draw with.
+    pub fn has_3d_view(&self) -> bool {
+        self.view3d.is_some()
+    }
+
+    /// Saves the scene and view settings to eframe storage.
+    pub(crate) fn persist(&self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, SCENE_KEY, &self.scene);
+        eframe::set_value(storage, VIEW_KEY, &self.view);
+    }
+}

@@ -1,0 +1,141 @@
+//! The desktop app driven as a user would, with egui_kittest (no GPU needed: the 3D view shows its
+//! placeholder without a wgpu renderer).
+
+use eframe::egui::accesskit::Role;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use gonio::app::controls::LAMP_POLAR_LABEL;
+use gonio::app::notifications::Level;
+use gonio::app::GonioApp;
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(120);
+
+fn harness() -> Harness<'static, GonioApp> {
+    let mut harness = Harness::builder()
+        .with_size([1400.0, 900.0])
+        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
+    settle(&mut harness);
+    harness
+}
+
+/// Lets the background threads finish, then draws a few frames.
+fn settle(harness: &mut Harness<'static, GonioApp>) {
+    harness.step();
+    assert!(
+        harness.state_mut().wait_until_idle(WAIT),
+        "the app did not become idle"
+    );
+    harness.run_steps(3);
+}
+
+fn peak_angle(points: &[f64], angles: &[f64]) -> f64 {
+    let (index, _) = points
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |best, (i, &v)| {
+            if v > best.1 {
+                (i, v)
+            } else {
+                best
+            }
+        });
+    angles[index]
+}
+
+#[test]
+fn starts_traced_and_moving_the_lamp_slider_retraces() {
+    let mut harness = harness();
+    let before = harness.state().surfaces()[0]
+        .result
+        .clone()
+        .expect("the start-up trace arrived");
+    assert!(before.complete);
+    assert_eq!(before.rays, 8192);
+    // The peak of a smooth coated sheet sits at the specular angle (75 deg).
+    assert!((peak_angle(&before.indicatrix, &before.view_angles_deg) - 75.0).abs() <= 3.0);
+    let generation = harness.state().generation();
+
+    harness
+        .get_by_role_and_label(Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(40.0);
+    harness.run_steps(2);
+    assert_eq!(harness.state().scene().lamp_theta_deg, 40.0);
+    assert!(
+        harness.state().generation() > generation,
+        "moving the slider sent a new trace request"
+    );
+    settle(&mut harness);
+    let after = harness.state().surfaces()[0].result.clone().unwrap();
+    assert!(after.complete);
+    assert!((after.theta_deg - 40.0).abs() < 1e-9);
+    assert_ne!(after.indicatrix, before.indicatrix, "the plot data changed");
+    assert!((peak_angle(&after.indicatrix, &after.view_angles_deg) - 40.0).abs() <= 3.0);
+}
+
+#[test]
+fn loads_a_sample_file_and_a_measured_curve() {
+    let mut harness = harness();
+    let sample = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/al3d/al3d-1.al3d");
+    harness.state_mut().open_surface(sample);
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("measured-jet.csv");
+    std::fs::write(&csv, "angle_deg,value\n70,0.2\n75,1.0\n80,0.3\n").unwrap();
+    harness.state_mut().open_curve(&csv);
+    settle(&mut harness);
+
+    // Listed in the surfaces panel (and named in the "loaded" notification).
+    assert!(harness.query_all_by_label_contains("al3d-1.al3d").count() >= 1);
+    harness.get_by_label("measured-jet.csv (3 points)");
+    let app = harness.state();
+    assert_eq!(app.surfaces().len(), 2);
+    let alicona = &app.surfaces()[1];
+    let loaded = alicona.loaded().expect("the Alicona sample loaded");
+    assert_eq!((loaded.map.nx(), loaded.map.ny()), (200, 296));
+    assert!(!loaded.synthetic);
+    assert!(
+        alicona.result.as_ref().is_some_and(|r| r.complete),
+        "the sample was traced too"
+    );
+    assert_eq!(app.curves()[0].curve.as_ref().unwrap().max_value(), 1.0);
+}
+
+#[test]
+fn a_corrupt_file_shows_an_error_and_the_app_keeps_working() {
+    let mut harness = harness();
+    let dir = tempfile::tempdir().unwrap();
+    let sample = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/al3d/al3d-1.al3d"
+    ))
+    .unwrap();
+    let truncated = dir.path().join("truncated.al3d");
+    std::fs::write(&truncated, &sample[..4000]).unwrap();
+    harness.state_mut().open_surface(&truncated);
+    let bad_csv = dir.path().join("bad.csv");
+    std::fs::write(&bad_csv, "angle_deg,value\n10,1\nnot,numbers\n").unwrap();
+    harness.state_mut().open_curve(&bad_csv);
+    settle(&mut harness);
+
+    let errors: Vec<String> = harness
+        .state()
+        .notifications()
+        .iter()
+        .filter(|n| n.level == Level::Error)
+        .map(|n| n.text.clone())
+        .collect();
+    assert_eq!(errors.len(), 2, "{errors:?}");
+    assert!(errors[0].contains("truncated.al3d"));
+    harness.get_by_label_contains("cannot load truncated.al3d");
+    harness.get_by_label_contains("line 3");
+
+    // Still working: the lamp slider retraces the good surface.
+    let generation = harness.state().generation();
+    harness
+        .get_by_role_and_label(Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(60.0);
+    settle(&mut harness);
+    assert!(harness.state().generation() > generation);
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    assert!(result.complete && (result.theta_deg - 60.0).abs() < 1e-9);
+}

@@ -1,0 +1,52 @@
+//! Snapshot of the main view rendered by wgpu (mesa lavapipe in CI), 3D view included.
+//!
+//! Without a GPU adapter the test fails when the environment variable CI is set and is skipped
+//! (with a message) elsewhere. Update the reference with `UPDATE_SNAPSHOTS=1 cargo test --test
+//! app_snapshot`.
+
+use egui_kittest::wgpu::WgpuTestRenderer;
+use egui_kittest::{Harness, SnapshotOptions};
+use gonio::app::GonioApp;
+use std::time::Duration;
+
+fn renderer_or_skip() -> Option<WgpuTestRenderer> {
+    let previous_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let renderer = std::panic::catch_unwind(WgpuTestRenderer::new).ok();
+    std::panic::set_hook(previous_hook);
+    if renderer.is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "no wgpu adapter found (install mesa-vulkan-drivers for lavapipe)"
+        );
+        eprintln!("skipping the snapshot test: no wgpu adapter (install mesa-vulkan-drivers)");
+    }
+    renderer
+}
+
+#[test]
+fn main_view_snapshot() {
+    let Some(renderer) = renderer_or_skip() else {
+        return;
+    };
+    let mut harness = Harness::builder()
+        .with_size([1400.0, 900.0])
+        .renderer(renderer)
+        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
+    harness.step();
+    assert!(harness
+        .state_mut()
+        .wait_until_idle(Duration::from_secs(120)));
+    harness.run_steps(4);
+    assert!(
+        harness.state().has_3d_view(),
+        "the 3D view got a wgpu render state"
+    );
+    // Text rendering and the lavapipe rasteriser differ a little between machines.
+    harness.snapshot_options(
+        "app_main_view",
+        &SnapshotOptions::new()
+            .threshold(2.0)
+            .max_failed_pixels(2000),
+    );
+}
