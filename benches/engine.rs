@@ -6,21 +6,11 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gonio::formats::{load, write_x3p, ReadOptions};
 use gonio::roughness::roughness;
-use gonio::surface::synthesis::{gaussian, GaussianSpec};
 use gonio::trace::{trace, EdgeMode, Heightfield, Lamp, TraceConfig};
 use std::hint::black_box;
 
 fn paper_map() -> gonio::surface::HeightMap {
-    gaussian(&GaussianSpec {
-        nx: 1280,
-        ny: 1024,
-        dx: 0.16e-6,
-        sq_m: 0.05e-6,
-        lc_x_m: 1.0e-6,
-        lc_y_m: 1.0e-6,
-        seed: 1,
-    })
-    .expect("a valid Gaussian spec")
+    gonio::study::benchmark::paper_sized_gaussian().expect("a valid Gaussian spec")
 }
 
 fn surface_benches(c: &mut Criterion) {

@@ -5,7 +5,6 @@
 
 use super::input::print_json;
 use crate::roughness::roughness;
-use crate::surface::synthesis::{gaussian, GaussianSpec};
 use crate::trace::{trace, EdgeMode, Heightfield, Lamp, TraceConfig};
 use serde::Serialize;
 use std::time::Instant;
@@ -55,25 +54,12 @@ fn time<T>(repeat: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::R
     Ok((median(times), value))
 }
 
-/// The paper's map size with a Gaussian surface of alpha about 0.1 at x50 spacing.
-pub fn paper_sized_map() -> anyhow::Result<crate::surface::HeightMap> {
-    Ok(gaussian(&GaussianSpec {
-        nx: 1280,
-        ny: 1024,
-        dx: 0.16e-6,
-        sq_m: 0.05e-6,
-        lc_x_m: 1.0e-6,
-        lc_y_m: 1.0e-6,
-        seed: 1,
-    })?)
-}
-
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
         (1..=1000).contains(&args.repeat),
         "--repeat must be between 1 and 1000"
     );
-    let map = paper_sized_map()?;
+    let map = crate::study::benchmark::paper_sized_gaussian()?;
     let dir = tempfile_dir()?;
     let path = dir.join("bench.x3p");
     crate::formats::write_x3p(&map, &path)?;

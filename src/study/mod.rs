@@ -2,6 +2,7 @@
 //! study per magnification and per window size ([`multiscale`], Section 4A, Fig. 2) and the paper's
 //! published per-grade data ([`grades`]).
 
+pub mod benchmark;
 pub mod grades;
 mod magnification;
 pub mod multiscale;
