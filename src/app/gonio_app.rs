@@ -142,6 +142,7 @@ impl GonioApp {
             },
         );
         app.view.show_facet_model = false;
+        app.view.show_timings = false;
         app
     }
 

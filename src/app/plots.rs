@@ -178,24 +178,20 @@ pub fn plots_ui(
                 );
             }
         });
-    readouts_ui(ui, scene, &visible);
+    readouts_ui(ui, scene, &visible, view.show_timings);
 }
 
-fn progress_ui(ui: &mut Ui, result: &TraceResult) {
+fn progress_ui(ui: &mut Ui, result: &TraceResult, show_timings: bool) {
     let fraction = result.rays as f32 / result.requested_rays.max(1) as f32;
-    let text = if result.complete {
-        format!(
-            "{} rays, {:.0} k rays/s",
-            result.rays,
-            result.rays_per_second / 1e3
-        )
+    let speed = if show_timings {
+        format!(", {:.0} k rays/s", result.rays_per_second / 1e3)
     } else {
-        format!(
-            "tracing {} / {} rays, {:.0} k rays/s",
-            result.rays,
-            result.requested_rays,
-            result.rays_per_second / 1e3
-        )
+        String::new()
+    };
+    let text = if result.complete {
+        format!("{} rays{speed}", result.rays)
+    } else {
+        format!("tracing {} / {} rays{speed}", result.rays, result.requested_rays)
     };
     ui.add(
         egui::ProgressBar::new(fraction)
@@ -204,7 +200,7 @@ fn progress_ui(ui: &mut Ui, result: &TraceResult) {
     );
 }
 
-fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot]) {
+fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timings: bool) {
     egui::ScrollArea::vertical()
         .id_salt("readouts")
         .show(ui, |ui| {
@@ -234,7 +230,7 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot]) {
                                 continue;
                             }
                             (Some(result), None) => {
-                                progress_ui(ui, result);
+                                progress_ui(ui, result, show_timings);
                                 let (gu, standard) = gloss_units(result.gloss, scene.lamp_theta_deg);
                                 ui.label(format!("{:.4}  ({gu:.1} GU)", result.gloss))
                                     .on_hover_text(format!("GU relative to {standard}"));

@@ -280,6 +280,8 @@ pub struct ViewSettings {
     /// Height exaggeration of the 3D view relative to the automatic scale.
     pub z_exaggeration: f32,
     pub recent_files: Vec<PathBuf>,
+    /// Show the rays/s readout (off in snapshot tests, where it would make images differ).
+    pub show_timings: bool,
 }
 
 impl Default for ViewSettings {
@@ -291,6 +293,7 @@ impl Default for ViewSettings {
             normalise_to_max: false,
             z_exaggeration: 1.0,
             recent_files: Vec::new(),
+            show_timings: true,
         }
     }
 }
