@@ -191,7 +191,10 @@ fn progress_ui(ui: &mut Ui, result: &TraceResult, show_timings: bool) {
     let text = if result.complete {
         format!("{} rays{speed}", result.rays)
     } else {
-        format!("tracing {} / {} rays{speed}", result.rays, result.requested_rays)
+        format!(
+            "tracing {} / {} rays{speed}",
+            result.rays, result.requested_rays
+        )
     };
     ui.add(
         egui::ProgressBar::new(fraction)
