@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gonio::formats::{load, write_x3p, ReadOptions};
 use gonio::roughness::roughness;
-use gonio::trace::{trace, EdgeMode, Heightfield, Lamp, TraceConfig};
+use gonio::trace::{trace, EdgeMode, Heightfield, TraceConfig};
 use std::hint::black_box;
 
 fn paper_map() -> gonio::surface::HeightMap {
@@ -49,14 +49,7 @@ fn trace_benches(c: &mut Criterion) {
         b.iter(|| black_box(Heightfield::new(&map, EdgeMode::Clip).expect("field")))
     });
     let field = Heightfield::new(&map, EdgeMode::Clip).expect("field");
-    let config = TraceConfig {
-        lamp: Lamp {
-            radius: 25e-6,
-            ..Lamp::default()
-        },
-        rays: 50_000,
-        ..TraceConfig::default()
-    };
+    let config = gonio::study::benchmark::paper_trace_config();
     group.throughput(Throughput::Elements(50_000));
     group.bench_function("paper_50k_rays", |b| {
         b.iter(|| black_box(trace(&field, &config).expect("trace")))

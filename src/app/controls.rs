@@ -189,19 +189,19 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         "Imaginary part of the index (absorption). 0 for a dielectric like paper; metals have \
          k of several units and reflect far more.",
     );
-    egui::ComboBox::from_label("Polarisation")
-        .selected_text(format!("{:?}", scene.polarisation))
-        .show_ui(ui, |ui| {
-            for p in [Polarisation::Unpolarised, Polarisation::S, Polarisation::P] {
-                ui.selectable_value(&mut scene.polarisation, p, format!("{p:?}"));
-            }
-        })
-        .response
-        .on_hover_text(
-            "Fresnel reflectance depends on polarisation (Eq. 1 averages s and p for natural \
-             light). p light vanishes at Brewster's angle (56° for n = 1.5); s light reflects more \
-             at grazing angles.",
-        );
+    choice(
+        ui,
+        "Polarisation",
+        &mut scene.polarisation,
+        &[
+            (Polarisation::Unpolarised, "Unpolarised"),
+            (Polarisation::S, "S"),
+            (Polarisation::P, "P"),
+        ],
+        "Fresnel reflectance depends on polarisation (Eq. 1 averages s and p for natural \
+         light). p light vanishes at Brewster's angle (56° for n = 1.5); s light reflects more \
+         at grazing angles.",
+    );
     ui.separator();
     ui.label(egui::RichText::new("Tracing").strong());
     let mut rays = scene.rays as f64;
@@ -226,36 +226,27 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
          (multiple scattering raises the diffuse background).",
     );
     scene.max_bounces = bounces.round().max(1.0) as u32;
-    egui::ComboBox::from_label("Edges")
-        .selected_text(match scene.edges {
-            EdgeMode::Clip => "Clip (paper)",
-            EdgeMode::Periodic => "Periodic",
-        })
-        .show_ui(ui, |ui| {
-            ui.selectable_value(&mut scene.edges, EdgeMode::Clip, "Clip (paper)");
-            ui.selectable_value(&mut scene.edges, EdgeMode::Periodic, "Periodic");
-        })
-        .response
-        .on_hover_text(
-            "Clip: the map is all there is; light leaving its sides downwards is lost (the \
-             paper's set-up). Periodic: the map tiles the plane, so a large spot still lands on \
-             surface.",
-        );
-    egui::ComboBox::from_label("Levelling")
-        .selected_text(match scene.levelling {
-            Levelling::Plane => "Mean plane",
-            Levelling::None => "None",
-        })
-        .show_ui(ui, |ui| {
-            ui.selectable_value(&mut scene.levelling, Levelling::Plane, "Mean plane");
-            ui.selectable_value(&mut scene.levelling, Levelling::None, "None");
-        })
-        .response
-        .on_hover_text(
-            "Removes the least-squares mean plane before analysis (the paper: heights 'calculated \
-             according to the mean plan'). A tilt left in the map tilts the specular lobe by \
-             twice the tilt angle.",
-        );
+    choice(
+        ui,
+        "Edges",
+        &mut scene.edges,
+        &[
+            (EdgeMode::Clip, "Clip (paper)"),
+            (EdgeMode::Periodic, "Periodic"),
+        ],
+        "Clip: the map is all there is; light leaving its sides downwards is lost (the \
+         paper's set-up). Periodic: the map tiles the plane, so a large spot still lands on \
+         surface.",
+    );
+    choice(
+        ui,
+        "Levelling",
+        &mut scene.levelling,
+        &[(Levelling::Plane, "Mean plane"), (Levelling::None, "None")],
+        "Removes the least-squares mean plane before analysis (the paper: heights 'calculated \
+         according to the mean plan'). A tilt left in the map tilts the specular lobe by \
+         twice the tilt angle.",
+    );
     slider(
         ui,
         &mut scene.wavelength_nm,
@@ -267,4 +258,28 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
          length are large compared with λ (Tang & Buckius), Beckmann-Davies' Eq. 3 when \
          g = (4π σ cos θ / λ)² is small.",
     );
+}
+
+/// A drop-down choice among a few named values, with a tooltip.
+fn choice<T: PartialEq + Copy>(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut T,
+    options: &[(T, &str)],
+    tooltip: &str,
+) {
+    let selected = options
+        .iter()
+        .find(|(v, _)| v == value)
+        .map(|(_, name)| *name)
+        .unwrap_or("?");
+    egui::ComboBox::from_label(label)
+        .selected_text(selected)
+        .show_ui(ui, |ui| {
+            for (v, name) in options {
+                ui.selectable_value(value, *v, *name);
+            }
+        })
+        .response
+        .on_hover_text(tooltip);
 }

@@ -5,7 +5,7 @@
 
 use super::input::print_json;
 use crate::roughness::roughness;
-use crate::trace::{trace, EdgeMode, Heightfield, Lamp, TraceConfig};
+use crate::trace::{trace, EdgeMode, Heightfield, TraceConfig};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -73,14 +73,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     })?;
     let (heightfield_build_s, field) =
         time(args.repeat, || Ok(Heightfield::new(&map, EdgeMode::Clip)?))?;
-    let config = TraceConfig {
-        lamp: Lamp {
-            radius: 25e-6,
-            ..Lamp::default()
-        },
-        rays: 50_000,
-        ..TraceConfig::default()
-    };
+    let config = crate::study::benchmark::paper_trace_config();
     let (trace_50k_s, _) = time(args.repeat, || Ok(trace(&field, &config)?))?;
     let throughput = TraceConfig {
         rays: args.rays,

@@ -17,3 +17,16 @@ pub fn paper_sized_gaussian() -> Result<HeightMap, SurfaceError> {
         seed: 1,
     })
 }
+
+/// The paper's trace (Section 4C): TAPPI 75 deg, the x50 lamp radius (25 µm at 1000 µm), 50 000 rays,
+/// n = 1.5, multiple bounces, all receptors' histograms.
+pub fn paper_trace_config() -> crate::trace::TraceConfig {
+    crate::trace::TraceConfig {
+        lamp: crate::trace::Lamp {
+            radius: 25e-6,
+            ..crate::trace::Lamp::default()
+        },
+        rays: 50_000,
+        ..crate::trace::TraceConfig::default()
+    }
+}
