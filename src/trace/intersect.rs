@@ -171,7 +171,11 @@ impl Heightfield {
         // Start at the level whose blocks are about as wide as the ray's path through the slab: the
         // levels above would only be descended through.
         let extent = g.x.abs().max(g.y.abs()) * (t_hi - t_lo);
-        let mut level = if extent.is_finite() && extent < 1e15 {
+        let mut level = if exclude.is_some() {
+            // A ray leaving the surface starts in the cell it left: blocks above would be descended
+            // through at once; it climbs the pyramid as it crosses block borders.
+            0
+        } else if extent.is_finite() && extent < 1e15 {
             // ceil(log2(extent)) + 1, by the bit length of the integer extent.
             (65 - (extent.ceil() as u64).max(1).leading_zeros() as usize).min(top)
         } else {

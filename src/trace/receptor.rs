@@ -180,6 +180,8 @@ pub(crate) struct ReceptorGeometry {
     pub view_min: f64,
     pub view_step: f64,
     pub theta: f64,
+    /// V(theta), the specular direction, where angular gloss is read.
+    pub specular: DVec3,
     pub disk: Option<DiskReceptor>,
     pub disk_position: f64,
     pub hemisphere: Option<HemisphereBins>,
@@ -188,8 +190,10 @@ pub(crate) struct ReceptorGeometry {
 impl ReceptorGeometry {
     pub fn new(receptor: &Receptor, theta: f64, phi: f64) -> Self {
         let (sp, cp) = phi.sin_cos();
+        let in_plane = DVec3::new(-cp, -sp, 0.0);
         ReceptorGeometry {
-            in_plane: DVec3::new(-cp, -sp, 0.0),
+            specular: in_plane * theta.sin() + DVec3::Z * theta.cos(),
+            in_plane,
             across: DVec3::new(-sp, cp, 0.0),
             cos_aperture: receptor.aperture.cos(),
             view_angles: receptor.view_angles(),

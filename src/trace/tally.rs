@@ -80,7 +80,7 @@ impl Tally {
                 }
             }
         }
-        if e.dot(geometry.view(geometry.theta)) >= geometry.cos_aperture {
+        if e.dot(geometry.specular) >= geometry.cos_aperture {
             self.gloss += weight;
         }
         if let Some(disk) = &geometry.disk {
