@@ -176,7 +176,10 @@ pub(crate) struct ReceptorGeometry {
     /// Horizontal axis perpendicular to the plane of incidence.
     pub across: DVec3,
     pub cos_aperture: f64,
+    pub aperture: f64,
     pub view_angles: Vec<f64>,
+    pub view_sin: Vec<f64>,
+    pub view_cos: Vec<f64>,
     pub view_min: f64,
     pub view_step: f64,
     pub theta: f64,
@@ -191,12 +194,16 @@ impl ReceptorGeometry {
     pub fn new(receptor: &Receptor, theta: f64, phi: f64) -> Self {
         let (sp, cp) = phi.sin_cos();
         let in_plane = DVec3::new(-cp, -sp, 0.0);
+        let view_angles = receptor.view_angles();
         ReceptorGeometry {
             specular: in_plane * theta.sin() + DVec3::Z * theta.cos(),
             in_plane,
             across: DVec3::new(-sp, cp, 0.0),
             cos_aperture: receptor.aperture.cos(),
-            view_angles: receptor.view_angles(),
+            aperture: receptor.aperture,
+            view_sin: view_angles.iter().map(|t| t.sin()).collect(),
+            view_cos: view_angles.iter().map(|t| t.cos()).collect(),
+            view_angles,
             view_min: receptor.view_min,
             view_step: receptor.view_step,
             theta,
@@ -211,33 +218,31 @@ impl ReceptorGeometry {
         self.in_plane * t.sin() + DVec3::Z * t.cos()
     }
 
-    /// In-plane angle t_e of an exit direction, its in-plane norm rho and its out-of-plane component.
+    /// In-plane angle t_e of an exit direction, its in-plane component e_h and its out-of-plane
+    /// component.
     #[inline]
     pub fn decompose(&self, e: DVec3) -> (f64, f64, f64) {
         let eh = e.dot(self.in_plane);
-        let rho = (eh * eh + e.z * e.z).sqrt();
-        (eh.atan2(e.z), rho, e.dot(self.across))
+        (eh.atan2(e.z), eh, e.dot(self.across))
     }
 
-    /// Range of indicatrix indices whose cone contains a direction of in-plane angle `t_e` and norm `rho`.
+    /// Indices of the viewing angles whose cone contains an exit direction of in-plane angle `t_e`,
+    /// in-plane component `e_h` (along `in_plane`) and vertical component `e_z`: the candidates within
+    /// one aperture of t_e, each tested exactly (e . V(t) >= cos a) with tabulated sin t and cos t.
     #[inline]
-    pub fn cone_range(&self, t_e: f64, rho: f64) -> Option<(usize, usize, f64)> {
-        if rho <= self.cos_aperture {
-            return None;
-        }
-        let half = (self.cos_aperture / rho).min(1.0).acos();
-        let lo = ((t_e - half - self.view_min) / self.view_step)
+    pub fn cone_indices(&self, t_e: f64, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
+        let n = self.view_angles.len();
+        let lo = ((t_e - self.aperture - self.view_min) / self.view_step)
             .ceil()
-            .max(0.0);
-        let hi = ((t_e + half - self.view_min) / self.view_step).floor();
-        if hi < lo || lo >= self.view_angles.len() as f64 {
-            return None;
-        }
-        Some((
-            lo as usize,
-            (hi as usize).min(self.view_angles.len() - 1),
-            half,
-        ))
+            .max(0.0) as usize;
+        let hi = ((t_e + self.aperture - self.view_min) / self.view_step).floor();
+        let hi = if hi < 0.0 {
+            0
+        } else {
+            (hi as usize + 1).min(n)
+        };
+        (lo.min(hi)..hi)
+            .filter(move |&k| e_h * self.view_sin[k] + e_z * self.view_cos[k] >= self.cos_aperture)
     }
 
     /// Whether the exit line from `point` (physical, relative to c) along `e` crosses the disk at angle t.
@@ -271,12 +276,16 @@ mod tests {
         let s = DVec3::new(-l.x, -l.y, l.z);
         assert!((g.view(theta) - s).length() < 1e-12, "V(theta) = S");
         assert!((g.view(-theta) - l).length() < 1e-12, "V(-theta) = L");
-        let (t_e, rho, across) = g.decompose(s);
-        assert!((t_e - theta).abs() < 1e-12 && (rho - 1.0).abs() < 1e-12 && across.abs() < 1e-12);
+        let (t_e, e_h, across) = g.decompose(s);
+        assert!(
+            (t_e - theta).abs() < 1e-12
+                && (e_h - theta.sin()).abs() < 1e-12
+                && across.abs() < 1e-12
+        );
     }
 
     #[test]
-    fn cone_range_matches_brute_force() {
+    fn cone_indices_match_brute_force() {
         let r = Receptor {
             aperture: 3f64.to_radians(),
             ..Receptor::default()
@@ -291,15 +300,15 @@ mod tests {
         ] {
             let e =
                 (g.in_plane * t_e.sin() + DVec3::Z * t_e.cos()) * psi.cos() + g.across * psi.sin();
-            let (te, rho, _) = g.decompose(e);
+            let (te, e_h, _) = g.decompose(e);
             let brute: Vec<usize> = (0..g.view_angles.len())
-                .filter(|&k| e.dot(g.view(g.view_angles[k])) >= g.cos_aperture)
+                .filter(|&k| e.dot(g.view(g.view_angles[k])) >= g.cos_aperture - 1e-15)
                 .collect();
-            let range = g.cone_range(te, rho);
-            match range {
-                None => assert!(brute.is_empty()),
-                Some((lo, hi, _)) => assert_eq!(brute, (lo..=hi).collect::<Vec<_>>()),
-            }
+            assert_eq!(
+                brute,
+                g.cone_indices(te, e_h, e.z).collect::<Vec<_>>(),
+                "t_e {t_e} psi {psi}"
+            );
         }
     }
 

@@ -69,15 +69,12 @@ impl Tally {
             self.escaped_by_bounces[b - 1] += weight;
         }
         self.bounce_weighted += weight * bounces as f64;
-        let (t_e, rho, across) = geometry.decompose(e);
-        if let Some((lo, hi, _)) = geometry.cone_range(t_e, rho) {
-            for k in lo..=hi {
-                self.indicatrix[k] += weight;
-            }
-            if bounces == 1 {
-                for k in lo..=hi {
-                    self.single_indicatrix[k] += weight;
-                }
+        let (t_e, e_h, across) = geometry.decompose(e);
+        let single = bounces == 1;
+        for k in geometry.cone_indices(t_e, e_h, e.z) {
+            self.indicatrix[k] += weight;
+            if single {
+                self.single_indicatrix[k] += weight;
             }
         }
         if e.dot(geometry.specular) >= geometry.cos_aperture {
