@@ -2,7 +2,7 @@
 
 use super::gonio_app::{CurveSlot, SurfaceSlot};
 use super::state::{Scene, ViewSettings};
-use crate::optics::GlossStandard;
+use crate::optics::gloss_units_at;
 use crate::trace::TraceResult;
 use eframe::egui;
 use egui::{Color32, Ui};
@@ -26,16 +26,6 @@ fn transform(points: impl Iterator<Item = [f64; 2]>, scale: f64, log: bool) -> V
 
 fn max_of(values: &[f64]) -> f64 {
     values.iter().copied().fold(0.0, f64::max)
-}
-
-/// Gloss units of a signal at incidence `theta_deg`: the standard of that angle when there is one,
-/// otherwise the TAPPI reference glass (n = 1.540).
-pub fn gloss_units(signal: f64, theta_deg: f64) -> (f64, &'static str) {
-    let standard = GlossStandard::for_angle_deg(theta_deg).unwrap_or(GlossStandard::TAPPI_T480);
-    (
-        standard.gloss_units(signal, theta_deg.to_radians()),
-        standard.name,
-    )
 }
 
 /// The data of the plot, exposed for tests: per visible surface, the (angle, I) points drawn.
@@ -234,12 +224,12 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                             }
                             (Some(result), None) => {
                                 progress_ui(ui, result, show_timings);
-                                let (gu, standard) = gloss_units(result.gloss, scene.lamp_theta_deg);
+                                let (gu, standard) = gloss_units_at(result.gloss, scene.lamp_theta_deg);
                                 ui.label(format!("{:.4}  ({gu:.1} GU)", result.gloss))
                                     .on_hover_text(format!("GU relative to {standard}"));
                                 match result.receptor {
                                     Some(signal) => {
-                                        let (gu, _) = gloss_units(signal, scene.lamp_theta_deg);
+                                        let (gu, _) = gloss_units_at(signal, scene.lamp_theta_deg);
                                         ui.label(format!("{signal:.4}  ({gu:.1} GU)"))
                                     }
                                     None => ui.label("off"),
@@ -280,16 +270,6 @@ fn bounce_text(result: &TraceResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn black_glass_reads_100_gu_at_every_standard_angle() {
-        for theta in [20.0, 60.0, 75.0, 85.0] {
-            let standard = GlossStandard::for_angle_deg(theta).unwrap();
-            let r = standard.reference_reflectance(f64::to_radians(theta));
-            let (gu, _) = gloss_units(r, theta);
-            assert!((gu - 100.0).abs() < 1e-9);
-        }
-    }
 
     #[test]
     fn log_transform_floors_zeros() {

@@ -1,7 +1,7 @@
 //! `gonio trace FILE`: the virtual goniometer on a height map.
 
 use super::input::{print_json, InputOptions, LevelArg};
-use crate::optics::{ComplexIndex, GlossStandard, Material, Polarisation};
+use crate::optics::{gloss_units_at, ComplexIndex, Material, Polarisation};
 use crate::trace::{
     trace, DiskReceptor, EdgeMode, Heightfield, Lamp, LampSampling, Receptor, TraceConfig,
     TraceResult,
@@ -128,24 +128,6 @@ pub struct TraceReport {
     pub rays_per_second: f64,
 }
 
-/// Gloss units of an angular-gloss signal, with the standard used (TAPPI T480 for angles that no
-/// standard defines).
-pub fn gloss_units(signal: f64, theta_deg: f64) -> (f64, String) {
-    let (standard, exact) = match GlossStandard::for_angle_deg(theta_deg) {
-        Some(s) => (s, true),
-        None => (GlossStandard::TAPPI_T480, false),
-    };
-    let name = if exact {
-        standard.name.to_string()
-    } else {
-        format!(
-            "{} reference glass (n = {}) at {theta_deg} deg",
-            standard.name, standard.reference_index
-        )
-    };
-    (standard.gloss_units(signal, theta_deg.to_radians()), name)
-}
-
 /// The trace configuration from the command line, for a map of the given size.
 pub fn config_from_args(
     args: &TraceArgs,
@@ -210,7 +192,7 @@ fn report(
     result: &TraceResult,
     build_s: f64,
 ) -> TraceReport {
-    let (gu, standard) = gloss_units(result.gloss, config.lamp.theta.to_degrees());
+    let (gu, standard) = gloss_units_at(result.gloss, config.lamp.theta.to_degrees());
     TraceReport {
         file,
         synthetic,

@@ -56,3 +56,44 @@ impl GlossStandard {
         100.0 * signal / self.reference_reflectance(theta)
     }
 }
+
+/// Gloss units of `signal` measured at incidence `theta_deg` (degrees), with the name of the standard
+/// used: the standard that defines that angle (TAPPI T480 at 75 deg, ISO 2813 at 20/60/85 deg), and
+/// otherwise the TAPPI reference glass (n = 1.540), named with the angle.
+pub fn gloss_units_at(signal: f64, theta_deg: f64) -> (f64, String) {
+    let (standard, name) = match GlossStandard::for_angle_deg(theta_deg) {
+        Some(standard) => (standard, standard.name.to_string()),
+        None => {
+            let standard = GlossStandard::TAPPI_T480;
+            let name = format!(
+                "{} reference glass (n = {}) at {theta_deg} deg",
+                standard.name, standard.reference_index
+            );
+            (standard, name)
+        }
+    };
+    (standard.gloss_units(signal, theta_deg.to_radians()), name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn black_glass_reads_100_gu_at_every_standard_angle() {
+        for theta in [20.0, 60.0, 75.0, 85.0] {
+            let standard = GlossStandard::for_angle_deg(theta).unwrap();
+            let r = standard.reference_reflectance(f64::to_radians(theta));
+            let (gu, name) = gloss_units_at(r, theta);
+            assert!((gu - 100.0).abs() < 1e-9);
+            assert_eq!(name, standard.name);
+        }
+        // An angle no standard defines uses the TAPPI glass and says so.
+        let (gu, name) = gloss_units_at(0.1, 45.0);
+        let tappi = GlossStandard::TAPPI_T480;
+        assert!(
+            (gu - 100.0 * 0.1 / tappi.reference_reflectance(f64::to_radians(45.0))).abs() < 1e-9
+        );
+        assert!(name.contains("45"), "{name}");
+    }
+}

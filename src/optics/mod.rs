@@ -29,7 +29,7 @@ pub use facet_indicatrix::{energy_in_cone, facet_indicatrix, facet_indicatrix_wi
 pub use fresnel::{
     fresnel_complex, fresnel_p, fresnel_s, fresnel_unpolarised, ComplexIndex, FresnelReflectance,
 };
-pub use gloss_units::GlossStandard;
+pub use gloss_units::{gloss_units_at, GlossStandard};
 pub use material::{Material, Polarisation};
 pub use microfacet::{
     beckmann_distribution, microfacet_brdf, smith_g1, smith_g2_height_correlated, smith_lambda,
