@@ -28,7 +28,7 @@ use std::time::Instant;
 pub const CHUNK_RAYS: usize = 2048;
 
 /// The random stream of one chunk.
-fn chunk_rng(seed: u64, chunk: usize) -> Pcg64 {
+pub(crate) fn chunk_rng(seed: u64, chunk: usize) -> Pcg64 {
     // SplitMix64 of (seed, chunk) gives well-separated streams.
     let mut z = seed ^ (chunk as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -111,12 +111,32 @@ fn trace_chunk(
     let last = (first + CHUNK_RAYS).min(config.rays);
     let frame = config.lamp.frame();
     for k in first..last {
-        trace_ray(field, config, geometry, &frame, k, &mut rng, &mut tally);
+        trace_ray(
+            field, config, geometry, &frame, k, &mut rng, &mut tally, None,
+        );
     }
     tally
 }
 
-fn trace_ray(
+/// How one ray's path ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PathEnd {
+    /// Left the surface upwards in this direction after at least one reflection.
+    Escaped(DVec3),
+    /// Never touched the map (passed beside it), or left it through the side.
+    LostSide,
+    /// Fell through a masked point.
+    ThroughHole,
+    /// Reached the bounce limit.
+    Trapped,
+    /// Ended by Russian roulette.
+    Extinguished,
+}
+
+/// Follows one lamp ray through its reflections, adding it to `tally`. When `path` is given, the
+/// physical positions of the lamp point and of every hit are appended to it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn trace_ray(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
@@ -124,9 +144,14 @@ fn trace_ray(
     index: usize,
     rng: &mut Pcg64,
     tally: &mut Tally,
-) {
+    mut path: Option<&mut Vec<DVec3>>,
+) -> PathEnd {
     tally.rays += 1;
     let (origin, mut direction) = config.lamp.ray_in_frame(frame, index, config.rays, rng);
+    if let Some(points) = path.as_deref_mut() {
+        points.push(origin);
+    }
+    let mut end = PathEnd::LostSide;
     let mut ray = GridRay {
         origin: field.to_grid(origin),
         direction,
@@ -140,6 +165,9 @@ fn trace_ray(
         match field.intersect(&ray, exclude) {
             Traversal::Hit(hit) => {
                 bounces += 1;
+                if let Some(points) = path.as_deref_mut() {
+                    points.push(field.to_physical(hit.point));
+                }
                 let cos_i = -direction.dot(hit.normal);
                 let outgoing = reflect(direction, hit.normal);
                 let new_weight = match (&mut field_vector, config.polarisation) {
@@ -172,6 +200,7 @@ fn trace_ray(
                 exclude = Some(hit.facet);
                 if bounces >= config.max_bounces {
                     tally.trapped += weight;
+                    end = PathEnd::Trapped;
                     break;
                 }
                 if weight < config.roulette_threshold {
@@ -179,6 +208,7 @@ fn trace_ray(
                     let survive = weight / config.roulette_threshold;
                     if weight <= 0.0 || rng.random::<f64>() >= survive {
                         tally.roulette_killed += 1;
+                        end = PathEnd::Extinguished;
                         break;
                     }
                     let boost = config.roulette_threshold / weight;
@@ -196,6 +226,7 @@ fn trace_ray(
                 } else {
                     let point = field.to_physical(last_point);
                     tally.escape(geometry, direction, point, weight, bounces);
+                    end = PathEnd::Escaped(direction);
                 }
                 break;
             }
@@ -208,12 +239,14 @@ fn trace_ray(
             }
             Traversal::ThroughHole => {
                 tally.through_holes += weight;
+                end = PathEnd::ThroughHole;
                 break;
             }
         }
     }
     let b = (bounces as usize).min(tally.bounce_histogram.len() - 1);
     tally.bounce_histogram[b] += 1;
+    end
 }
 
 impl TraceResult {
