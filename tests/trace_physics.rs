@@ -544,6 +544,38 @@ fn progressive_batches_and_cancellation() {
 }
 
 #[test]
+fn timed_batches_change_the_pace_not_the_result() {
+    let (field, _) = gaussian_for_alpha(0.3, 29);
+    let mut c = config(75.0, 60_000, EdgeMode::Periodic);
+    c.batch_rays = 2048;
+    let plain = trace(&field, &c).unwrap();
+    // A tiny target keeps every batch at the minimum (one chunk per worker thread); a large one
+    // lets the batches grow (at most fourfold each time).
+    for (target, expect_many) in [(1e-9, true), (1000.0, false)] {
+        c.batch_seconds = target;
+        let mut seen = Vec::new();
+        let timed =
+            trace_progressive(&field, &c, &AtomicBool::new(false), |r| seen.push(r.rays)).unwrap();
+        let threads = rayon::current_num_threads() as u64;
+        let steps: Vec<u64> = seen.windows(2).map(|w| w[1] - w[0]).collect();
+        if expect_many {
+            assert!(
+                steps.iter().rev().skip(1).all(|&s| s <= threads * 2048),
+                "{steps:?}"
+            );
+        } else {
+            assert!(seen.len() <= 5, "batches grew: {seen:?}");
+        }
+        let mut timed = timed;
+        timed.elapsed_s = plain.elapsed_s;
+        timed.rays_per_second = plain.rays_per_second;
+        assert_eq!(timed, plain);
+    }
+    c.batch_seconds = f64::NAN;
+    assert!(trace(&field, &c).is_err());
+}
+
+#[test]
 fn absurd_parameters_are_refused() {
     let field = Heightfield::new(&flat_map(), EdgeMode::Clip).unwrap();
     let base = config(75.0, 100, EdgeMode::Clip);

@@ -26,8 +26,13 @@ pub struct TraceConfig {
     pub roulette_threshold: f64,
     /// Seed of every random choice (jitter, spread, roulette). Results depend on it and on nothing else.
     pub seed: u64,
-    /// Rays per progress report (a report comes after each batch; cancellation is checked between batches).
+    /// Rays in the first progress report (a report comes after each batch; cancellation is checked
+    /// between batches).
     pub batch_rays: usize,
+    /// When positive, later batches are sized from the measured speed to take about this many
+    /// seconds each (so progress and cancellation keep a steady pace on any machine). Batching never
+    /// changes the result, only how often it is reported.
+    pub batch_seconds: f64,
 }
 
 impl Default for TraceConfig {
@@ -44,6 +49,7 @@ impl Default for TraceConfig {
             roulette_threshold: 1e-4,
             seed: 1,
             batch_rays: 1 << 16,
+            batch_seconds: 0.0,
         }
     }
 }
@@ -120,6 +126,10 @@ impl TraceConfig {
             || "roulette threshold must be in [0, 1)".into(),
         )?;
         check(self.batch_rays > 0, || "batch size must be positive".into())?;
+        check(
+            self.batch_seconds.is_finite() && (0.0..=3600.0).contains(&self.batch_seconds),
+            || "batch duration must be between 0 and 3600 s".into(),
+        )?;
         self.receptor.validate()
     }
 }

@@ -61,7 +61,7 @@ pub fn trace_progressive(
     }
     let geometry = ReceptorGeometry::new(&config.receptor, config.lamp.theta, config.lamp.phi);
     let chunks = config.rays.div_ceil(CHUNK_RAYS);
-    let chunks_per_batch = config.batch_rays.div_ceil(CHUNK_RAYS).max(1);
+    let mut chunks_per_batch = config.batch_rays.div_ceil(CHUNK_RAYS).max(1);
     let started = Instant::now();
     let mut total = Tally::new(&geometry, config.max_bounces);
     let mut next = 0;
@@ -70,12 +70,20 @@ pub fn trace_progressive(
             return Err(TraceError::Cancelled);
         }
         let end = (next + chunks_per_batch).min(chunks);
+        let batch_started = Instant::now();
         let tallies: Vec<Tally> = (next..end)
             .into_par_iter()
             .map(|chunk| trace_chunk(field, config, &geometry, chunk))
             .collect();
         for t in &tallies {
             total.merge(t);
+        }
+        if config.batch_seconds > 0.0 {
+            chunks_per_batch = next_batch_chunks(
+                end - next,
+                batch_started.elapsed().as_secs_f64(),
+                config.batch_seconds,
+            );
         }
         next = end;
         let result = TraceResult::from_tally(
@@ -97,6 +105,15 @@ pub fn trace_progressive(
         started.elapsed().as_secs_f64(),
         true,
     ))
+}
+
+/// Chunks in the next batch so that it takes about `target_s`, from the last batch's speed; grows
+/// at most fourfold per batch and keeps every worker thread busy.
+fn next_batch_chunks(last_chunks: usize, last_s: f64, target_s: f64) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    let per_chunk = last_s.max(1e-6) / last_chunks.max(1) as f64;
+    let wanted = (target_s / per_chunk).round() as usize;
+    wanted.clamp(threads, (last_chunks * 4).max(threads))
 }
 
 fn trace_chunk(
