@@ -176,14 +176,32 @@ impl Heightfield {
             // through at once; it climbs the pyramid as it crosses block borders.
             0
         } else if extent.is_finite() && extent < 1e15 {
-            // ceil(log2(extent)) + 1, by the bit length of the integer extent.
-            (65 - (extent.ceil() as u64).max(1).leading_zeros() as usize).min(top)
+            // Blocks of about an eighth of the path (the bit length of extent / 8): the path crosses
+            // a handful of them, and the levels above would only be descended through.
+            (64 - ((extent as u64) >> 3).leading_zeros() as usize).min(top)
         } else {
             top
         };
-        let start = o + g * t_lo;
-        let mut node_x = self.node_of(start.x, self.cells_x, level, 0);
-        let mut node_y = self.node_of(start.y, self.cells_y, level, 1);
+        let (mut node_x, mut node_y) = match exclude {
+            // A ray leaving a facet of a clipped map starts in that facet's cell (level 0).
+            Some(facet) if self.edges == EdgeMode::Clip && level == 0 => (
+                Node {
+                    period: 0,
+                    index: facet.cell_x as i64,
+                },
+                Node {
+                    period: 0,
+                    index: facet.cell_y as i64,
+                },
+            ),
+            _ => {
+                let start = o + g * t_lo;
+                (
+                    self.node_of(start.x, self.cells_x, level, 0),
+                    self.node_of(start.y, self.cells_y, level, 1),
+                )
+            }
+        };
         let mut t = t_lo;
         // Below the surface is only possible after falling into a hole, or when a lamp ray comes in
         // through the side of the map's block (it meets the sample's edge, not its top surface).
@@ -213,7 +231,8 @@ impl Heightfield {
             let block_max =
                 self.levels[level][node_y.index as usize * nodes_x + node_x.index as usize] as f64;
             let z_low = o.z + g.z * if g.z < 0.0 { t_end } else { t };
-            if z_low > block_max {
+            let clear = z_low > block_max;
+            if clear {
                 below = Below::No;
             } else if level > 0 {
                 // Descend into the child that holds the ray at t.
@@ -249,7 +268,9 @@ impl Heightfield {
             };
             match crossed_parent {
                 None => return self.classify(ExitFace::Side, g.z),
-                Some(true) if level < top => {
+                // Climb only after a block the ray passed over: next to the surface, the parent
+                // would be descended into again at once.
+                Some(true) if clear && level < top => {
                     level += 1;
                     node_x.index >>= 1;
                     node_y.index >>= 1;
@@ -388,21 +409,29 @@ impl Node {
     /// Cell span [lo, hi) in unwrapped cell units.
     #[inline(always)]
     fn span(&self, cells: usize, level: usize) -> (f64, f64) {
-        let base = self.period as f64 * cells as f64;
-        let lo = (self.index as usize) << level;
-        let hi = ((self.index as usize + 1) << level).min(cells);
+        // Signed integers convert to f64 in one instruction (usize needs several).
+        let cells = cells as i64;
+        let base = (self.period * cells) as f64;
+        let lo = self.index << level;
+        let hi = ((self.index + 1) << level).min(cells);
         (base + lo as f64, base + hi as f64)
     }
 
     /// The child (at `child_level`, with `child_nodes` per row) that holds `coordinate`.
     #[inline(always)]
     fn child(&self, coordinate: f64, cells: usize, child_nodes: usize, child_level: usize) -> Node {
-        let first = 2 * self.index;
-        let last = (2 * self.index + 1).min(child_nodes as i64 - 1);
-        let within = fast_floor(coordinate) - self.period * cells as i64;
+        // The second child starts at cell (2 index + 1) << child_level: floor(c) >= m exactly when
+        // c >= m for an integer m, so one comparison replaces a floor and a shift.
+        let second = 2 * self.index + 1;
+        let boundary = (self.period * cells as i64 + (second << child_level)) as f64;
+        let index = if second < child_nodes as i64 && coordinate >= boundary {
+            second
+        } else {
+            second - 1
+        };
         Node {
             period: self.period,
-            index: (within.max(0) >> child_level).clamp(first, last),
+            index,
         }
     }
 

@@ -65,7 +65,7 @@ pub struct LampFrame {
 }
 
 /// The golden angle, radians.
-const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
+pub(crate) const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 
 impl Lamp {
     /// Unit vector towards the lamp, L.
@@ -113,6 +113,20 @@ impl Lamp {
         count: usize,
         rng: &mut R,
     ) -> (DVec3, DVec3) {
+        self.ray_at_angle(frame, k, count, None, rng)
+    }
+
+    /// [`Lamp::ray_in_frame`] where the caller may pass (cos, sin) of the lattice angle
+    /// `k * GOLDEN_ANGLE` (used by Fibonacci sampling only), stepped by rotation along a run of
+    /// consecutive rays instead of a sine and cosine per ray.
+    pub(crate) fn ray_at_angle<R: Rng>(
+        &self,
+        frame: &LampFrame,
+        k: usize,
+        count: usize,
+        lattice_angle: Option<(f64, f64)>,
+        rng: &mut R,
+    ) -> (DVec3, DVec3) {
         let (l, a, b) = (frame.towards_lamp, frame.in_plane, frame.across);
         let (radial_offset, angle_offset) = match self.sampling {
             LampSampling::Fibonacci => (0.5, 0.0),
@@ -133,7 +147,14 @@ impl Lamp {
                 k as f64 * GOLDEN_ANGLE + angle_offset,
             )
         };
-        let origin = l * self.distance + (a * psi.cos() + b * psi.sin()) * rho;
+        let (cos_psi, sin_psi) = match (self.sampling, lattice_angle) {
+            (LampSampling::Fibonacci, Some(angle)) => angle,
+            _ => {
+                let (s, c) = psi.sin_cos();
+                (c, s)
+            }
+        };
+        let origin = l * self.distance + (a * cos_psi + b * sin_psi) * rho;
         let mut dir = -l;
         if self.spread > 0.0 {
             // Uniform in solid angle inside the cone of half-angle `spread` around -L.

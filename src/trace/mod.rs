@@ -5,6 +5,7 @@
 //! is collected into a [`TraceResult`].
 
 mod config;
+mod fast_math;
 mod heightfield;
 mod intersect;
 mod lamp;

@@ -59,12 +59,15 @@ pub fn trace_paths(
         let index = (sample * config.rays) / count.max(1);
         let mut rng = chunk_rng(config.seed, index / CHUNK_RAYS);
         let mut points = Vec::with_capacity(4);
+        let (origin, direction) = config
+            .lamp
+            .ray_in_frame(&frame, index, config.rays, &mut rng);
         let end = trace_ray(
             field,
             config,
             &geometry,
-            &frame,
-            index,
+            origin,
+            direction,
             &mut rng,
             &mut tally,
             Some(&mut points),

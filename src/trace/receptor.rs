@@ -149,7 +149,7 @@ impl HemisphereMap {
     pub fn bin_of(bins: &HemisphereBins, direction: DVec3) -> usize {
         let u = (1.0 - direction.z).clamp(0.0, 1.0 - 1e-15);
         let band = ((u * bins.polar_bins as f64) as usize).min(bins.polar_bins - 1);
-        let mut az = direction.y.atan2(direction.x);
+        let mut az = super::fast_math::atan2(direction.y, direction.x);
         if az < 0.0 {
             az += 2.0 * PI;
         }
@@ -223,7 +223,7 @@ impl ReceptorGeometry {
     #[inline]
     pub fn decompose(&self, e: DVec3) -> (f64, f64, f64) {
         let eh = e.dot(self.in_plane);
-        (eh.atan2(e.z), eh, e.dot(self.across))
+        (super::fast_math::atan2(eh, e.z), eh, e.dot(self.across))
     }
 
     /// Indices of the viewing angles whose cone contains an exit direction of in-plane angle `t_e`,

@@ -108,7 +108,7 @@ impl Tally {
             }
         }
         let dt = t_e - geometry.theta;
-        let psi = across.clamp(-1.0, 1.0).asin();
+        let psi = super::fast_math::asin(across);
         self.lobe[0] += weight;
         self.lobe[1] += weight * dt;
         self.lobe[2] += weight * dt * dt;

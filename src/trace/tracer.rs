@@ -12,7 +12,7 @@
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::Heightfield;
 use super::intersect::{FacetId, GridRay, Traversal};
-use super::lamp::LampFrame;
+use super::lamp::GOLDEN_ANGLE;
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use super::reflection::{material_amplitudes, reflect, Field, Polarisation};
 use super::result::{LobeStatistics, TraceResult};
@@ -127,9 +127,20 @@ fn trace_chunk(
     let first = chunk * CHUNK_RAYS;
     let last = (first + CHUNK_RAYS).min(config.rays);
     let frame = config.lamp.frame();
+    // The Fibonacci lattice angle k * GOLDEN_ANGLE, stepped by a rotation (no sin/cos per ray).
+    let (step_sin, step_cos) = GOLDEN_ANGLE.sin_cos();
+    let (mut sin_k, mut cos_k) = (first as f64 * GOLDEN_ANGLE).sin_cos();
     for k in first..last {
+        let (origin, direction) =
+            config
+                .lamp
+                .ray_at_angle(&frame, k, config.rays, Some((cos_k, sin_k)), &mut rng);
         trace_ray(
-            field, config, geometry, &frame, k, &mut rng, &mut tally, None,
+            field, config, geometry, origin, direction, &mut rng, &mut tally, None,
+        );
+        (sin_k, cos_k) = (
+            sin_k * step_cos + cos_k * step_sin,
+            cos_k * step_cos - sin_k * step_sin,
         );
     }
     tally
@@ -150,21 +161,20 @@ pub enum PathEnd {
     Extinguished,
 }
 
-/// Follows one lamp ray through its reflections, adding it to `tally`. When `path` is given, the
+/// Follows one lamp ray (physical origin, unit direction) through its reflections, adding it to `tally`. When `path` is given, the
 /// physical positions of the lamp point and of every hit are appended to it.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn trace_ray(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
-    frame: &LampFrame,
-    index: usize,
+    origin: DVec3,
+    mut direction: DVec3,
     rng: &mut Pcg64,
     tally: &mut Tally,
     mut path: Option<&mut Vec<DVec3>>,
 ) -> PathEnd {
     tally.rays += 1;
-    let (origin, mut direction) = config.lamp.ray_in_frame(frame, index, config.rays, rng);
     if let Some(points) = path.as_deref_mut() {
         points.push(origin);
     }

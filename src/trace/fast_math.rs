@@ -1,0 +1,120 @@
+//! Inverse trigonometric functions for the per-ray tally, without the libm call.
+//!
+//! The exit tally needs the in-plane angle of every escaping ray (an `atan2`) and its out-of-plane
+//! angle (an `asin`); through libm these cost more than the ray's whole intersection. The rational
+//! approximation below is the Cephes `atan` (S. L. Moshier), accurate to about 1e-16 relative on
+//! [0, 0.66] after the usual range reduction; the tests compare it with the standard library.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+/// The part of pi/2 that f64 rounding drops (Cephes MOREBITS).
+const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
+/// tan(3 pi / 8).
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+
+const P: [f64; 5] = [
+    -8.750_608_600_031_904e-1,
+    -1.615_753_718_733_365e1,
+    -7.500_855_792_314_705e1,
+    -1.228_866_684_490_136e2,
+    -6.485_021_904_942_025e1,
+];
+const Q: [f64; 5] = [
+    2.485_846_490_142_306e1,
+    1.650_270_098_316_988e2,
+    4.328_810_604_912_903e2,
+    4.853_903_996_359_137e2,
+    1.945_506_571_482_614e2,
+];
+
+/// atan(x) for x >= 0.
+#[inline(always)]
+fn atan_non_negative(x: f64) -> f64 {
+    let (offset, extra, w) = if x > TAN_3PI_8 {
+        (FRAC_PI_2, MORE_BITS, -1.0 / x)
+    } else if x > 0.66 {
+        (FRAC_PI_4, 0.5 * MORE_BITS, (x - 1.0) / (x + 1.0))
+    } else {
+        (0.0, 0.0, x)
+    };
+    let z = w * w;
+    let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
+    let q = ((((z + Q[0]) * z + Q[1]) * z + Q[2]) * z + Q[3]) * z + Q[4];
+    offset + (w * z * p / q + w + extra)
+}
+
+/// The angle of (x, y) from +x in (-pi, pi], like `f64::atan2` (finite inputs).
+#[inline]
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    if x == 0.0 {
+        return if y > 0.0 {
+            FRAC_PI_2
+        } else if y < 0.0 {
+            -FRAC_PI_2
+        } else {
+            0.0
+        };
+    }
+    let base = atan_non_negative((y / x).abs());
+    match (x > 0.0, y >= 0.0) {
+        (true, true) => base,
+        (true, false) => -base,
+        (false, true) => PI - base,
+        (false, false) => base - PI,
+    }
+}
+
+/// asin(s) for s in [-1, 1] (clamped).
+#[inline]
+pub(crate) fn asin(s: f64) -> f64 {
+    let s = s.clamp(-1.0, 1.0);
+    atan2(s, ((1.0 - s) * (1.0 + s)).max(0.0).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atan2_matches_the_standard_library_everywhere() {
+        let mut worst = 0.0f64;
+        let n = 2000;
+        for i in 0..n {
+            let a = -PI + 2.0 * PI * (i as f64 + 0.37) / n as f64;
+            for r in [1e-300, 1e-9, 0.5, 1.0, 3.0, 1e12] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                let error = (atan2(y, x) - y.atan2(x)).abs();
+                worst = worst.max(error);
+            }
+        }
+        // Dense near the reduction boundaries (0.66 and tan(3 pi / 8)) and near the axes.
+        for x in [
+            0.66,
+            0.660_000_001,
+            TAN_3PI_8,
+            TAN_3PI_8 * (1.0 + 1e-12),
+            1e-12,
+            1e12,
+        ] {
+            for (sy, sx) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                worst = worst.max((atan2(sy * x, sx) - (sy * x).atan2(sx)).abs());
+            }
+        }
+        assert!(worst < 1e-15, "largest difference {worst:e}"); // 2 ulp at pi
+        assert_eq!(atan2(0.0, 1.0), 0.0);
+        assert_eq!(atan2(1.0, 0.0), FRAC_PI_2);
+        assert_eq!(atan2(-1.0, 0.0), -FRAC_PI_2);
+        assert!((atan2(0.0, -1.0) - PI).abs() < 1e-15);
+    }
+
+    #[test]
+    fn asin_matches_the_standard_library() {
+        let mut worst = 0.0f64;
+        for i in 0..=20_000 {
+            let s = -1.0 + 2.0 * i as f64 / 20_000.0;
+            worst = worst.max((asin(s) - s.asin()).abs());
+        }
+        assert!(worst < 1e-15, "largest difference {worst:e}");
+        assert_eq!(asin(1.5), FRAC_PI_2);
+    }
+}
