@@ -49,4 +49,30 @@ fn main_view_snapshot() {
             .threshold(2.0)
             .max_failed_pixels(2000),
     );
+
+    // "Export plot as PNG": the window screenshot cropped to the plot, written atomically.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("plot.png");
+    harness.state_mut().export_plot_png(&path).unwrap();
+    harness.run_steps(3);
+    let image = image::open(&path)
+        .expect("the plot PNG was written")
+        .to_rgba8();
+    let rect = harness.state().plot_rect().unwrap();
+    let ppp = harness.ctx.pixels_per_point();
+    let (width, height) = image.dimensions();
+    assert!(
+        (width as f32 - rect.width() * ppp).abs() <= 1.0,
+        "{width} vs {rect:?}"
+    );
+    assert!(
+        (height as f32 - rect.height() * ppp).abs() <= 1.0,
+        "{height} vs {rect:?}"
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    assert!(harness
+        .state()
+        .notifications()
+        .iter()
+        .any(|n| n.text.contains("saved the plot as")));
 }

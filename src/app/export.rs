@@ -2,8 +2,9 @@
 //! renamed over the target, so a crash never leaves half a file.
 
 use crate::trace::TraceResult;
+use eframe::egui;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically (temporary file + rename).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -66,9 +67,104 @@ pub fn indicatrix_csv(curves: &[(String, &TraceResult)]) -> String {
     out
 }
 
+/// The part of a window screenshot (physical pixels) under `rect` (logical points), clamped to
+/// the image. Errors when nothing of the rectangle lies inside the image.
+pub fn crop_to_rect(
+    image: &egui::ColorImage,
+    rect: egui::Rect,
+    pixels_per_point: f32,
+) -> Result<egui::ColorImage, String> {
+    let [width, height] = image.size;
+    let scale = if pixels_per_point.is_finite() && pixels_per_point > 0.0 {
+        pixels_per_point
+    } else {
+        1.0
+    };
+    let to_pixel = |value: f32, limit: usize| -> usize {
+        if value.is_finite() {
+            (value * scale).round().clamp(0.0, limit as f32) as usize
+        } else {
+            0
+        }
+    };
+    let (x0, x1) = (to_pixel(rect.min.x, width), to_pixel(rect.max.x, width));
+    let (y0, y1) = (to_pixel(rect.min.y, height), to_pixel(rect.max.y, height));
+    if x1 <= x0 || y1 <= y0 {
+        return Err(format!(
+            "the plot ({rect:?}) is outside the {width} x {height} window image"
+        ));
+    }
+    let mut pixels = Vec::with_capacity((x1 - x0) * (y1 - y0));
+    for y in y0..y1 {
+        let row = image
+            .pixels
+            .get(y * width + x0..y * width + x1)
+            .ok_or_else(|| "the window image has the wrong number of pixels".to_string())?;
+        pixels.extend_from_slice(row);
+    }
+    Ok(egui::ColorImage::new([x1 - x0, y1 - y0], pixels))
+}
+
+/// Crops a window screenshot to the plot's rectangle and writes it as PNG, atomically.
+pub fn save_plot_png(
+    image: &egui::ColorImage,
+    rect: egui::Rect,
+    pixels_per_point: f32,
+    path: &Path,
+) -> Result<PathBuf, String> {
+    let cropped = crop_to_rect(image, rect, pixels_per_point)?;
+    let bytes = super::screenshot::png_bytes(&cropped)?;
+    write_atomically(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path.to_path_buf())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn numbered_image(width: usize, height: usize) -> egui::ColorImage {
+        let pixels = (0..width * height)
+            .map(|k| egui::Color32::from_rgb((k % width) as u8, (k / width) as u8, 7))
+            .collect();
+        egui::ColorImage::new([width, height], pixels)
+    }
+
+    #[test]
+    fn crop_scales_points_to_pixels_and_clamps() {
+        let image = numbered_image(40, 30);
+        let rect = egui::Rect::from_min_max(egui::pos2(5.0, 4.0), egui::pos2(10.0, 9.0));
+        let cropped = crop_to_rect(&image, rect, 2.0).unwrap();
+        assert_eq!(cropped.size, [10, 10]);
+        // Top-left pixel is (x, y) = (10, 8) of the window image.
+        assert_eq!(cropped.pixels[0], egui::Color32::from_rgb(10, 8, 7));
+        assert_eq!(
+            cropped.pixels[10 * 10 - 1],
+            egui::Color32::from_rgb(19, 17, 7)
+        );
+        // A rectangle running off the window is clamped to it.
+        let wide = egui::Rect::from_min_max(egui::pos2(30.0, 20.0), egui::pos2(100.0, 100.0));
+        assert_eq!(crop_to_rect(&image, wide, 1.0).unwrap().size, [10, 10]);
+        let outside = egui::Rect::from_min_max(egui::pos2(50.0, 50.0), egui::pos2(60.0, 60.0));
+        assert!(crop_to_rect(&image, outside, 1.0).is_err());
+    }
+
+    #[test]
+    fn plot_png_is_written_atomically_and_decodes_to_the_crop() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("plot.png");
+        let image = numbered_image(40, 30);
+        let rect = egui::Rect::from_min_max(egui::pos2(2.0, 3.0), egui::pos2(22.0, 13.0));
+        save_plot_png(&image, rect, 1.0, &path).unwrap();
+        let decoded = image::open(&path).unwrap().to_rgba8();
+        assert_eq!(decoded.dimensions(), (20, 10));
+        assert_eq!(decoded.get_pixel(0, 0).0, [2, 3, 7, 255]);
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary left"
+        );
+        assert!(save_plot_png(&image, rect, 1.0, &dir.path().join("missing/plot.png")).is_err());
+    }
 
     #[test]
     fn atomic_write_replaces_and_leaves_no_temporary() {

@@ -1,20 +1,28 @@
 //! The app's state machine: surfaces and curves being loaded, traces being run, and the small public
 //! API the egui_kittest tests drive it through. Drawing lives in `layout.rs` and the panels.
 
-use super::export::{indicatrix_csv, write_atomically};
-use super::loader::{LoadMessage, LoadRequest, LoadedSurface, Loader};
+use super::export::{indicatrix_csv, save_plot_png, write_atomically};
+use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
 use super::measured::MeasuredCurve;
 use super::notifications::Notifications;
 use super::screenshot::ScreenshotTask;
-use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};
+use super::state::{
+    parse_scene_file, scene_file_json, CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings,
+};
 use super::view3d::{Camera, View3d};
 use super::worker::{TraceJob, TraceRequest, TraceWorker, WorkerMessage};
 use crate::surface::Levelling;
-use crate::trace::{TraceConfig, TraceResult};
+use crate::trace::{HemisphereBins, RayPath, TraceConfig, TraceResult};
 use eframe::egui;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// What a trace request was made of: the config, the (slot, map) pairs, the ray paths asked for.
+type RequestKey = (Result<TraceConfig, String>, Vec<(u64, usize)>, usize);
+
+/// Outcome of a plot PNG export, filled in by the screenshot callback.
+type ExportOutcome = Arc<Mutex<Option<Result<PathBuf, String>>>>;
 
 /// Storage keys.
 const SCENE_KEY: &str = "gonio-scene";
@@ -43,6 +51,10 @@ pub struct SurfaceSlot {
     /// Facet-model I(t) at the result's viewing angles.
     pub model: Option<Vec<f64>>,
     pub trace_error: Option<String>,
+    /// Where the load has got to, while loading.
+    pub load_progress: Option<LoadProgress>,
+    /// The latest sample of ray paths for the 3D view.
+    pub paths: Option<Arc<Vec<RayPath>>>,
 }
 
 impl SurfaceSlot {
@@ -85,6 +97,8 @@ pub struct AppOptions {
     pub scene: Option<Scene>,
     /// Save a screenshot here once the trace is complete, then close.
     pub screenshot: Option<PathBuf>,
+    /// Display options to start with (None: the persisted ones).
+    pub view: Option<ViewSettings>,
 }
 
 /// The desktop app.
@@ -98,8 +112,8 @@ pub struct GonioApp {
     pub(crate) loader: Option<Loader>,
     /// Generation of the newest trace request.
     pub(crate) generation: u64,
-    /// What the newest request traced (to notice changes).
-    last_request: Option<(Result<TraceConfig, String>, Vec<(u64, usize)>)>,
+    /// What the newest request traced (to notice changes): config, surfaces, ray paths asked.
+    last_request: Option<RequestKey>,
     pub(crate) solo: Option<u64>,
     /// Surface shown in the 3D view and the surface panel.
     pub(crate) selected: Option<u64>,
@@ -109,6 +123,16 @@ pub struct GonioApp {
     next_id: u64,
     /// egui time for notifications posted outside a frame.
     pub(crate) now: f64,
+    /// The egui context (for screenshot requests made outside a frame).
+    ctx: egui::Context,
+    /// Where the indicatrix plot was drawn last frame (points).
+    pub(crate) plot_rect: Option<egui::Rect>,
+    /// Plot PNG exports waiting for their screenshot.
+    plot_exports: Vec<ExportOutcome>,
+    /// The lamp handle's centre and radius on screen last frame (points), for hit-testing.
+    pub(crate) lamp_handle: Option<(egui::Pos2, f32)>,
+    /// Whether the current drag moves the lamp (it started on the lamp handle).
+    pub(crate) dragging_lamp: bool,
 }
 
 impl GonioApp {
@@ -121,9 +145,10 @@ impl GonioApp {
             } else {
                 None
             };
-        let view: ViewSettings = cc
-            .storage
-            .and_then(|s| eframe::get_value(s, VIEW_KEY))
+        let view: ViewSettings = options
+            .view
+            .clone()
+            .or_else(|| cc.storage.and_then(|s| eframe::get_value(s, VIEW_KEY)))
             .unwrap_or_default();
         let scene = options.scene.or(restored_scene).unwrap_or_default();
         let view3d = cc.wgpu_render_state.as_ref().map(View3d::new);
@@ -139,6 +164,7 @@ impl GonioApp {
             AppOptions {
                 scene: Some(scene),
                 screenshot: None,
+                view: Some(ViewSettings::default()),
             },
         );
         app.view.show_facet_model = false;
@@ -196,6 +222,11 @@ impl GonioApp {
             screenshot: screenshot.map(ScreenshotTask::new),
             next_id: 1,
             now: 0.0,
+            ctx: ctx.clone(),
+            plot_rect: None,
+            plot_exports: Vec::new(),
+            lamp_handle: None,
+            dragging_lamp: false,
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();
@@ -222,6 +253,7 @@ impl GonioApp {
                 slot: id,
                 source: entry.source.clone(),
                 levelling,
+                edges: self.scene.edges,
             });
         }
         self.scene.surfaces.push(entry.clone());
@@ -234,6 +266,8 @@ impl GonioApp {
             result_generation: 0,
             model: None,
             trace_error: None,
+            load_progress: None,
+            paths: None,
         });
         if self.selected.is_none() {
             self.selected = Some(id);
@@ -270,11 +304,7 @@ impl GonioApp {
         let path = path.as_ref().to_path_buf();
         self.remember_recent(&path);
         let colour = self.scene.next_colour();
-        let id = self.add_surface_entry(SurfaceEntry {
-            source: SurfaceSource::File(path),
-            colour,
-            visible: true,
-        });
+        let id = self.add_surface_entry(SurfaceEntry::new(SurfaceSource::File(path), colour));
         self.selected = Some(id);
         id
     }
@@ -282,11 +312,7 @@ impl GonioApp {
     /// Adds a synthetic surface to the scene.
     pub fn add_synthetic(&mut self, source: SurfaceSource) -> u64 {
         let colour = self.scene.next_colour();
-        let id = self.add_surface_entry(SurfaceEntry {
-            source,
-            colour,
-            visible: true,
-        });
+        let id = self.add_surface_entry(SurfaceEntry::new(source, colour));
         self.selected = Some(id);
         id
     }
@@ -300,6 +326,7 @@ impl GonioApp {
             path,
             colour,
             visible: true,
+            surface: None,
         })
     }
 
@@ -323,12 +350,19 @@ impl GonioApp {
         }
     }
 
-    /// Removes a surface.
+    /// Removes a surface (measured curves associated with it lose the association).
     pub fn remove_surface(&mut self, id: u64) {
         if let Some(index) = self.surfaces.iter().position(|s| s.id == id) {
             self.surfaces.remove(index);
             if index < self.scene.surfaces.len() {
                 self.scene.surfaces.remove(index);
+            }
+            for curve in &mut self.curves {
+                curve.entry.surface = match curve.entry.surface {
+                    Some(s) if s == index => None,
+                    Some(s) if s > index => Some(s - 1),
+                    other => other,
+                };
             }
         }
         if self.solo == Some(id) {
@@ -336,6 +370,81 @@ impl GonioApp {
         }
         if self.selected == Some(id) {
             self.selected = self.surfaces.first().map(|s| s.id);
+        }
+    }
+
+    /// Makes surface `index` (in the scene's list) the reference of the "to a reference"
+    /// normalisation.
+    pub fn set_reference(&mut self, index: usize) {
+        for (k, slot) in self.surfaces.iter_mut().enumerate() {
+            slot.entry.reference = k == index;
+        }
+    }
+
+    /// Says which surface (index in the scene's list) measured curve `curve_id` was measured on.
+    pub fn associate_curve(&mut self, curve_id: u64, surface: Option<usize>) {
+        if let Some(curve) = self.curves.iter_mut().find(|c| c.id == curve_id) {
+            curve.entry.surface = surface.filter(|s| *s < self.surfaces.len());
+        }
+    }
+
+    /// Where the indicatrix plot was drawn last frame (points).
+    pub fn plot_rect(&self) -> Option<egui::Rect> {
+        self.plot_rect
+    }
+
+    /// The display options.
+    pub fn view(&self) -> &ViewSettings {
+        &self.view
+    }
+    pub fn view_mut(&mut self) -> &mut ViewSettings {
+        &mut self.view
+    }
+
+    /// Saves the indicatrix plot, as drawn, to a PNG file: asks the integration for a screenshot of
+    /// the window and crops it to the plot (done when the screenshot arrives, with a notification).
+    pub fn export_plot_png(&mut self, path: impl AsRef<Path>) -> Result<(), String> {
+        let path = path.as_ref().to_path_buf();
+        let Some(rect) = self.plot_rect else {
+            let error = "the plot has not been drawn yet".to_string();
+            self.notifications.error(error.clone(), self.now);
+            return Err(error);
+        };
+        let pixels_per_point = self.ctx.pixels_per_point();
+        let outcome: ExportOutcome = Arc::new(Mutex::new(None));
+        self.plot_exports.push(outcome.clone());
+        let repaint = self.ctx.clone();
+        self.ctx.request_screenshot(move |image| {
+            let saved = save_plot_png(&image, rect, pixels_per_point, &path);
+            if let Ok(mut slot) = outcome.lock() {
+                *slot = Some(saved);
+            }
+            repaint.request_repaint();
+        });
+        Ok(())
+    }
+
+    /// Posts the notifications of plot exports whose screenshot has arrived.
+    pub(crate) fn finish_plot_exports(&mut self) {
+        let mut done = Vec::new();
+        self.plot_exports.retain(
+            |outcome| match outcome.lock().ok().and_then(|mut o| o.take()) {
+                Some(result) => {
+                    done.push(result);
+                    false
+                }
+                None => true,
+            },
+        );
+        for result in done {
+            match result {
+                Ok(path) => self
+                    .notifications
+                    .info(format!("saved the plot as {}", path.display()), self.now),
+                Err(error) => self
+                    .notifications
+                    .error(format!("cannot export the plot: {error}"), self.now),
+            }
         }
     }
 
@@ -374,10 +483,17 @@ impl GonioApp {
     pub fn open_scene(&mut self, path: &Path) {
         let parsed = std::fs::read_to_string(path)
             .map_err(|e| e.to_string())
-            .and_then(|text| serde_json::from_str::<Scene>(&text).map_err(|e| e.to_string()));
+            .and_then(|text| parse_scene_file(&text));
         match parsed {
-            Ok(scene) => {
+            Ok((scene, view)) => {
                 self.set_scene(scene);
+                if let Some(view) = view {
+                    let recent = std::mem::take(&mut self.view.recent_files);
+                    self.view = ViewSettings {
+                        recent_files: recent,
+                        ..view
+                    };
+                }
                 self.notifications
                     .info(format!("opened scene {}", path.display()), self.now);
             }
@@ -391,7 +507,7 @@ impl GonioApp {
     /// Saves the scene as JSON (atomically).
     pub fn save_scene(&mut self, path: &Path) -> Result<(), String> {
         self.sync_scene_lists();
-        let json = serde_json::to_string_pretty(&self.scene).map_err(|e| e.to_string())?;
+        let json = scene_file_json(&self.scene, &self.view)?;
         let outcome = write_atomically(path, json.as_bytes()).map_err(|e| e.to_string());
         self.report(outcome.clone(), &format!("saved scene {}", path.display()));
         outcome
@@ -454,15 +570,18 @@ impl GonioApp {
 
     fn reload_for_levelling(&mut self) {
         let levelling = self.scene.levelling;
+        let edges = self.scene.edges;
         let Some(loader) = &self.loader else { return };
         for slot in &mut self.surfaces {
             if slot.levelling != levelling && !matches!(slot.status, SlotStatus::Loading) {
                 slot.levelling = levelling;
                 slot.status = SlotStatus::Loading;
+                slot.load_progress = None;
                 loader.request(LoadRequest::Surface {
                     slot: slot.id,
                     source: slot.entry.source.clone(),
                     levelling,
+                    edges,
                 });
             }
         }
@@ -470,11 +589,19 @@ impl GonioApp {
 
     fn handle_load(&mut self, message: LoadMessage) {
         match message {
+            LoadMessage::Progress { slot, progress } => {
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    if matches!(target.status, SlotStatus::Loading) {
+                        target.load_progress = Some(progress);
+                    }
+                }
+            }
             LoadMessage::Surface { slot, result } => {
                 let now = self.now;
                 let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) else {
                     return;
                 };
+                target.load_progress = None;
                 match result {
                     Ok(surface) => {
                         for warning in &surface.warnings {
@@ -535,9 +662,14 @@ impl GonioApp {
                     if target.result_generation != self.generation {
                         target.model = None;
                     }
-                    target.result = Some(result);
+                    target.result = Some(*result);
                     target.result_generation = self.generation;
                     target.trace_error = None;
+                }
+            }
+            WorkerMessage::Paths { slot, paths, .. } => {
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    target.paths = Some(paths);
                 }
             }
             WorkerMessage::Model { slot, values, .. } => {
@@ -558,7 +690,18 @@ impl GonioApp {
     }
 
     fn dispatch_if_changed(&mut self) {
-        let config = self.scene.trace_config();
+        let show_hemisphere = self.view.show_hemisphere;
+        let config = self.scene.trace_config().map(|mut config| {
+            if show_hemisphere {
+                config.receptor.hemisphere = Some(HemisphereBins::default());
+            }
+            config
+        });
+        let paths = if self.view.show_ray_paths {
+            self.view.ray_path_count.clamp(1, crate::trace::MAX_PATHS)
+        } else {
+            0
+        };
         let ready: Vec<(u64, Arc<LoadedSurface>)> = self
             .surfaces
             .iter()
@@ -571,11 +714,12 @@ impl GonioApp {
                 .iter()
                 .map(|(id, l)| (*id, Arc::as_ptr(&l.map) as usize))
                 .collect::<Vec<_>>(),
+            paths,
         );
         if self.last_request.as_ref() == Some(&key) {
             return;
         }
-        let previous_config_error = matches!(&self.last_request, Some((Err(_), _)));
+        let previous_config_error = matches!(&self.last_request, Some((Err(_), _, _)));
         self.last_request = Some(key);
         let config = match config {
             Ok(config) => config,
@@ -594,6 +738,8 @@ impl GonioApp {
             .map(|(slot, loaded)| TraceJob {
                 slot,
                 map: loaded.map.clone(),
+                field: loaded.field.clone(),
+                paths,
                 config: config.clone(),
                 model_slope: loaded
                     .roughness

@@ -99,6 +99,9 @@ impl GonioApp {
                         let _ = self.export_indicatrix(&path);
                     }
                 }
+                if ui.button("Export plot as PNG…").clicked() {
+                    self.ask_export_plot_png();
+                }
                 if ui.button("Save screenshot…").clicked() {
                     if let Some(path) = save_file("Save a screenshot", "gonio.png", "png") {
                         self.screenshot =
@@ -107,14 +110,26 @@ impl GonioApp {
                 }
             });
             ui.separator();
-            let busy = self.is_busy();
-            if busy {
+            let loading = self
+                .surfaces
+                .iter()
+                .find(|s| matches!(s.status, super::gonio_app::SlotStatus::Loading));
+            if let Some(slot) = loading {
+                ui.label("loading");
+                super::surface_panel::load_progress_ui(ui, slot.load_progress.as_ref());
+            } else if self.is_busy() {
                 ui.spinner();
-                ui.label("working…");
+                ui.label("tracing…");
             } else {
                 ui.label("ready");
             }
         });
+    }
+
+    fn ask_export_plot_png(&mut self) {
+        if let Some(path) = save_file("Export the indicatrix plot", "indicatrix.png", "png") {
+            let _ = self.export_plot_png(path);
+        }
     }
 
     fn handle_dropped_files(&mut self, ctx: &egui::Context) {
@@ -172,7 +187,7 @@ impl GonioApp {
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {
-            let height = (ui.available_height() * 0.45).max(200.0);
+            let height = (ui.available_height() * 0.42).max(200.0);
             self.view3d_ui(ui, height);
             ui.separator();
             let solo = self.solo;
@@ -180,7 +195,7 @@ impl GonioApp {
                 Some(id) => s.id == id,
                 None => s.entry.visible,
             };
-            plots_ui(
+            let output = plots_ui(
                 ui,
                 &self.scene,
                 &mut self.view,
@@ -188,7 +203,15 @@ impl GonioApp {
                 &self.curves,
                 &shown,
             );
+            self.plot_rect = output.plot_rect;
+            if let Some(index) = output.set_reference {
+                self.set_reference(index);
+            }
+            if output.export_png {
+                self.ask_export_plot_png();
+            }
         });
+        self.finish_plot_exports();
         self.notifications.show(&ctx);
         self.pump();
         if self.is_busy() {

@@ -1,14 +1,18 @@
-//! The loader thread: reads or synthesises height maps, levels them, computes their roughness and
-//! builds their 3D mesh, and parses measured-curve CSV files, so the UI thread never touches a file.
+//! The loader thread: reads or synthesises height maps, levels them, computes their roughness (with
+//! the ACF and PSD curves), builds the tracer's heightfield and the 3D mesh, and parses
+//! measured-curve CSV files, so the UI thread never touches a file. Each stage is reported as it
+//! starts, for the progress bar.
 
 use super::measured::{parse_measured_csv, MeasuredCurve};
 use super::mesh::{build_mesh, MeshData};
+use super::spectra::{surface_spectra, SurfaceSpectra};
 use super::state::SurfaceSource;
 use crate::formats::{load, ReadOptions};
 use crate::roughness::{roughness_report, RoughnessReport};
 use crate::study::MAGNIFICATIONS;
 use crate::surface::synthesis::paper;
 use crate::surface::{HeightMap, Levelling};
+use crate::trace::{EdgeMode, Heightfield};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -21,6 +25,11 @@ pub struct LoadedSurface {
     pub map: Arc<HeightMap>,
     /// Roughness of the levelled map, or why it could not be computed.
     pub roughness: Result<RoughnessReport, String>,
+    /// ACF and PSD curves of the levelled map, or why they could not be computed.
+    pub spectra: Result<SurfaceSpectra, String>,
+    /// The tracer's heightfield, built here for the edge mode of the request (the worker builds
+    /// another one if the edge mode changes).
+    pub field: Option<Arc<Heightfield>>,
     pub mesh: Option<Arc<MeshData>>,
     /// One line describing the map: points, spacing, instrument.
     pub description: String,
@@ -35,6 +44,7 @@ pub enum LoadRequest {
         slot: u64,
         source: SurfaceSource,
         levelling: Levelling,
+        edges: EdgeMode,
     },
     Curve {
         slot: u64,
@@ -42,9 +52,86 @@ pub enum LoadRequest {
     },
 }
 
+/// The stages of loading a surface, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadStage {
+    /// Reading the file (or synthesising the grade).
+    Reading,
+    Levelling,
+    /// Roughness parameters, ACF and PSD.
+    Roughness,
+    /// The tracer's maximum-mipmap heightfield.
+    Heightfield,
+    /// The 3D view's mesh.
+    Mesh,
+}
+
+impl LoadStage {
+    /// Every stage in order.
+    pub const ALL: [LoadStage; 5] = [
+        LoadStage::Reading,
+        LoadStage::Levelling,
+        LoadStage::Roughness,
+        LoadStage::Heightfield,
+        LoadStage::Mesh,
+    ];
+
+    /// Number of stages done before this one starts.
+    pub fn index(self) -> usize {
+        LoadStage::ALL.iter().position(|s| *s == self).unwrap_or(0)
+    }
+
+    /// Fraction of the stages done when this one starts.
+    pub fn fraction_done(self) -> f32 {
+        self.index() as f32 / LoadStage::ALL.len() as f32
+    }
+
+    /// What the progress bar says.
+    pub fn describe(self, synthetic: bool) -> &'static str {
+        match self {
+            LoadStage::Reading if synthetic => "synthesising",
+            LoadStage::Reading => "reading the file",
+            LoadStage::Levelling => "levelling",
+            LoadStage::Roughness => "roughness, ACF and PSD",
+            LoadStage::Heightfield => "building the heightfield",
+            LoadStage::Mesh => "building the 3D mesh",
+        }
+    }
+}
+
+/// Where a surface's load has got to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadProgress {
+    /// The stage now running.
+    pub stage: LoadStage,
+    /// The file name (or the synthetic grade's label).
+    pub name: String,
+    pub synthetic: bool,
+}
+
+impl LoadProgress {
+    /// Fraction of the stages done.
+    pub fn fraction(&self) -> f32 {
+        self.stage.fraction_done()
+    }
+
+    /// "name: stage (k/n)".
+    pub fn text(&self) -> String {
+        format!(
+            "{}: {} ({}/{})",
+            self.name,
+            self.stage.describe(self.synthetic),
+            self.stage.index() + 1,
+            LoadStage::ALL.len()
+        )
+    }
+}
+
 /// What the loader answers.
 #[derive(Debug)]
 pub enum LoadMessage {
+    /// A surface's load entered a new stage.
+    Progress { slot: u64, progress: LoadProgress },
     Surface {
         slot: u64,
         result: Result<Arc<LoadedSurface>, String>,
@@ -57,8 +144,24 @@ pub enum LoadMessage {
 
 static MESH_IDS: AtomicU64 = AtomicU64::new(1);
 
-/// Loads one surface (runs on the loader thread; public for headless use and tests).
-pub fn load_surface(source: &SurfaceSource, levelling: Levelling) -> Result<LoadedSurface, String> {
+/// Loads one surface (runs on the loader thread; public for headless use and tests), calling
+/// `progress` as each stage starts.
+pub fn load_surface(
+    source: &SurfaceSource,
+    levelling: Levelling,
+    edges: EdgeMode,
+    progress: &mut dyn FnMut(LoadProgress),
+) -> Result<LoadedSurface, String> {
+    let synthetic = matches!(source, SurfaceSource::Synthetic { .. });
+    let name = source.label();
+    let mut report = |stage: LoadStage| {
+        progress(LoadProgress {
+            stage,
+            name: name.clone(),
+            synthetic,
+        })
+    };
+    report(LoadStage::Reading);
     let raw = match source {
         SurfaceSource::Synthetic {
             grade,
@@ -76,10 +179,17 @@ pub fn load_surface(source: &SurfaceSource, levelling: Levelling) -> Result<Load
             load(path, &ReadOptions::default()).map_err(|e| format!("{}: {e}", path.display()))?
         }
     };
+    report(LoadStage::Levelling);
     let map = raw
         .apply_levelling(levelling)
         .map_err(|e| format!("{}: levelling failed: {e}", source.label()))?;
+    report(LoadStage::Roughness);
     let roughness = roughness_report(&map).map_err(|e| e.to_string());
+    let spectra = surface_spectra(&map);
+    report(LoadStage::Heightfield);
+    // A failure here is reported by the worker when it tries again.
+    let field = Heightfield::new(&map, edges).ok().map(Arc::new);
+    report(LoadStage::Mesh);
     let mesh = build_mesh(
         MESH_IDS.fetch_add(1, Ordering::Relaxed),
         map.nx(),
@@ -112,6 +222,8 @@ pub fn load_surface(source: &SurfaceSource, levelling: Levelling) -> Result<Load
         description,
         map: Arc::new(map),
         roughness,
+        spectra,
+        field,
         mesh,
     })
 }
@@ -139,10 +251,19 @@ impl Loader {
                             slot,
                             source,
                             levelling,
-                        } => LoadMessage::Surface {
-                            slot,
-                            result: load_surface(&source, levelling).map(Arc::new),
-                        },
+                            edges,
+                        } => {
+                            let mut progress = |progress: LoadProgress| {
+                                let _ =
+                                    message_sender.send(LoadMessage::Progress { slot, progress });
+                                repaint();
+                            };
+                            LoadMessage::Surface {
+                                slot,
+                                result: load_surface(&source, levelling, edges, &mut progress)
+                                    .map(Arc::new),
+                            }
+                        }
                         LoadRequest::Curve { slot, path } => LoadMessage::Curve {
                             slot,
                             result: std::fs::read_to_string(&path)
@@ -188,5 +309,36 @@ impl Loader {
     /// Requests not yet answered.
     pub fn pending(&self) -> usize {
         self.pending.load(Ordering::SeqCst)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::synthesis::PaperGrade;
+
+    #[test]
+    fn stages_are_reported_in_order_and_the_surface_comes_with_its_curves_and_field() {
+        let source = SurfaceSource::Synthetic {
+            grade: PaperGrade::Coated,
+            magnification: 3,
+            nx: 64,
+            ny: 48,
+            seed: 3,
+        };
+        let mut seen = Vec::new();
+        let loaded = load_surface(&source, Levelling::Plane, EdgeMode::Clip, &mut |p| {
+            seen.push(p)
+        })
+        .unwrap();
+        let stages: Vec<LoadStage> = seen.iter().map(|p| p.stage).collect();
+        assert_eq!(stages, LoadStage::ALL.to_vec());
+        let fractions: Vec<f32> = seen.iter().map(|p| p.fraction()).collect();
+        assert_eq!(fractions[0], 0.0);
+        assert!(fractions.windows(2).all(|w| w[1] > w[0]));
+        assert!(fractions[4] < 1.0);
+        assert_eq!(seen[1].text(), "C x50 (synthetic): levelling (2/5)");
+        assert!(loaded.spectra.is_ok() && loaded.field.is_some() && loaded.mesh.is_some());
+        assert_eq!(loaded.field.unwrap().edges(), EdgeMode::Clip);
     }
 }

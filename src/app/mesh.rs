@@ -49,6 +49,8 @@ pub struct MeshData {
     /// Half extents of the map in view units.
     pub half_x: f32,
     pub half_y: f32,
+    /// Mean height of the map, metres (view z = (height - mean) / metres_per_unit).
+    pub mean_height_m: f64,
     /// Lowest and highest height, metres relative to the mean (for the colour bar).
     pub height_min_m: f64,
     pub height_max_m: f64,
@@ -175,6 +177,7 @@ pub fn build_mesh(
         metres_per_unit,
         half_x: (0.5 * width / metres_per_unit) as f32,
         half_y: (0.5 * depth / metres_per_unit) as f32,
+        mean_height_m: mean,
         height_min_m: low,
         height_max_m: high,
         auto_exaggeration: auto_exaggeration.clamp(1.0, 1e6),
@@ -194,8 +197,8 @@ mod tests {
         assert_eq!(mesh.indices.len(), (nx - 1) * (ny - 1) * 6);
         let expected = [-0.1 / 1.01f64.sqrt(), 0.0, 1.0 / 1.01f64.sqrt()];
         for vertex in &mesh.vertices {
-            for axis in 0..3 {
-                assert!((vertex.normal[axis] as f64 - expected[axis]).abs() < 1e-5);
+            for (axis, value) in expected.iter().enumerate() {
+                assert!((vertex.normal[axis] as f64 - value).abs() < 1e-5);
             }
         }
         assert!(

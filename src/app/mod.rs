@@ -12,9 +12,11 @@ mod layout;
 pub mod loader;
 pub mod measured;
 pub mod mesh;
+pub mod normalise;
 pub mod notifications;
 pub mod plots;
 pub mod screenshot;
+pub mod spectra;
 pub mod state;
 pub mod surface_panel;
 pub mod view3d;
@@ -24,19 +26,38 @@ pub use gonio_app::{AppOptions, CurveSlot, GonioApp, SlotStatus, SurfaceSlot};
 pub use state::{Scene, SurfaceEntry, SurfaceSource, ViewSettings};
 
 use eframe::egui;
-use std::sync::Arc;
 
 /// Opens the app window (`gonio`, `gonio app`, `cargo run`).
 pub fn run(args: crate::cli::AppArgs) -> anyhow::Result<()> {
     let mut scene = None;
+    let mut view = None;
+    // `--surface FILE.json` opens a scene file (with its display options, if it has them).
+    let scene_file = args.surface.as_ref().filter(|p| {
+        p.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    });
+    if let Some(path) = scene_file {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("cannot read the scene {}: {e}", path.display()))?;
+        let (file_scene, file_view) = state::parse_scene_file(&text)
+            .map_err(|e| anyhow::anyhow!("cannot read the scene {}: {e}", path.display()))?;
+        scene = Some(file_scene);
+        view = file_view;
+    }
     if args.surface.is_some()
         || args.theta.is_some()
         || args.rays.is_some()
         || args.screenshot.is_some()
     {
-        let mut custom = Scene::default();
-        if let Some(path) = &args.surface {
-            custom.surfaces[0].source = SurfaceSource::File(path.clone());
+        let mut custom = scene.take().unwrap_or_default();
+        if let (Some(path), None) = (&args.surface, scene_file) {
+            let source = SurfaceSource::File(path.clone());
+            match custom.surfaces.first_mut() {
+                Some(first) => first.source = source,
+                None => custom
+                    .surfaces
+                    .push(SurfaceEntry::new(source, state::PALETTE[0])),
+            }
         }
         if let Some(theta) = args.theta {
             anyhow::ensure!(
@@ -50,6 +71,10 @@ pub fn run(args: crate::cli::AppArgs) -> anyhow::Result<()> {
             custom.rays = rays;
         }
         scene = Some(custom);
+    }
+    if args.screenshot.is_some() && view.is_none() {
+        // Screenshots show the default display, not whatever the last session left.
+        view = Some(ViewSettings::default());
     }
     let screenshot = args.screenshot.clone();
     let outcome: screenshot::ScreenshotOutcome = Default::default();
@@ -66,7 +91,14 @@ pub fn run(args: crate::cli::AppArgs) -> anyhow::Result<()> {
         "gonio",
         native_options,
         Box::new(move |cc| {
-            let mut app = GonioApp::new(cc, AppOptions { scene, screenshot });
+            let mut app = GonioApp::new(
+                cc,
+                AppOptions {
+                    scene,
+                    screenshot,
+                    view,
+                },
+            );
             if let Some(task) = &mut app.screenshot {
                 task.outcome = outcome_for_app;
             }
@@ -85,6 +117,5 @@ pub fn run(args: crate::cli::AppArgs) -> anyhow::Result<()> {
             None => anyhow::bail!("the window closed before the screenshot was taken"),
         }
     }
-    let _ = Arc::new(());
     Ok(())
 }

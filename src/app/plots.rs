@@ -1,7 +1,8 @@
 //! The indicatrix plot (egui_plot) with the gloss readouts, energy accounting and trace progress.
 
 use super::gonio_app::{CurveSlot, SurfaceSlot};
-use super::state::{Scene, ViewSettings};
+use super::normalise::PeakInputs;
+use super::state::{Normalisation, Scene, ViewSettings};
 use crate::optics::gloss_units_at;
 use crate::trace::TraceResult;
 use eframe::egui;
@@ -24,10 +25,6 @@ fn transform(points: impl Iterator<Item = [f64; 2]>, scale: f64, log: bool) -> V
         .collect()
 }
 
-fn max_of(values: &[f64]) -> f64 {
-    values.iter().copied().fold(0.0, f64::max)
-}
-
 /// The data of the plot, exposed for tests: per visible surface, the (angle, I) points drawn.
 pub fn plotted_indicatrices(
     surfaces: &[SurfaceSlot],
@@ -40,15 +37,58 @@ pub fn plotted_indicatrices(
         .collect()
 }
 
-/// Draws the plot and the readouts.
-pub fn plots_ui(
-    ui: &mut Ui,
-    scene: &Scene,
-    view: &mut ViewSettings,
-    surfaces: &[SurfaceSlot],
-    curves: &[CurveSlot],
-    shown: &dyn Fn(&SurfaceSlot) -> bool,
-) {
+/// What the plot panel asks the app to do.
+#[derive(Debug, Default, Clone)]
+pub struct PlotsOutput {
+    /// Screen rectangle of the indicatrix plot (points), for the PNG export.
+    pub plot_rect: Option<egui::Rect>,
+    /// The user picked this surface (index in the scene) as the reference.
+    pub set_reference: Option<usize>,
+    /// The user asked to export the plot as PNG.
+    pub export_png: bool,
+}
+
+/// Label of the polar toggle (the tests find it by this name).
+pub const POLAR_LABEL: &str = "Polar";
+/// Label of the "to a reference surface" normalisation (the tests click it).
+pub const REFERENCE_LABEL: &str = "To reference";
+/// Label of the PNG export button.
+pub const EXPORT_PNG_LABEL: &str = "Export plot as PNG…";
+
+/// A point of a polar goniophotometric diagram: radius `r` drawn at the signed angle `t_deg` from
+/// the normal (+y), the specular side (t > 0) to the right.
+pub fn polar_point(t_deg: f64, r: f64) -> [f64; 2] {
+    let t = t_deg.to_radians();
+    [r * t.sin(), r * t.cos()]
+}
+
+/// Radius of the polar diagram for a value: the value itself (linear) or its decades above the log
+/// floor (log), never negative.
+pub fn polar_radius(value: f64, log: bool) -> f64 {
+    if log {
+        (value.max(LOG_FLOOR).log10() - LOG_FLOOR.log10()).max(0.0)
+    } else {
+        value.max(0.0)
+    }
+}
+
+/// Maps (t, I) pairs to what is drawn: cartesian (t, I or log10 I) or polar.
+fn shape(
+    points: impl Iterator<Item = [f64; 2]>,
+    scale: f64,
+    log: bool,
+    polar: bool,
+) -> Vec<[f64; 2]> {
+    if polar {
+        points
+            .map(|[t, v]| polar_point(t, polar_radius(v * scale, log)))
+            .collect()
+    } else {
+        transform(points, scale, log)
+    }
+}
+
+fn toolbar_ui(ui: &mut Ui, view: &mut ViewSettings, peaks: &PeakInputs, output: &mut PlotsOutput) {
     ui.horizontal_wrapped(|ui| {
         ui.checkbox(&mut view.log_scale, "Log scale")
             .on_hover_text("log10 of I(t): shows the diffuse background and multiple scattering far from the specular peak.");
@@ -56,119 +96,283 @@ pub fn plots_ui(
             .on_hover_text("Dashed: the part of I(t) carried by rays that left after one reflection. The gap to the solid curve is multiple scattering, which facet models neglect.");
         ui.checkbox(&mut view.show_facet_model, "Facet model")
             .on_hover_text("Dotted: the single-bounce facet model (Beckmann slopes with α = Sdq, Smith shadowing, Fresnel Eq. 1) integrated over the same receptor cone.");
-        ui.checkbox(&mut view.normalise_to_max, "Normalise to max")
-            .on_hover_text("Divide every curve by its own maximum (compare shapes, as the paper does with measured indicatrices). Otherwise measured curves are scaled to the peak of the first simulated one.");
+        ui.separator();
+        ui.selectable_value(&mut view.polar, false, "Cartesian")
+            .on_hover_text("I(t) against the viewing angle t: the peak's height and width read directly.");
+        ui.selectable_value(&mut view.polar, true, POLAR_LABEL)
+            .on_hover_text("The goniophotometric polar diagram: I(t) drawn as the radius at angle t from the surface normal (vertical), above the surface (horizontal line). The specular lobe points along the mirror direction θ; a rough surface fattens it towards a Lambertian circle. With log scale the radius counts decades above 1e-7.");
+        ui.separator();
+        ui.label("Normalise:");
+        ui.selectable_value(&mut view.normalisation, Normalisation::Raw, "Raw")
+            .on_hover_text("Simulated curves as fractions of the incident energy (what the virtual receptor collects); measured curves, whose unit is the instrument's, scaled to the peak of their surface's simulated curve.");
+        ui.selectable_value(&mut view.normalisation, Normalisation::OwnMax, "Own max")
+            .on_hover_text("Every curve divided by its own maximum: compares the shapes (lobe widths), not the gloss levels.");
+        ui.selectable_value(&mut view.normalisation, Normalisation::Reference, REFERENCE_LABEL)
+            .on_hover_text("As the paper's Table 2 (normalised to JET+): every simulated curve divided by the reference surface's simulated peak, every measured curve by the peak of the reference's measured curve. The reference reads 1.00; the others read their gloss relative to it, which removes the instrument's unit and the lamp's absolute power.");
+        if view.normalisation == Normalisation::Reference {
+            let reference = peaks.reference();
+            let selected = reference
+                .and_then(|r| peaks.surfaces.get(r))
+                .map(|s| s.label.clone())
+                .unwrap_or_else(|| "(none)".into());
+            egui::ComboBox::from_id_salt("reference-surface")
+                .selected_text(selected)
+                .show_ui(ui, |ui| {
+                    for (index, surface) in peaks.surfaces.iter().enumerate() {
+                        if ui
+                            .selectable_label(reference == Some(index), &surface.label)
+                            .clicked()
+                        {
+                            output.set_reference = Some(index);
+                        }
+                    }
+                })
+                .response
+                .on_hover_text("The reference grade every peak is divided by (the paper: JET+, the glossiest).");
+        }
+        ui.separator();
+        if ui
+            .button(EXPORT_PNG_LABEL)
+            .on_hover_text("Save the indicatrix plot as it is drawn (a crop of the window) to a PNG file.")
+            .clicked()
+        {
+            output.export_png = true;
+        }
     });
+}
+
+/// Draws the plot, the peak table and the readouts.
+pub fn plots_ui(
+    ui: &mut Ui,
+    scene: &Scene,
+    view: &mut ViewSettings,
+    surfaces: &[SurfaceSlot],
+    curves: &[CurveSlot],
+    shown: &dyn Fn(&SurfaceSlot) -> bool,
+) -> PlotsOutput {
+    let mut output = PlotsOutput::default();
+    let peaks = PeakInputs::from_slots(surfaces, curves, shown);
+    toolbar_ui(ui, view, &peaks, &mut output);
     let log = view.log_scale;
+    let polar = view.polar;
+    let mode = view.normalisation;
     let visible: Vec<&SurfaceSlot> = surfaces.iter().filter(|s| shown(s)).collect();
-    let reference_peak = visible
-        .iter()
-        .find_map(|s| s.result.as_ref().map(|r| max_of(&r.indicatrix)))
-        .filter(|m| *m > 0.0)
-        .unwrap_or(1.0);
     let theta = scene.lamp_theta_deg;
     let available = ui.available_height();
-    let plot_height = (available - 150.0).max(160.0);
-    let y_label = if log {
-        "log10 I(t)"
+    let table_height = if mode == Normalisation::Reference {
+        24.0 + 20.0 * visible.len().min(6) as f32
     } else {
-        "I(t), fraction of the incident energy"
+        0.0
     };
-    Plot::new("indicatrix")
-        .height(plot_height)
-        .legend(Legend::default())
-        .x_axis_label("viewing angle t (deg), specular side > 0")
-        .y_axis_label(y_label)
-        .include_x(-90.0)
-        .include_x(90.0)
-        .show(ui, |plot| {
+    let plot_height = (available - 150.0 - table_height).max(160.0);
+    let quantity = match mode {
+        Normalisation::Raw => "I(t)",
+        Normalisation::OwnMax => "I(t) / its max",
+        Normalisation::Reference => "I(t) / reference peak",
+    };
+    let y_label = match (polar, log, mode) {
+        (false, false, Normalisation::Raw) => "I(t), fraction of the incident energy".to_string(),
+        (false, false, _) => quantity.to_string(),
+        (false, true, _) => format!("log10 {quantity}"),
+        (true, true, _) => format!("{quantity}: decades above 1e-7, along the normal"),
+        (true, false, _) => format!("{quantity} along the normal"),
+    };
+    let x_label = if polar {
+        "I(t) across: specular side to the right"
+    } else {
+        "viewing angle t (deg), specular side > 0"
+    };
+    let mut plot = Plot::new(if polar {
+        "indicatrix-polar"
+    } else {
+        "indicatrix"
+    })
+    .height(plot_height)
+    .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+    .x_axis_label(x_label)
+    .y_axis_label(y_label);
+    if polar {
+        plot = plot.data_aspect(1.0).include_y(0.0);
+    } else {
+        plot = plot
+            .include_x(-90.0)
+            .include_x(90.0)
+            .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [5.0, 15.0, 45.0]));
+    }
+    let mut largest_radius: f64 = 0.0;
+    let response = plot.show(ui, |plot| {
+        for (index, slot) in surfaces.iter().enumerate() {
+            if !shown(slot) {
+                continue;
+            }
+            let Some(result) = &slot.result else { continue };
+            let scale = peaks.surface_scale(mode, index);
+            let c = colour(slot.entry.colour);
+            let name = slot.label();
+            let main = shape(result.indicatrix_points().into_iter(), scale, log, polar);
+            largest_radius = main
+                .iter()
+                .map(|p| p[0].hypot(p[1]))
+                .fold(largest_radius, f64::max);
+            plot.line(
+                Line::new(name.clone(), PlotPoints::new(main))
+                    .color(c)
+                    .width(2.0),
+            );
+            if view.show_single_scatter {
+                plot.line(
+                    Line::new(
+                        format!("{name} single"),
+                        PlotPoints::new(shape(
+                            result.single_scatter_points().into_iter(),
+                            scale,
+                            log,
+                            polar,
+                        )),
+                    )
+                    .color(c.gamma_multiply(0.7))
+                    .style(LineStyle::dashed_dense()),
+                );
+            }
+            if view.show_facet_model {
+                if let Some(model) = &slot.model {
+                    let points = result
+                        .view_angles_deg
+                        .iter()
+                        .zip(model)
+                        .map(|(&t, &v)| [t, v]);
+                    plot.line(
+                        Line::new(
+                            format!("{name} facet model"),
+                            PlotPoints::new(shape(points, scale, log, polar)),
+                        )
+                        .color(c.gamma_multiply(0.8))
+                        .style(LineStyle::dotted_dense()),
+                    );
+                }
+            }
+        }
+        for (index, curve_slot) in curves.iter().enumerate() {
+            if !curve_slot.entry.visible {
+                continue;
+            }
+            let Some(curve) = &curve_slot.curve else {
+                continue;
+            };
+            let Some(scale) = peaks.curve_scale(mode, index) else {
+                continue;
+            };
+            let points = shape(curve.points.iter().copied(), scale, log, polar);
+            let c = colour(curve_slot.entry.colour);
+            let name = format!("{} (measured)", curve_slot.label());
+            plot.line(
+                Line::new(name.clone(), PlotPoints::new(points.clone()))
+                    .color(c)
+                    .width(1.5),
+            );
+            plot.points(
+                Points::new(name, PlotPoints::new(points))
+                    .color(c)
+                    .radius(2.5),
+            );
+        }
+        if polar {
+            let r = if largest_radius > 0.0 {
+                largest_radius * 1.05
+            } else {
+                1.0
+            };
+            plot.line(
+                Line::new("", PlotPoints::new(vec![[-r, 0.0], [r, 0.0]]))
+                    .color(Color32::from_gray(150))
+                    .width(2.0),
+            );
+            plot.line(
+                Line::new("", PlotPoints::new(vec![[0.0, 0.0], [0.0, r]]))
+                    .color(Color32::from_gray(110))
+                    .style(LineStyle::dotted_loose()),
+            );
+            plot.line(
+                Line::new(
+                    "specular θ",
+                    PlotPoints::new(vec![[0.0, 0.0], polar_point(theta, r)]),
+                )
+                .color(Color32::GRAY)
+                .style(LineStyle::dashed_loose()),
+            );
+            plot.line(
+                Line::new(
+                    "lamp",
+                    PlotPoints::new(vec![[0.0, 0.0], polar_point(-theta, r)]),
+                )
+                .color(Color32::from_rgb(230, 190, 40))
+                .style(LineStyle::dashed_loose()),
+            );
+            // Rings of constant I at quarters of the largest radius.
+            for k in 1..=4 {
+                let ring = r * k as f64 / 4.0;
+                let points: Vec<[f64; 2]> = (0..=90)
+                    .map(|a| polar_point(-90.0 + 2.0 * a as f64, ring))
+                    .collect();
+                plot.line(
+                    Line::new("", PlotPoints::new(points))
+                        .color(Color32::from_gray(70))
+                        .width(0.5),
+                );
+            }
+        } else {
             plot.vline(
                 VLine::new("specular θ", theta)
                     .color(Color32::GRAY)
                     .style(LineStyle::dashed_loose()),
             );
-            for slot in &visible {
-                let Some(result) = &slot.result else { continue };
-                let scale = if view.normalise_to_max {
-                    1.0 / max_of(&result.indicatrix).max(f64::MIN_POSITIVE)
+        }
+    });
+    output.plot_rect = Some(response.response.rect);
+    if mode == Normalisation::Reference {
+        peak_table_ui(ui, &peaks, surfaces);
+    }
+    readouts_ui(ui, scene, &visible, view.show_timings);
+    output
+}
+
+/// The paper's Table 2 for the shown surfaces.
+fn peak_table_ui(ui: &mut Ui, peaks: &PeakInputs, surfaces: &[SurfaceSlot]) {
+    let format = |value: Option<f64>| {
+        value
+            .map(|v| format!("{v:.2}"))
+            .unwrap_or_else(|| "–".into())
+    };
+    egui::Grid::new("peak-table")
+        .striped(true)
+        .num_columns(3)
+        .show(ui, |ui| {
+            ui.strong("peak relative to reference")
+                .on_hover_text("The paper's Table 2: the maximum of each indicatrix divided by the reference grade's (JET+ in the paper). Simulated and measured columns should rank the grades alike; the paper finds R² ≈ 0.99 at x50 and x100.");
+            ui.strong("simulated");
+            ui.strong("measured")
+                .on_hover_text("Peak of the measured curve associated with the surface (“measured on” in the surfaces panel) over the reference's.");
+            ui.end_row();
+            for row in peaks.table() {
+                let c = surfaces
+                    .get(row.surface)
+                    .map(|s| colour(s.entry.colour))
+                    .unwrap_or(Color32::GRAY);
+                let reference = peaks.reference() == Some(row.surface);
+                let label = if reference {
+                    format!("{} (reference)", row.label)
                 } else {
-                    1.0
+                    row.label.clone()
                 };
-                let c = colour(slot.entry.colour);
-                let name = slot.label();
-                plot.line(
-                    Line::new(
-                        name.clone(),
-                        PlotPoints::new(transform(
-                            result.indicatrix_points().into_iter(),
-                            scale,
-                            log,
-                        )),
-                    )
-                    .color(c)
-                    .width(2.0),
-                );
-                if view.show_single_scatter {
-                    plot.line(
-                        Line::new(
-                            format!("{name} single"),
-                            PlotPoints::new(transform(
-                                result.single_scatter_points().into_iter(),
-                                scale,
-                                log,
-                            )),
-                        )
-                        .color(c.gamma_multiply(0.7))
-                        .style(LineStyle::dashed_dense()),
-                    );
-                }
-                if view.show_facet_model {
-                    if let Some(model) = &slot.model {
-                        let points = result
-                            .view_angles_deg
-                            .iter()
-                            .zip(model)
-                            .map(|(&t, &v)| [t, v]);
-                        plot.line(
-                            Line::new(
-                                format!("{name} facet model"),
-                                PlotPoints::new(transform(points, scale, log)),
-                            )
-                            .color(c.gamma_multiply(0.8))
-                            .style(LineStyle::dotted_dense()),
-                        );
-                    }
-                }
-            }
-            for curve_slot in curves.iter().filter(|c| c.entry.visible) {
-                let Some(curve) = &curve_slot.curve else {
-                    continue;
-                };
-                let peak = curve.max_value();
-                if !(peak > 0.0) {
-                    continue;
-                }
-                let target = if view.normalise_to_max {
-                    1.0
-                } else {
-                    reference_peak
-                };
-                let points = transform(curve.points.iter().copied(), target / peak, log);
-                let c = colour(curve_slot.entry.colour);
-                let name = format!("{} (measured)", curve_slot.label());
-                plot.line(
-                    Line::new(name.clone(), PlotPoints::new(points.clone()))
-                        .color(c)
-                        .width(1.5),
-                );
-                plot.points(
-                    Points::new(name, PlotPoints::new(points))
-                        .color(c)
-                        .radius(2.5),
-                );
+                ui.colored_label(c, label);
+                ui.label(format(row.simulated));
+                ui.label(format(row.measured));
+                ui.end_row();
             }
         });
-    readouts_ui(ui, scene, &visible, view.show_timings);
+    if let Some(note) = peaks.reference_note() {
+        ui.label(egui::RichText::new(note).small().weak());
+    }
 }
 
 fn progress_ui(ui: &mut Ui, result: &TraceResult, show_timings: bool) {
@@ -276,5 +480,22 @@ mod tests {
         let points = transform([[0.0, 0.0], [1.0, 0.01]].into_iter(), 1.0, true);
         assert_eq!(points[0][1], LOG_FLOOR.log10());
         assert!((points[1][1] + 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn polar_diagram_puts_the_specular_side_right_and_the_normal_up() {
+        let normal = polar_point(0.0, 2.0);
+        assert!(normal[0].abs() < 1e-12 && (normal[1] - 2.0).abs() < 1e-12);
+        let specular = polar_point(75.0, 1.0);
+        assert!((specular[0] - 75f64.to_radians().sin()).abs() < 1e-12);
+        assert!((specular[1] - 75f64.to_radians().cos()).abs() < 1e-12);
+        assert!(
+            polar_point(-30.0, 1.0)[0] < 0.0,
+            "the lamp side is on the left"
+        );
+        // Log radius: decades above the floor, never negative.
+        assert!((polar_radius(1e-3, true) - 4.0).abs() < 1e-9);
+        assert_eq!(polar_radius(0.0, true), 0.0);
+        assert_eq!(polar_radius(-1.0, false), 0.0);
     }
 }

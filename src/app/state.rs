@@ -69,6 +69,22 @@ pub struct SurfaceEntry {
     /// sRGB colour shared by every plot of this surface.
     pub colour: [u8; 3],
     pub visible: bool,
+    /// The reference grade of the "to a reference" normalisation (the paper's Table 2 divides
+    /// every grade by JET+). At most one surface is the reference.
+    #[serde(default)]
+    pub reference: bool,
+}
+
+impl SurfaceEntry {
+    /// A visible, non-reference entry.
+    pub fn new(source: SurfaceSource, colour: [u8; 3]) -> Self {
+        SurfaceEntry {
+            source,
+            colour,
+            visible: true,
+            reference: false,
+        }
+    }
 }
 
 /// A measured indicatrix loaded from CSV.
@@ -77,6 +93,25 @@ pub struct CurveEntry {
     pub path: PathBuf,
     pub colour: [u8; 3],
     pub visible: bool,
+    /// Index (in the scene's surfaces) of the surface this curve was measured on, if any: the
+    /// "to a reference" normalisation divides measured curves by the peak of the reference
+    /// surface's measured curve.
+    #[serde(default)]
+    pub surface: Option<usize>,
+}
+
+/// How the indicatrices are scaled before they are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Normalisation {
+    /// Simulated curves as fractions of the incident energy; measured curves scaled to the peak of
+    /// the simulated curve of their surface.
+    #[default]
+    Raw,
+    /// Every curve divided by its own maximum (compare shapes).
+    OwnMax,
+    /// Every simulated curve divided by the reference surface's simulated peak, every measured
+    /// curve by the peak of the reference's measured curve (the paper's Table 2, normalised to JET+).
+    Reference,
 }
 
 /// Colours given to surfaces and curves in turn (colour-blind friendly, Okabe-Ito).
@@ -145,11 +180,10 @@ impl Default for Scene {
             edges: EdgeMode::Clip,
             levelling: Levelling::Plane,
             wavelength_nm: 550.0,
-            surfaces: vec![SurfaceEntry {
-                source: SurfaceSource::default_example(),
-                colour: PALETTE[0],
-                visible: true,
-            }],
+            surfaces: vec![SurfaceEntry::new(
+                SurfaceSource::default_example(),
+                PALETTE[0],
+            )],
             curves: Vec::new(),
         }
     }
@@ -225,11 +259,14 @@ impl Scene {
             .map_err(|e| e.to_string())
     }
 
-    /// The engine's trace request for this scene. Progress is reported about 16 times per trace.
+    /// The engine's trace request for this scene. Progress is reported by time: a small first
+    /// batch (so the plot appears at once), then batches sized from the measured speed to take
+    /// about [`BATCH_SECONDS`] each, whatever the machine (few enough that building and sending
+    /// each partial result costs little, often enough that the plot refines live).
     pub fn trace_config(&self) -> Result<TraceConfig, String> {
         let material = self.material()?;
         let rays = self.rays.max(1);
-        let batch_rays = (rays / 16).div_ceil(CHUNK_RAYS).max(1) * CHUNK_RAYS;
+        let batch_rays = FIRST_BATCH_CHUNKS * CHUNK_RAYS;
         let config = TraceConfig {
             lamp: Lamp {
                 theta: self.lamp_theta_deg.to_radians(),
@@ -254,6 +291,7 @@ impl Scene {
             edges: self.edges,
             max_bounces: self.max_bounces.max(1),
             batch_rays,
+            batch_seconds: BATCH_SECONDS,
             ..TraceConfig::default()
         };
         config.validate().map_err(|e| e.to_string())?;
@@ -267,6 +305,11 @@ impl Scene {
     }
 }
 
+/// Chunks of [`CHUNK_RAYS`] rays in the first progress batch.
+pub const FIRST_BATCH_CHUNKS: usize = 2;
+/// Target duration of each later progress batch, seconds.
+pub const BATCH_SECONDS: f64 = 0.05;
+
 /// Display options (persisted with the scene but not part of a scene file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -274,9 +317,17 @@ pub struct ViewSettings {
     pub log_scale: bool,
     pub show_single_scatter: bool,
     pub show_facet_model: bool,
-    /// Every curve divided by its own maximum (otherwise measured curves are scaled to the first
-    /// simulated one's maximum).
-    pub normalise_to_max: bool,
+    /// How curves are scaled: raw, each to its own maximum, or to a reference surface.
+    pub normalisation: Normalisation,
+    /// The indicatrix as a polar diagram (r = I(t) at angle t from the normal) instead of I(t)
+    /// against t.
+    pub polar: bool,
+    /// Draw a sample of traced ray paths in the 3D view.
+    pub show_ray_paths: bool,
+    /// How many ray paths to draw.
+    pub ray_path_count: usize,
+    /// Draw the hemisphere of exit directions (a dome of binned energy) in the 3D view.
+    pub show_hemisphere: bool,
     /// Height exaggeration of the 3D view relative to the automatic scale.
     pub z_exaggeration: f32,
     pub recent_files: Vec<PathBuf>,
@@ -290,7 +341,11 @@ impl Default for ViewSettings {
             log_scale: false,
             show_single_scatter: true,
             show_facet_model: true,
-            normalise_to_max: false,
+            normalisation: Normalisation::Raw,
+            polar: false,
+            show_ray_paths: false,
+            ray_path_count: 200,
+            show_hemisphere: false,
             z_exaggeration: 1.0,
             recent_files: Vec::new(),
             show_timings: true,
@@ -298,20 +353,111 @@ impl Default for ViewSettings {
     }
 }
 
+/// Key of the optional display options in a scene file.
+pub const SCENE_VIEW_KEY: &str = "view";
+
+/// Reads a scene file: the [`Scene`] fields, plus optional display options under `"view"` (how the
+/// plots and the 3D view were set up: polar, normalisation, ray paths, ...).
+pub fn parse_scene_file(text: &str) -> Result<(Scene, Option<ViewSettings>), String> {
+    let scene: Scene = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let view = match value.get(SCENE_VIEW_KEY) {
+        Some(view) => Some(
+            serde_json::from_value::<ViewSettings>(view.clone())
+                .map_err(|e| format!("\"{SCENE_VIEW_KEY}\": {e}"))?,
+        ),
+        None => None,
+    };
+    Ok((scene, view))
+}
+
+/// Writes a scene file with the display options under `"view"` (recent files left out).
+pub fn scene_file_json(scene: &Scene, view: &ViewSettings) -> Result<String, String> {
+    let mut value = serde_json::to_value(scene).map_err(|e| e.to_string())?;
+    let view = ViewSettings {
+        recent_files: Vec::new(),
+        ..view.clone()
+    };
+    if let Some(object) = value.as_object_mut() {
+        object.insert(
+            SCENE_VIEW_KEY.to_string(),
+            serde_json::to_value(view).map_err(|e| e.to_string())?,
+        );
+    }
+    serde_json::to_string_pretty(&value).map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scene_files_carry_optional_view_settings() {
+        let scene = Scene {
+            lamp_theta_deg: 60.0,
+            ..Scene::default()
+        };
+        let view = ViewSettings {
+            polar: true,
+            show_ray_paths: true,
+            recent_files: vec!["secret/path.al3d".into()],
+            ..ViewSettings::default()
+        };
+        let json = scene_file_json(&scene, &view).unwrap();
+        assert!(!json.contains("secret"));
+        let (back, back_view) = parse_scene_file(&json).unwrap();
+        assert_eq!(back, scene);
+        let back_view = back_view.unwrap();
+        assert!(back_view.polar && back_view.show_ray_paths);
+        // A plain scene (no "view") still opens.
+        let (plain, none) = parse_scene_file(&serde_json::to_string(&scene).unwrap()).unwrap();
+        assert_eq!(plain, scene);
+        assert!(none.is_none());
+        assert!(parse_scene_file("{\"view\": 3}").is_err());
+    }
 
     #[test]
     fn default_scene_is_the_papers_setup() {
         let config = Scene::default().trace_config().unwrap();
         assert!((config.lamp.theta.to_degrees() - 75.0).abs() < 1e-12);
         assert_eq!(config.rays, 50_000);
-        assert_eq!(config.batch_rays % CHUNK_RAYS, 0);
+        assert_eq!(config.batch_rays, FIRST_BATCH_CHUNKS * CHUNK_RAYS);
         assert!(
-            config.batch_rays < config.rays,
-            "progress comes in several batches"
+            config.batch_rays < config.rays / 8,
+            "the first batch is small so the plot appears at once"
         );
+        assert!(
+            config.batch_seconds > 0.0 && config.batch_seconds <= 0.1,
+            "later batches are sized by time"
+        );
+    }
+
+    #[test]
+    fn old_view_settings_still_load() {
+        // A state saved before the polar, normalisation and 3D-overlay options existed.
+        let old = r#"{"log_scale":true,"normalise_to_max":true,"z_exaggeration":2.0}"#;
+        let view: ViewSettings = serde_json::from_str(old).unwrap();
+        assert!(view.log_scale);
+        assert_eq!(view.z_exaggeration, 2.0);
+        assert!(!view.polar && !view.show_ray_paths);
+        assert_eq!(view.normalisation, Normalisation::Raw);
+        let round: ViewSettings = serde_json::from_str(
+            &serde_json::to_string(&ViewSettings {
+                polar: true,
+                ..view
+            })
+            .unwrap(),
+        )
+        .unwrap();
+        assert!(round.polar);
+        // Old scene entries without the reference flag or the curve's surface.
+        let entry: SurfaceEntry =
+            serde_json::from_str(r#"{"source":{"File":"a.al3d"},"colour":[1,2,3],"visible":true}"#)
+                .unwrap();
+        assert!(!entry.reference);
+        let curve: CurveEntry =
+            serde_json::from_str(r#"{"path":"m.csv","colour":[1,2,3],"visible":true}"#).unwrap();
+        assert_eq!(curve.surface, None);
     }
 
     #[test]
@@ -336,9 +482,9 @@ mod tests {
     fn scene_round_trips_through_json() {
         let mut scene = Scene::default();
         scene.surfaces.push(SurfaceEntry {
-            source: SurfaceSource::File("a/b.al3d".into()),
-            colour: PALETTE[1],
             visible: false,
+            reference: true,
+            ..SurfaceEntry::new(SurfaceSource::File("a/b.al3d".into()), PALETTE[1])
         });
         let json = serde_json::to_string(&scene).unwrap();
         let back: Scene = serde_json::from_str(&json).unwrap();

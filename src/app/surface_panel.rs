@@ -1,12 +1,42 @@
-//! The surfaces list (colour, show/hide/solo, remove) and the selected surface's roughness
-//! parameters and validity report.
+//! The surfaces list (colour, show/hide/solo, remove, load progress) and the selected surface's
+//! roughness parameters, ACF and PSD plots and validity report.
 
 use super::gonio_app::{CurveSlot, SlotStatus, SurfaceSlot};
+use super::loader::LoadProgress;
+use super::spectra::{AcfCurve, SurfaceSpectra};
 use super::state::Scene;
 use crate::optics::{validity_report, ValidityLevel};
+use crate::roughness::CORRELATION_THRESHOLD;
 use crate::surface::format_length;
 use eframe::egui;
 use egui::{Color32, RichText, Ui};
+use egui_plot::{HLine, Legend, Line, LineStyle, Plot, PlotPoints, VLine};
+
+/// Heading of the ACF plot (the tests find it by this name).
+pub const ACF_HEADING: &str = "Autocorrelation (ACF)";
+/// Heading of the PSD plot.
+pub const PSD_HEADING: &str = "Power spectral density (PSD)";
+
+/// A load's progress bar: the file, the stage and the fraction of the stages done.
+pub fn load_progress_ui(ui: &mut Ui, progress: Option<&LoadProgress>) {
+    match progress {
+        Some(progress) => {
+            ui.add(
+                egui::ProgressBar::new(progress.fraction())
+                    .text(progress.text())
+                    .desired_width(ui.available_width().clamp(120.0, 320.0))
+                    .animate(true),
+            )
+            .on_hover_text("Loading runs on a background thread: read, level (mean plane), roughness with ACF and PSD, the tracer's heightfield, then the 3D mesh.");
+        }
+        None => {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("queued…");
+            });
+        }
+    }
+}
 
 /// What the user asked for in the list.
 #[derive(Debug, Default)]
@@ -40,7 +70,7 @@ pub fn surface_list_ui(
                 *solo = if is_solo { None } else { Some(slot.id) };
             }
             let label = match &slot.status {
-                SlotStatus::Loading => format!("{} (loading…)", slot.label()),
+                SlotStatus::Loading => format!("{} (loading)", slot.label()),
                 SlotStatus::Failed(_) => format!("{} (failed)", slot.label()),
                 SlotStatus::Ready(_) => slot.label(),
             };
@@ -55,7 +85,11 @@ pub fn surface_list_ui(
                 actions.remove_surface = Some(slot.id);
             }
         });
+        if matches!(slot.status, SlotStatus::Loading) {
+            load_progress_ui(ui, slot.load_progress.as_ref());
+        }
     }
+    let labels: Vec<String> = surfaces.iter().map(|s| s.label()).collect();
     if !curves.is_empty() {
         ui.label(RichText::new("Measured curves").strong());
     }
@@ -69,6 +103,23 @@ pub fn surface_list_ui(
                 (None, None) => format!("{} (loading…)", slot.label()),
             };
             ui.label(label);
+            let chosen = slot
+                .entry
+                .surface
+                .and_then(|s| labels.get(s))
+                .cloned()
+                .unwrap_or_else(|| "—".into());
+            egui::ComboBox::from_id_salt(("measured-on", slot.id))
+                .selected_text(chosen)
+                .width(110.0)
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut slot.entry.surface, None, "—");
+                    for (index, label) in labels.iter().enumerate() {
+                        ui.selectable_value(&mut slot.entry.surface, Some(index), label);
+                    }
+                })
+                .response
+                .on_hover_text("Measured on: the surface (grade) this curve was measured on. The \"to reference\" normalisation divides every measured curve by the peak of the reference surface's measured curve, as the paper's Table 2 does with the goniometer's maxima.");
             if ui.small_button("remove").on_hover_text("Remove").clicked() {
                 actions.remove_curve = Some(slot.id);
             }
@@ -97,10 +148,7 @@ pub fn surface_details_ui(ui: &mut Ui, slot: &SurfaceSlot, scene: &Scene) {
     ui.label(RichText::new(slot.label()).strong());
     let surface = match &slot.status {
         SlotStatus::Loading => {
-            ui.horizontal(|ui| {
-                ui.spinner();
-                ui.label("loading…");
-            });
+            load_progress_ui(ui, slot.load_progress.as_ref());
             return;
         }
         SlotStatus::Failed(error) => {
@@ -142,6 +190,12 @@ pub fn surface_details_ui(ui: &mut Ui, slot: &SurfaceSlot, scene: &Scene) {
                 row(ui, "Str", format!("{:.3}", r.str_ratio), "Texture aspect ratio: 1 isotropic, small for oriented fibres.");
             });
         });
+    match &surface.spectra {
+        Ok(spectra) => spectra_ui(ui, spectra),
+        Err(error) => {
+            ui.colored_label(Color32::RED, format!("no ACF/PSD: {error}"));
+        }
+    }
     let correlation = 0.5 * (r.lc_x_m + r.lc_y_m);
     let validity = validity_report(
         r.sq_m,
@@ -174,5 +228,104 @@ pub fn surface_details_ui(ui: &mut Ui, slot: &SurfaceSlot, scene: &Scene) {
             for problem in &validity.input_problems {
                 ui.colored_label(Color32::RED, problem);
             }
+        });
+}
+
+const X_COLOUR: Color32 = Color32::from_rgb(86, 180, 233);
+const Y_COLOUR: Color32 = Color32::from_rgb(230, 159, 0);
+
+fn acf_lines(
+    plot: &mut egui_plot::PlotUi<'_>,
+    direction: &str,
+    acf: &Result<AcfCurve, String>,
+    colour: Color32,
+) {
+    let Ok(acf) = acf else { return };
+    plot.line(
+        Line::new(
+            format!("ACF {direction}"),
+            PlotPoints::new(acf.points.clone()),
+        )
+        .color(colour)
+        .width(1.5),
+    );
+    if let Some(length) = acf.correlation_length_um {
+        plot.vline(
+            VLine::new("", length)
+                .color(colour.gamma_multiply(0.8))
+                .style(LineStyle::dashed_dense()),
+        );
+    }
+}
+
+/// Grid steps on a log10 axis: every decade, or every other one when many are shown.
+fn decade_steps(input: egui_plot::GridInput) -> [f64; 3] {
+    if input.bounds.1 - input.bounds.0 > 5.0 {
+        [1.0, 2.0, 10.0]
+    } else {
+        [0.5, 1.0, 10.0]
+    }
+}
+
+/// Integer powers of ten on a log10 axis ("1e-2"), nothing between.
+fn decade_label(mark: egui_plot::GridMark) -> String {
+    if (mark.value - mark.value.round()).abs() < 1e-6 {
+        format!("1e{}", mark.value.round() as i64)
+    } else {
+        String::new()
+    }
+}
+
+/// The ACF (with the 1/e line and L_c marked) and the log-log PSD of the selected surface.
+fn spectra_ui(ui: &mut Ui, spectra: &SurfaceSpectra) {
+    egui::CollapsingHeader::new(ACF_HEADING)
+        .default_open(true)
+        .show(ui, |ui| {
+            ui.label(RichText::new("Profile ACF along x and y (Eq. 6); L_c where it falls to 1/e (dashed).").small())
+                .on_hover_text("How far apart two points must be before their heights are unrelated. With Sq it sets the slopes (≈ √2 Sq / L_c for a Gaussian ACF) that spread the specular lobe; τ/λ > 1 is one condition for geometric optics (Tang).");
+            Plot::new("acf")
+                .height(150.0)
+                .legend(Legend::default())
+                .x_axis_label("lag (µm)")
+                .include_y(0.0)
+                .include_y(1.0)
+                .allow_scroll(false)
+                .show(ui, |plot| {
+                    plot.hline(
+                        HLine::new("1/e", CORRELATION_THRESHOLD)
+                            .color(Color32::GRAY)
+                            .style(LineStyle::dotted_loose()),
+                    );
+                    acf_lines(plot, "x", &spectra.acf_x, X_COLOUR);
+                    acf_lines(plot, "y", &spectra.acf_y, Y_COLOUR);
+                });
+            for (name, acf) in [("x", &spectra.acf_x), ("y", &spectra.acf_y)] {
+                if let Err(error) = acf {
+                    ui.label(RichText::new(format!("no ACF along {name}: {error}")).small());
+                }
+            }
+        });
+    egui::CollapsingHeader::new(PSD_HEADING)
+        .default_open(true)
+        .show(ui, |ui| {
+            ui.label(RichText::new("Radially averaged PSD, log-log.").small())
+                .on_hover_text("How the height variance Sq² is shared among spatial frequencies (its integral over the frequency plane is Sq²). Gloss is governed by the wavelengths between about the light's wavelength and the lamp spot; a fractal (power-law) surface shows a straight line whose slope gives the Hurst exponent.");
+            Plot::new("psd")
+                .height(150.0)
+                .x_axis_label("frequency (1/µm)")
+                .y_axis_label("PSD (µm⁴)")
+                .x_grid_spacer(egui_plot::uniform_grid_spacer(decade_steps))
+                .y_grid_spacer(egui_plot::uniform_grid_spacer(decade_steps))
+                .x_axis_formatter(|mark, _| decade_label(mark))
+                .y_axis_formatter(|mark, _| decade_label(mark))
+                .y_axis_min_width(42.0)
+                .allow_scroll(false)
+                .show(ui, |plot| {
+                    plot.line(
+                        Line::new("PSD", PlotPoints::new(spectra.psd_log.clone()))
+                            .color(X_COLOUR)
+                            .width(1.5),
+                    );
+                });
         });
 }

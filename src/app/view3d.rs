@@ -4,18 +4,25 @@
 //!
 //! The scene is rendered offscreen (its own colour texture and depth buffer) in `prepare`, then
 //! copied into egui's render pass in `paint`. Orbit: drag; pan: right-drag or shift-drag; zoom:
-//! scroll; the lamp: ctrl-drag (horizontal: azimuth, vertical: polar angle).
+//! scroll; the lamp: drag the lamp disk itself (the pointer is projected onto the sphere of lamp
+//! positions) or ctrl-drag anywhere (horizontal: azimuth, vertical: polar angle).
+//!
+//! Optional overlays: a sample of traced ray paths coloured by their number of bounces (a second
+//! pipeline with line topology), and the hemisphere of exit directions as a dome of translucent
+//! quads coloured by energy (a third pipeline with triangle topology); both reuse the camera
+//! uniform.
 //!
 //! Lengths in the view are the mesh's "view units" (the map's larger half-width is 1); lamp and
 //! receptor distances are shortened to at most [`MAX_DISPLAY_DISTANCE`] so they stay on screen.
 
 use super::mesh::MeshData;
 use super::state::Scene;
+use crate::trace::{HemisphereMap, PathEnd, RayPath};
 use eframe::egui;
 use eframe::egui_wgpu::{
     self, wgpu, CallbackResources, CallbackTrait, RenderState, ScreenDescriptor,
 };
-use glam::{DVec3, Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3, Vec4};
 use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
@@ -25,6 +32,14 @@ const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const UNIFORM_BYTES: u64 = 96;
 const LINE_STRIDE: u64 = 28;
+/// Radius of the exit-direction dome, view units (the map's half-width is 1).
+pub const DOME_RADIUS: f64 = 1.6;
+/// Length of the drawn incoming and escaping ray segments, view units.
+const RAY_TAIL: f64 = 1.4;
+/// Decades of energy the dome's colour scale spans below its brightest bin.
+const DOME_DECADES: f64 = 4.0;
+/// Smallest screen radius of the lamp handle, points.
+pub const LAMP_HANDLE_MIN_RADIUS: f32 = 14.0;
 
 /// Orbit camera around the map centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,6 +80,87 @@ impl Camera {
         let projection = Mat4::perspective_rh(0.7, aspect.max(0.01), 0.05, 100.0);
         projection * Mat4::look_at_rh(eye, target, Vec3::Z)
     }
+
+    /// Normalised device coordinates (x right, y up, in [-1, 1] on screen) of a view-space point,
+    /// or None behind the eye.
+    pub fn project(&self, aspect: f32, point: Vec3) -> Option<[f32; 2]> {
+        let clip = self.view_projection(aspect) * point.extend(1.0);
+        (clip.w > 1e-6).then(|| [clip.x / clip.w, clip.y / clip.w])
+    }
+
+    /// The eye ray through a point of the screen (normalised device coordinates): origin and unit
+    /// direction in view space.
+    pub fn ray_through(&self, aspect: f32, ndc: [f32; 2]) -> Option<(Vec3, Vec3)> {
+        let inverse = self.view_projection(aspect).inverse();
+        let unproject = |depth: f32| {
+            let p = inverse * Vec4::new(ndc[0], ndc[1], depth, 1.0);
+            (p.w.abs() > 1e-12).then(|| p.truncate() / p.w)
+        };
+        let (near, far) = (unproject(0.0)?, unproject(1.0)?);
+        let direction = (far - near).normalize_or_zero();
+        (direction != Vec3::ZERO).then_some((near, direction))
+    }
+}
+
+/// Screen point to normalised device coordinates of `rect`.
+pub fn to_ndc(rect: egui::Rect, pos: egui::Pos2) -> [f32; 2] {
+    [
+        (pos.x - rect.left()) / rect.width().max(1.0) * 2.0 - 1.0,
+        1.0 - (pos.y - rect.top()) / rect.height().max(1.0) * 2.0,
+    ]
+}
+
+/// Normalised device coordinates of `rect` to a screen point.
+pub fn from_ndc(rect: egui::Rect, ndc: [f32; 2]) -> egui::Pos2 {
+    egui::pos2(
+        rect.left() + (ndc[0] + 1.0) * 0.5 * rect.width(),
+        rect.top() + (1.0 - ndc[1]) * 0.5 * rect.height(),
+    )
+}
+
+/// The lamp angles (theta, phi in degrees) that put the lamp's centre under the pointer: the eye
+/// ray through `ndc` meets the sphere of lamp positions (radius `radius` around the map centre);
+/// of its two crossings the one nearer the lamp's current position `current` is taken, so the lamp
+/// follows the pointer continuously; a ray that misses the sphere takes its closest point. Positions
+/// below the map plane clamp to grazing incidence (89.9 degrees).
+pub fn lamp_angles_at(
+    camera: &Camera,
+    aspect: f32,
+    ndc: [f32; 2],
+    radius: f32,
+    current: Vec3,
+) -> Option<(f64, f64)> {
+    let (origin, direction) = camera.ray_through(aspect, ndc)?;
+    let b = origin.dot(direction);
+    let c = origin.length_squared() - radius * radius;
+    let discriminant = b * b - c;
+    let point = if discriminant >= 0.0 {
+        let root = discriminant.sqrt();
+        [-b - root, -b + root]
+            .into_iter()
+            .filter(|t| *t > 0.0)
+            .map(|t| origin + direction * t)
+            .min_by(|p, q| {
+                p.distance_squared(current)
+                    .total_cmp(&q.distance_squared(current))
+            })?
+    } else {
+        (origin - direction * b).normalize_or_zero() * radius
+    };
+    let length = point.length();
+    if length.is_nan() || length <= 0.0 {
+        return None;
+    }
+    let theta = (point.z.max(0.0) as f64 / length as f64)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+        .clamp(0.0, 89.9);
+    let phi = (point.y as f64)
+        .atan2(point.x as f64)
+        .to_degrees()
+        .rem_euclid(360.0);
+    Some((theta, phi))
 }
 
 /// The colour map of the mesh (five viridis stops, as in the shader), for the colour bar.
@@ -199,10 +295,128 @@ fn overlay_lines(scene: &Scene, mesh: &MeshData) -> Vec<LineVertex> {
     lines
 }
 
+/// Colour of a ray path by its number of bounces (1, 2, 3 or more), or grey when it did not
+/// escape (lost through the side, through a hole, trapped or ended by roulette).
+pub fn path_colour(path: &RayPath) -> [f32; 4] {
+    match (path.end, path.bounces()) {
+        (PathEnd::Escaped(_), 1) => [1.0, 0.6, 0.15, 0.9],
+        (PathEnd::Escaped(_), 2) => [0.95, 0.3, 0.95, 0.9],
+        (PathEnd::Escaped(_), _) => [1.0, 0.2, 0.2, 0.95],
+        _ => [0.65, 0.65, 0.65, 0.6],
+    }
+}
+
+/// A physical point (metres, map centre at x = y = 0) in view units with the drawn exaggeration.
+fn to_view(point: DVec3, mesh: &MeshData, exaggeration: f64) -> DVec3 {
+    let unit = mesh.metres_per_unit;
+    DVec3::new(
+        point.x / unit,
+        point.y / unit,
+        (point.z - mesh.mean_height_m) / unit * exaggeration,
+    )
+}
+
+/// The ray paths as line segments: a short stub of the incoming beam, every hit to the next on the
+/// (exaggerated) surface, and the escaping segment extended along its exit direction.
+fn path_lines(paths: &[RayPath], mesh: &MeshData, exaggeration: f64) -> Vec<LineVertex> {
+    let mut lines = Vec::new();
+    for path in paths {
+        let (Some(lamp), Some(first)) = (path.points.first(), path.points.get(1)) else {
+            continue;
+        };
+        let colour = path_colour(path);
+        let faint = [colour[0], colour[1], colour[2], colour[3] * 0.4];
+        let incoming = (*first - *lamp).normalize_or_zero();
+        let first_view = to_view(*first, mesh, exaggeration);
+        push_segment(
+            &mut lines,
+            first_view - incoming * RAY_TAIL,
+            first_view,
+            faint,
+        );
+        for pair in path.points.windows(2).skip(1) {
+            if let [a, b] = pair {
+                push_segment(
+                    &mut lines,
+                    to_view(*a, mesh, exaggeration),
+                    to_view(*b, mesh, exaggeration),
+                    colour,
+                );
+            }
+        }
+        if let (PathEnd::Escaped(direction), Some(last)) = (path.end, path.points.last()) {
+            let last_view = to_view(*last, mesh, exaggeration);
+            push_segment(
+                &mut lines,
+                last_view,
+                last_view + direction.normalize_or_zero() * RAY_TAIL,
+                colour,
+            );
+        }
+    }
+    lines
+}
+
+/// A warm colour scale (dark red, red, orange, yellow) for the exit-direction dome.
+pub fn dome_colour(t: f64) -> [f32; 3] {
+    let t = t.clamp(0.0, 1.0) as f32;
+    [
+        0.45 + 0.55 * (2.0 * t).min(1.0),
+        (2.0 * t - 0.6).clamp(0.0, 0.95),
+        0.1,
+    ]
+}
+
+/// The hemisphere map as translucent quads on a dome of radius [`DOME_RADIUS`]: one per
+/// equal-solid-angle bin that received light, coloured by log energy over [`DOME_DECADES`] decades
+/// below the brightest bin.
+fn hemisphere_triangles(map: &HemisphereMap) -> Vec<LineVertex> {
+    let mut triangles = Vec::new();
+    let (polar, azimuth) = (map.bins.polar_bins, map.bins.azimuth_bins);
+    let brightest = map.energy.iter().copied().fold(0.0f64, f64::max);
+    if polar == 0 || azimuth == 0 || brightest.is_nan() || brightest <= 0.0 {
+        return triangles;
+    }
+    let corner = |band: f64, sector: f64| {
+        let cos_polar = (1.0 - band / polar as f64).clamp(0.0, 1.0);
+        let sin_polar = (1.0 - cos_polar * cos_polar).max(0.0).sqrt();
+        let az = sector / azimuth as f64 * std::f64::consts::TAU;
+        DVec3::new(sin_polar * az.cos(), sin_polar * az.sin(), cos_polar) * DOME_RADIUS
+    };
+    for (index, &energy) in map.energy.iter().enumerate() {
+        if energy.is_nan() || energy <= 0.0 {
+            continue;
+        }
+        let t = 1.0 + (energy / brightest).log10() / DOME_DECADES;
+        if t <= 0.0 {
+            continue;
+        }
+        let [r, g, b] = dome_colour(t);
+        // Faint where little light leaves, so the map and the rays stay visible through it.
+        let colour = [r, g, b, 0.06 + 0.5 * (t * t) as f32];
+        let (band, sector) = ((index / azimuth) as f64, (index % azimuth) as f64);
+        let quad = [
+            corner(band, sector),
+            corner(band + 1.0, sector),
+            corner(band + 1.0, sector + 1.0),
+            corner(band, sector + 1.0),
+        ];
+        for k in [0, 1, 2, 0, 2, 3] {
+            let p = quad[k];
+            triangles.push(LineVertex {
+                position: [p.x as f32, p.y as f32, p.z as f32],
+                colour,
+            });
+        }
+    }
+    triangles
+}
+
 /// GPU objects shared by every frame (stored in egui_wgpu's callback resources).
 struct Resources {
     mesh_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    triangle_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
     uniforms: wgpu::Buffer,
     uniform_group: wgpu::BindGroup,
@@ -211,6 +425,7 @@ struct Resources {
     offscreen: Option<Offscreen>,
     mesh: Option<GpuMesh>,
     lines: Option<(wgpu::Buffer, u32)>,
+    triangles: Option<(wgpu::Buffer, u32)>,
 }
 
 struct Offscreen {
@@ -354,6 +569,35 @@ impl View3d {
             multiview_mask: None,
             cache: None,
         });
+        let triangle_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("gonio 3D dome"),
+            layout: Some(&scene_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_line"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: LINE_STRIDE,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &line_attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth(false)),
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_line"),
+                compilation_options: Default::default(),
+                targets: &blend_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("gonio 3D blit"),
             layout: Some(&blit_pipeline_layout),
@@ -406,6 +650,7 @@ impl View3d {
             .insert(Resources {
                 mesh_pipeline,
                 line_pipeline,
+                triangle_pipeline,
                 blit_pipeline,
                 uniforms,
                 uniform_group,
@@ -414,6 +659,7 @@ impl View3d {
                 offscreen: None,
                 mesh: None,
                 lines: None,
+                triangles: None,
             });
         View3d
     }
@@ -425,6 +671,8 @@ struct ViewCallback {
     uniforms: [u8; UNIFORM_BYTES as usize],
     lines: Vec<u8>,
     line_count: u32,
+    triangles: Vec<u8>,
+    triangle_count: u32,
     size_px: [u32; 2],
 }
 
@@ -535,6 +783,16 @@ impl CallbackTrait for ViewCallback {
                 self.line_count,
             )
         });
+        resources.triangles = (self.triangle_count > 0).then(|| {
+            (
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("gonio 3D dome"),
+                    contents: &self.triangles,
+                    usage: wgpu::BufferUsages::VERTEX,
+                }),
+                self.triangle_count,
+            )
+        });
         let (Some(offscreen), Some(mesh)) = (&resources.offscreen, &resources.mesh) else {
             return Vec::new();
         };
@@ -571,6 +829,12 @@ impl CallbackTrait for ViewCallback {
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        // The translucent dome first, the lines over it.
+        if let Some((buffer, count)) = &resources.triangles {
+            pass.set_pipeline(&resources.triangle_pipeline);
+            pass.set_vertex_buffer(0, buffer.slice(..));
+            pass.draw(0..*count, 0..1);
+        }
         if let Some((buffer, count)) = &resources.lines {
             pass.set_pipeline(&resources.line_pipeline);
             pass.set_vertex_buffer(0, buffer.slice(..));
@@ -627,33 +891,98 @@ fn line_bytes(lines: &[LineVertex]) -> Vec<u8> {
         .collect()
 }
 
+/// Label of the ray-path checkbox (the tests find it by this name).
+pub const RAY_PATHS_LABEL: &str = "Ray paths";
+/// Label of the exit-hemisphere checkbox.
+pub const HEMISPHERE_LABEL: &str = "Exit hemisphere";
+
 impl super::gonio_app::GonioApp {
-    /// The 3D view of the selected surface, `height` points tall.
-    pub(crate) fn view3d_ui(&mut self, ui: &mut egui::Ui, height: f32) {
-        let size = egui::vec2(ui.available_width(), height);
-        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
-        let painter = ui.painter_at(rect);
-        let mesh = self
-            .selected
-            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
-            .or_else(|| self.surfaces.first())
-            .and_then(|s| s.loaded())
-            .and_then(|l| l.mesh.clone());
-        let Some(mesh) = mesh else {
-            painter.rect_filled(rect, 4.0, egui::Color32::from_gray(25));
-            painter.text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                "no surface loaded",
-                egui::FontId::proportional(14.0),
-                egui::Color32::GRAY,
-            );
-            return;
+    /// Where the lamp handle was drawn last frame: centre and radius in points.
+    pub fn lamp_handle(&self) -> Option<(egui::Pos2, f32)> {
+        self.lamp_handle
+    }
+
+    /// The 3D view's camera.
+    pub fn camera(&self) -> Camera {
+        self.camera
+    }
+
+    /// The lamp centre in view units (its distance shortened as drawn).
+    fn lamp_centre_view(&self, mesh: &MeshData) -> Option<(DVec3, f64)> {
+        let config = self.scene.trace_config().ok()?;
+        let distance = (config.lamp.distance / mesh.metres_per_unit).min(MAX_DISPLAY_DISTANCE);
+        let radius = config.lamp.radius / mesh.metres_per_unit;
+        Some((config.lamp.towards_lamp() * distance, radius))
+    }
+
+    /// Drag handling: the lamp handle, ctrl-drag, pan, orbit, zoom.
+    fn view3d_interaction(
+        &mut self,
+        ui: &egui::Ui,
+        rect: egui::Rect,
+        response: &egui::Response,
+        mesh: &MeshData,
+    ) {
+        let aspect = rect.width() / rect.height().max(1.0);
+        // Where the lamp is on screen (hit-test area of the handle).
+        self.lamp_handle = self.lamp_centre_view(mesh).and_then(|(centre, radius)| {
+            let centre32 = centre.as_vec3();
+            let ndc = self.camera.project(aspect, centre32)?;
+            let position = from_ndc(rect, ndc);
+            let (_, across) = self
+                .scene
+                .trace_config()
+                .ok()
+                .map(|c| c.lamp.disk_axes())
+                .unwrap_or((DVec3::X, DVec3::Y));
+            let rim = self
+                .camera
+                .project(aspect, (centre + across * radius).as_vec3())
+                .map(|n| from_ndc(rect, n).distance(position))
+                .unwrap_or(0.0);
+            Some((position, rim.max(LAMP_HANDLE_MIN_RADIUS)))
+        });
+        let on_handle = |pos: Option<egui::Pos2>| -> bool {
+            match (pos, self.lamp_handle) {
+                (Some(pos), Some((centre, radius))) => pos.distance(centre) <= radius,
+                _ => false,
+            }
         };
-        // Interaction.
         let modifiers = ui.input(|i| i.modifiers);
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && !modifiers.command
+            && !modifiers.shift
+        {
+            let origin = ui.input(|i| i.pointer.press_origin());
+            self.dragging_lamp = on_handle(origin);
+        }
+        if !response.dragged() && !response.drag_started() {
+            self.dragging_lamp = false;
+        }
+        let hover = response.hover_pos();
+        if self.dragging_lamp {
+            ui.ctx().set_cursor_icon(egui::CursorIcon::Grabbing);
+        } else if response.hovered() && on_handle(hover) {
+            ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
+        }
         let delta = response.drag_delta();
-        if response.dragged_by(egui::PointerButton::Primary) && modifiers.command {
+        if self.dragging_lamp && response.dragged_by(egui::PointerButton::Primary) {
+            if let (Some(pointer), Some((centre, _))) =
+                (response.interact_pointer_pos(), self.lamp_centre_view(mesh))
+            {
+                let radius = centre.length() as f32;
+                if let Some((theta, phi)) = lamp_angles_at(
+                    &self.camera,
+                    aspect,
+                    to_ndc(rect, pointer),
+                    radius,
+                    centre.as_vec3(),
+                ) {
+                    self.scene.lamp_theta_deg = theta;
+                    self.scene.lamp_phi_deg = phi;
+                }
+            }
+        } else if response.dragged_by(egui::PointerButton::Primary) && modifiers.command {
             self.scene.lamp_phi_deg =
                 (self.scene.lamp_phi_deg + delta.x as f64 * 0.5).rem_euclid(360.0);
             self.scene.lamp_theta_deg =
@@ -677,9 +1006,70 @@ impl super::gonio_app::GonioApp {
                     (self.camera.distance * (-scroll * 0.002).exp()).clamp(0.5, 40.0);
             }
         }
-        if response.double_clicked() {
-            self.camera = super::view3d::Camera::default();
+        if response.double_clicked() && !on_handle(hover) {
+            self.camera = Camera::default();
         }
+    }
+
+    /// The ray paths and the exit dome of the selected surface, when asked for.
+    fn overlay_extras(
+        &self,
+        mesh: &MeshData,
+        exaggeration: f64,
+    ) -> (Vec<LineVertex>, Vec<LineVertex>) {
+        let slot = self
+            .selected
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
+            .or_else(|| self.surfaces.first());
+        let mut lines = Vec::new();
+        let mut triangles = Vec::new();
+        if let Some(slot) = slot {
+            if self.view.show_ray_paths {
+                if let Some(paths) = &slot.paths {
+                    lines = path_lines(paths, mesh, exaggeration);
+                }
+            }
+            if self.view.show_hemisphere {
+                if let Some(map) = slot.result.as_ref().and_then(|r| r.hemisphere.as_ref()) {
+                    triangles = hemisphere_triangles(map);
+                }
+            }
+        }
+        (lines, triangles)
+    }
+
+    /// The 3D view of the selected surface, `height` points tall.
+    pub(crate) fn view3d_ui(&mut self, ui: &mut egui::Ui, height: f32) {
+        let size = egui::vec2(ui.available_width(), height);
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        let painter = ui.painter_at(rect);
+        let selected = self
+            .selected
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
+            .or_else(|| self.surfaces.first());
+        let mesh = selected
+            .and_then(|s| s.loaded())
+            .and_then(|l| l.mesh.clone());
+        let Some(mesh) = mesh else {
+            painter.rect_filled(rect, 4.0, egui::Color32::from_gray(25));
+            let loading =
+                selected.filter(|s| matches!(s.status, super::gonio_app::SlotStatus::Loading));
+            let text = match loading.and_then(|s| s.load_progress.as_ref()) {
+                Some(progress) => format!("loading {}", progress.text()),
+                None if loading.is_some() => "loading…".to_string(),
+                None => "no surface loaded".to_string(),
+            };
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                text,
+                egui::FontId::proportional(14.0),
+                egui::Color32::GRAY,
+            );
+            self.lamp_handle = None;
+            return;
+        };
+        self.view3d_interaction(ui, rect, &response, &mesh);
         let exaggeration = mesh.auto_exaggeration * self.view.z_exaggeration;
         if self.view3d.is_some() {
             let pixels_per_point = ui.ctx().pixels_per_point();
@@ -694,7 +1084,9 @@ impl super::gonio_app::GonioApp {
                     * self.scene.lamp_phi_deg.to_radians().sin() as f32,
                 self.scene.lamp_theta_deg.to_radians().cos().max(0.3) as f32,
             );
-            let lines = overlay_lines(&self.scene, &mesh);
+            let mut lines = overlay_lines(&self.scene, &mesh);
+            let (path_segments, triangles) = self.overlay_extras(&mesh, exaggeration as f64);
+            lines.extend(path_segments);
             let callback = ViewCallback {
                 uniforms: uniform_bytes(
                     self.camera
@@ -704,6 +1096,8 @@ impl super::gonio_app::GonioApp {
                 ),
                 line_count: lines.len() as u32,
                 lines: line_bytes(&lines),
+                triangle_count: triangles.len() as u32,
+                triangles: line_bytes(&triangles),
                 mesh: mesh.clone(),
                 size_px,
             };
@@ -717,6 +1111,38 @@ impl super::gonio_app::GonioApp {
                 egui::FontId::proportional(14.0),
                 egui::Color32::GRAY,
             );
+        }
+        // The lamp handle: a ring around the lamp disk, brighter when it can be grabbed.
+        if let Some((centre, radius)) = self.lamp_handle {
+            if rect.contains(centre) {
+                let hot = self.dragging_lamp
+                    || response
+                        .hover_pos()
+                        .is_some_and(|p| p.distance(centre) <= radius);
+                let colour = egui::Color32::from_rgba_unmultiplied(
+                    255,
+                    217,
+                    51,
+                    if hot { 230 } else { 110 },
+                );
+                painter.circle_stroke(
+                    centre,
+                    radius + 3.0,
+                    egui::Stroke::new(if hot { 2.5 } else { 1.0 }, colour),
+                );
+                if hot {
+                    painter.text(
+                        centre + egui::vec2(radius + 6.0, -radius),
+                        egui::Align2::LEFT_BOTTOM,
+                        format!(
+                            "lamp θ {:.1}° φ {:.1}°",
+                            self.scene.lamp_theta_deg, self.scene.lamp_phi_deg
+                        ),
+                        egui::FontId::proportional(12.0),
+                        colour,
+                    );
+                }
+            }
         }
         // Colour bar and hints on top.
         let bar = egui::Rect::from_min_size(
@@ -750,28 +1176,55 @@ impl super::gonio_app::GonioApp {
             font.clone(),
             text_colour,
         );
+        let hint = format!(
+            "drag the lamp disk: move the lamp · drag: orbit · right/shift-drag: pan · scroll: zoom · ctrl-drag: lamp · {} x {} mesh points · z x{:.0}",
+            mesh.points_x, mesh.points_y, exaggeration
+        );
         painter.text(
             rect.left_bottom() + egui::vec2(8.0, -6.0),
             egui::Align2::LEFT_BOTTOM,
-            format!(
-                "drag: orbit · right/shift-drag: pan · scroll: zoom · ctrl-drag: move the lamp · {} x {} mesh points · z x{:.0}",
-                mesh.points_x, mesh.points_y, exaggeration
-            ),
-            font,
+            hint,
+            font.clone(),
             text_colour,
         );
+        if self.view.show_ray_paths {
+            // Colour key of the ray paths, one line above the hints.
+            let mut at = rect.left_bottom() + egui::vec2(8.0, -22.0);
+            let key = [
+                ("ray paths:", [0.86, 0.86, 0.86, 1.0]),
+                ("1 bounce", [1.0, 0.6, 0.15, 1.0]),
+                ("2 bounces", [0.95, 0.3, 0.95, 1.0]),
+                ("3 or more", [1.0, 0.2, 0.2, 1.0]),
+                ("lost (side, hole, trapped)", [0.65, 0.65, 0.65, 1.0]),
+            ];
+            for (text, [r, g, b, _]) in key {
+                let colour = egui::Color32::from_rgb(
+                    (r * 255.0) as u8,
+                    (g * 255.0) as u8,
+                    (b * 255.0) as u8,
+                );
+                let drawn = painter.text(at, egui::Align2::LEFT_BOTTOM, text, font.clone(), colour);
+                at.x = drawn.right() + 10.0;
+            }
+        }
         let mut z = self.view.z_exaggeration;
-        let slider_rect = egui::Rect::from_min_size(
+        let toolbar_rect = egui::Rect::from_min_size(
             rect.left_top() + egui::vec2(8.0, 8.0),
-            egui::vec2(240.0, 20.0),
+            egui::vec2((rect.width() - 120.0).max(100.0), 20.0),
         );
-        let mut overlay = ui.new_child(egui::UiBuilder::new().max_rect(slider_rect));
-        overlay.add(
-            egui::Slider::new(&mut z, 0.1..=10.0)
-                .logarithmic(true)
-                .text("z exaggeration"),
-        )
-        .on_hover_text("Heights drawn this many times the automatic scale (the full height range as a quarter of the map width). Paper is flat: its roughness is tiny compared with the field.");
+        let mut overlay = ui.new_child(egui::UiBuilder::new().max_rect(toolbar_rect));
+        overlay.horizontal(|ui| {
+            ui.add(
+                egui::Slider::new(&mut z, 0.1..=10.0)
+                    .logarithmic(true)
+                    .text("z exaggeration"),
+            )
+            .on_hover_text("Heights drawn this many times the automatic scale (the full height range as a quarter of the map width). Paper is flat: its roughness is tiny compared with the field.");
+            ui.checkbox(&mut self.view.show_ray_paths, RAY_PATHS_LABEL)
+                .on_hover_text("Draw a sample of the traced rays (the same rays, Fresnel weights and random streams as the trace): a stub of the incoming beam, each reflection on the (exaggerated) surface, and the exit direction. Coloured by the number of bounces: orange single scattering (what facet models describe), magenta 2, red 3 or more (multiple scattering in the valleys), grey rays lost through the side, a hole or the bounce limit.");
+            ui.checkbox(&mut self.view.show_hemisphere, HEMISPHERE_LABEL)
+                .on_hover_text("The hemisphere of exit directions: a dome over the map whose equal-solid-angle cells are coloured by the energy leaving through them (log scale, 4 decades). A smooth surface gives one bright spot at the specular direction; roughness spreads it into a lobe, mostly in the plane of incidence, and multiple scattering adds a faint background.");
+        });
         self.view.z_exaggeration = z;
     }
 }
@@ -789,10 +1242,85 @@ mod tests {
     }
 
     #[test]
+    fn the_lamp_under_the_pointer_has_the_angles_it_was_drawn_at() {
+        let camera = Camera::default();
+        let aspect = 2.0;
+        for (theta, phi) in [(75.0f64, 0.0f64), (30.0, 200.0), (60.0, 300.0)] {
+            let lamp = crate::trace::direction(theta.to_radians(), phi.to_radians()) * 3.0;
+            let ndc = camera.project(aspect, lamp.as_vec3()).unwrap();
+            let (t, p) = lamp_angles_at(&camera, aspect, ndc, 3.0, lamp.as_vec3()).unwrap();
+            assert!((t - theta).abs() < 0.05, "{t} vs {theta}");
+            let dp = (p - phi).rem_euclid(360.0);
+            assert!(dp.min(360.0 - dp) < 0.05, "{p} vs {phi}");
+        }
+        // Far off the sphere: clamps to a valid lamp position.
+        let (t, _) = lamp_angles_at(
+            &camera,
+            aspect,
+            [0.99, -0.99],
+            3.0,
+            Vec3::new(3.0, 0.0, 0.5),
+        )
+        .unwrap();
+        assert!((0.0..=89.9).contains(&t));
+        let rect = egui::Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(200.0, 100.0));
+        let p = from_ndc(rect, [0.5, -0.5]);
+        let back = to_ndc(rect, p);
+        assert!((back[0] - 0.5).abs() < 1e-6 && (back[1] + 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn ray_paths_start_at_the_surface_and_escape_along_their_direction() {
+        let mesh = super::super::mesh::build_mesh(1, 4, 4, 1e-5, 1e-5, &[0.0; 16]).unwrap();
+        let exit = DVec3::new(-0.5, 0.0, 0.5f64.sqrt() * 0.0 + 0.75f64.sqrt()).normalize();
+        let path = RayPath {
+            points: vec![DVec3::new(1e-5, 0.0, 1e-3), DVec3::new(0.0, 0.0, 0.0)],
+            end: PathEnd::Escaped(exit),
+        };
+        let lines = path_lines(std::slice::from_ref(&path), &mesh, 10.0);
+        assert_eq!(lines.len(), 4, "incoming stub and the exit segment");
+        assert_eq!(lines[1].position, [0.0, 0.0, 0.0]);
+        let end = lines[3].position;
+        assert!((end[0] as f64 - exit.x * RAY_TAIL).abs() < 1e-5);
+        assert!((end[2] as f64 - exit.z * RAY_TAIL).abs() < 1e-5);
+        assert_eq!(lines[2].colour, path_colour(&path));
+        let lost = RayPath {
+            end: PathEnd::LostSide,
+            ..path
+        };
+        assert_ne!(
+            path_colour(&lost),
+            lines[2].colour,
+            "lost rays are drawn apart"
+        );
+    }
+
+    #[test]
+    fn dome_has_a_quad_per_lit_bin_on_the_sphere() {
+        let bins = crate::trace::HemisphereBins {
+            polar_bins: 4,
+            azimuth_bins: 8,
+        };
+        let mut energy = vec![0.0; 32];
+        energy[3] = 0.1;
+        energy[20] = 1e-6; // below the 4 decades shown
+        energy[9] = 0.01;
+        let triangles = hemisphere_triangles(&HemisphereMap { bins, energy });
+        assert_eq!(triangles.len(), 2 * 6);
+        for v in &triangles {
+            let r = glam::Vec3::from(v.position).length() as f64;
+            assert!((r - DOME_RADIUS).abs() < 1e-5);
+            assert!(v.position[2] >= 0.0);
+        }
+        // The brightest bin is the brightest colour.
+        assert!(triangles[0].colour[3] > triangles[6].colour[3]);
+    }
+
+    #[test]
     fn overlay_has_lamp_spot_and_receptor() {
         let mesh = super::super::mesh::build_mesh(1, 4, 4, 1e-5, 1e-5, &[0.0; 16]).unwrap();
         let lines = overlay_lines(&Scene::default(), &mesh);
-        assert!(lines.len() > 200 && lines.len() % 2 == 0);
+        assert!(lines.len() > 200 && lines.len().is_multiple_of(2));
         // The specular segment ends along S = (-sin 75, 0, cos 75).
         let s = (-(75f64.to_radians().sin()), 75f64.to_radians().cos());
         assert!(lines

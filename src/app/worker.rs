@@ -4,12 +4,14 @@
 //! raises the cancel flag of the request in flight, so the tracer stops at its next batch; the
 //! thread then drains the channel and keeps only the newest request (bursts of slider events
 //! coalesce into one trace). Progressive results stream back after each batch and the UI is asked to
-//! repaint. The facet-model prediction of each job is computed here too (it integrates numerically).
+//! repaint. The facet-model prediction of each job is computed here too (it integrates numerically),
+//! and so is the sample of ray paths the 3D view draws.
 
 use crate::optics::facet_indicatrix;
 use crate::surface::HeightMap;
 use crate::trace::{
-    trace_progressive, EdgeMode, Heightfield, TraceConfig, TraceError, TraceResult,
+    trace_paths, trace_progressive, EdgeMode, Heightfield, RayPath, TraceConfig, TraceError,
+    TraceResult,
 };
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -21,9 +23,13 @@ pub struct TraceJob {
     pub slot: u64,
     /// The levelled map.
     pub map: Arc<HeightMap>,
+    /// The heightfield the loader built, used when its edge mode is the config's.
+    pub field: Option<Arc<Heightfield>>,
     pub config: TraceConfig,
     /// Total rms slope for the facet model (None: no model curve).
     pub model_slope: Option<f64>,
+    /// Ray paths to sample for the 3D view (0: none).
+    pub paths: usize,
 }
 
 /// Everything to trace for one state of the scene.
@@ -40,13 +46,19 @@ pub enum WorkerMessage {
     Progress {
         generation: u64,
         slot: u64,
-        result: TraceResult,
+        result: Box<TraceResult>,
     },
     /// The facet model I(t) at the tracer's viewing angles.
     Model {
         generation: u64,
         slot: u64,
         values: Vec<f64>,
+    },
+    /// A sample of ray paths (sent before the full trace starts).
+    Paths {
+        generation: u64,
+        slot: u64,
+        paths: Arc<Vec<RayPath>>,
     },
     Failed {
         generation: u64,
@@ -62,6 +74,7 @@ impl WorkerMessage {
         match self {
             WorkerMessage::Progress { generation, .. }
             | WorkerMessage::Model { generation, .. }
+            | WorkerMessage::Paths { generation, .. }
             | WorkerMessage::Failed { generation, .. }
             | WorkerMessage::Finished { generation } => *generation,
         }
@@ -86,6 +99,9 @@ struct CachedField {
 }
 
 fn field_for(cache: &mut Vec<CachedField>, job: &TraceJob) -> Result<Arc<Heightfield>, String> {
+    if let Some(field) = job.field.as_ref().filter(|f| f.edges() == job.config.edges) {
+        return Ok(field.clone());
+    }
     if let Some(hit) = cache.iter().find(|c| {
         c.slot == job.slot && Arc::ptr_eq(&c.map, &job.map) && c.edges == job.config.edges
     }) {
@@ -127,18 +143,33 @@ fn run_request(
                 continue;
             }
         };
+        if job.paths > 0 {
+            // A few hundred rays: quick, and drawn before the full trace has finished.
+            match trace_paths(&field, &job.config, job.paths) {
+                Ok(paths) => send(WorkerMessage::Paths {
+                    generation,
+                    slot: job.slot,
+                    paths: Arc::new(paths),
+                }),
+                Err(error) => send(WorkerMessage::Failed {
+                    generation,
+                    slot: job.slot,
+                    error: format!("ray paths: {error}"),
+                }),
+            }
+        }
         let outcome = trace_progressive(&field, &job.config, cancel, |partial| {
             send(WorkerMessage::Progress {
                 generation,
                 slot: job.slot,
-                result: partial.clone(),
+                result: Box::new(partial.clone()),
             });
         });
         match outcome {
             Ok(result) => send(WorkerMessage::Progress {
                 generation,
                 slot: job.slot,
-                result,
+                result: Box::new(result),
             }),
             Err(TraceError::Cancelled) => return,
             Err(error) => {
@@ -260,6 +291,8 @@ mod tests {
         TraceJob {
             slot,
             map: Arc::new(map),
+            field: None,
+            paths: 0,
             config: TraceConfig {
                 rays,
                 batch_rays: 2048,
@@ -310,5 +343,72 @@ mod tests {
             result.gloss
         );
         assert!(worker.is_idle());
+    }
+
+    #[test]
+    fn ray_paths_come_with_the_trace_and_a_flat_map_reflects_each_once() {
+        let worker = TraceWorker::spawn(|| {}).unwrap();
+        let mut job = flat_job(3, 4096);
+        job.paths = 50;
+        worker.submit(TraceRequest {
+            generation: 1,
+            jobs: vec![job],
+        });
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let mut paths = None;
+        let mut finished = false;
+        while Instant::now() < deadline && !finished {
+            match worker.wait(Duration::from_millis(100)) {
+                Some(WorkerMessage::Paths { paths: p, .. }) => paths = Some(p),
+                Some(WorkerMessage::Finished { .. }) => finished = true,
+                _ => {}
+            }
+        }
+        let paths = paths.expect("the paths arrived");
+        assert_eq!(paths.len(), 50);
+        // A flat mirror-like map: every ray hits once and escapes along S.
+        let specular = crate::trace::Lamp::default().specular();
+        for path in paths.iter() {
+            assert_eq!(path.bounces(), 1);
+            match path.end {
+                crate::trace::PathEnd::Escaped(direction) => {
+                    assert!((direction - specular).length() < 1e-9)
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_apps_trace_config_reports_a_small_first_batch_then_batches_by_time() {
+        let worker = TraceWorker::spawn(|| {}).unwrap();
+        let mut job = flat_job(5, 60_000);
+        let scene = crate::app::state::Scene {
+            rays: 60_000,
+            lamp_radius_um: 2.0,
+            disk_receptor: false,
+            ..Default::default()
+        };
+        job.config = scene.trace_config().unwrap();
+        worker.submit(TraceRequest {
+            generation: 1,
+            jobs: vec![job],
+        });
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let mut reports = Vec::new();
+        while Instant::now() < deadline {
+            match worker.wait(Duration::from_millis(100)) {
+                Some(WorkerMessage::Progress { result, .. }) => reports.push(result.rays),
+                Some(WorkerMessage::Finished { .. }) => break,
+                _ => {}
+            }
+        }
+        assert_eq!(
+            reports.first().copied(),
+            Some((crate::app::state::FIRST_BATCH_CHUNKS * crate::trace::CHUNK_RAYS) as u64),
+            "the plot appears after a small first batch"
+        );
+        assert!(reports.windows(2).all(|w| w[1] >= w[0]));
+        assert_eq!(reports.last().copied(), Some(60_000));
     }
 }

@@ -1,0 +1,303 @@
+//! The app's comparison and 3D features driven as a user would (egui_kittest, no GPU needed): the
+//! polar plot, normalisation to a reference grade with the Table 2 peaks, the ACF/PSD plots, ray
+//! paths and the exit hemisphere, dragging the lamp handle, and the load progress bar.
+
+use eframe::egui;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use gonio::app::loader::{LoadProgress, LoadStage};
+use gonio::app::normalise::PeakInputs;
+use gonio::app::plots::{POLAR_LABEL, REFERENCE_LABEL};
+use gonio::app::state::{Normalisation, SurfaceSource};
+use gonio::app::surface_panel::{load_progress_ui, ACF_HEADING, PSD_HEADING};
+use gonio::app::view3d::{HEMISPHERE_LABEL, RAY_PATHS_LABEL};
+use gonio::app::GonioApp;
+use gonio::surface::synthesis::PaperGrade;
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(120);
+
+fn harness() -> Harness<'static, GonioApp> {
+    let mut harness = Harness::builder()
+        .with_size([1400.0, 900.0])
+        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
+    settle(&mut harness);
+    harness
+}
+
+fn settle(harness: &mut Harness<'static, GonioApp>) {
+    harness.step();
+    assert!(
+        harness.state_mut().wait_until_idle(WAIT),
+        "the app did not become idle"
+    );
+    harness.run_steps(3);
+}
+
+fn rough_grade() -> SurfaceSource {
+    SurfaceSource::Synthetic {
+        grade: PaperGrade::QMinus,
+        magnification: 3,
+        nx: 128,
+        ny: 128,
+        seed: 1,
+    }
+}
+
+#[test]
+fn normalising_to_a_reference_grade_gives_the_papers_table_2() {
+    let mut harness = harness();
+    harness.state_mut().add_synthetic(rough_grade());
+    let dir = tempfile::tempdir().unwrap();
+    let jet = dir.path().join("jet.csv");
+    std::fs::write(&jet, "angle_deg,value\n70,20\n75,80\n80,10\n").unwrap();
+    let rough = dir.path().join("q-.csv");
+    std::fs::write(&rough, "angle_deg,value\n70,6\n75,24\n80,9\n").unwrap();
+    let jet_curve = harness.state_mut().open_curve(&jet);
+    let rough_curve = harness.state_mut().open_curve(&rough);
+    harness.state_mut().associate_curve(jet_curve, Some(0));
+    harness.state_mut().associate_curve(rough_curve, Some(1));
+    settle(&mut harness);
+
+    harness.get_by_label(REFERENCE_LABEL).click();
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().view().normalisation,
+        Normalisation::Reference
+    );
+    harness.state_mut().set_reference(0);
+    harness.run_steps(2);
+
+    let app = harness.state();
+    let shown = |s: &gonio::app::SurfaceSlot| s.entry.visible;
+    let peaks = PeakInputs::from_slots(app.surfaces(), app.curves(), &shown);
+    assert_eq!(peaks.reference(), Some(0));
+    let table = peaks.table();
+    assert_eq!(table.len(), 2);
+    // The reference reads 1.00 in both columns.
+    assert!((table[0].simulated.unwrap() - 1.0).abs() < 1e-12);
+    assert!((table[0].measured.unwrap() - 1.0).abs() < 1e-12);
+    // The rougher grade is less glossy, simulated and measured (24 / 80).
+    let rough_simulated = table[1].simulated.unwrap();
+    assert!(
+        rough_simulated > 0.0 && rough_simulated < 0.9,
+        "{rough_simulated}"
+    );
+    assert!((table[1].measured.unwrap() - 0.3).abs() < 1e-12);
+    // The table is on screen.
+    harness.get_by_label("JET+ x50 (synthetic) (reference)");
+    assert!(harness.query_all_by_label("1.00").count() >= 2);
+    harness.get_by_label("0.30");
+    harness.get_by_label(&format!("{rough_simulated:.2}"));
+}
+
+#[test]
+fn the_polar_toggle_is_remembered() {
+    let mut harness = harness();
+    assert!(!harness.state().view().polar);
+    harness.get_by_label(POLAR_LABEL).click();
+    harness.run_steps(2);
+    assert!(harness.state().view().polar);
+    harness.get_by_label("Cartesian").click();
+    harness.run_steps(2);
+    assert!(!harness.state().view().polar);
+}
+
+#[test]
+fn the_surface_panel_shows_acf_and_psd_computed_at_load() {
+    let harness = harness();
+    harness.get_by_label(ACF_HEADING);
+    harness.get_by_label(PSD_HEADING);
+    let app = harness.state();
+    let loaded = app.surfaces()[0].loaded().unwrap();
+    let spectra = loaded.spectra.as_ref().expect("ACF and PSD were computed");
+    let acf_x = spectra.acf_x.as_ref().unwrap();
+    assert_eq!(acf_x.points[0][1], 1.0);
+    // The marked correlation length is the roughness table's Lc x.
+    let lc_x = loaded.roughness.as_ref().unwrap().parameters.lc_x_m * 1e6;
+    assert!((acf_x.correlation_length_um.unwrap() - lc_x).abs() < 1e-9);
+    assert!(spectra.psd_log.len() > 10);
+}
+
+#[test]
+fn ray_paths_and_the_exit_hemisphere_come_from_the_worker() {
+    let mut harness = harness();
+    assert!(harness.state().surfaces()[0].paths.is_none());
+    harness.get_by_label(RAY_PATHS_LABEL).click();
+    harness.run_steps(1);
+    harness.get_by_label(HEMISPHERE_LABEL).click();
+    harness.run_steps(1);
+    settle(&mut harness);
+    let app = harness.state();
+    let slot = &app.surfaces()[0];
+    let paths = slot.paths.as_ref().expect("the worker sent ray paths");
+    assert_eq!(paths.len(), app.view().ray_path_count);
+    assert!(paths.iter().any(|p| p.bounces() >= 1));
+    let result = slot.result.as_ref().unwrap();
+    let hemisphere = result
+        .hemisphere
+        .as_ref()
+        .expect("the hemisphere receptor was on");
+    let total: f64 = hemisphere.energy.iter().sum();
+    assert!(total > 0.0 && total <= result.reflectance + 1e-9, "{total}");
+}
+
+fn drag(
+    harness: &mut Harness<'static, GonioApp>,
+    from: egui::Pos2,
+    to: egui::Pos2,
+    modifiers: egui::Modifiers,
+) {
+    harness.event(egui::Event::ModifiersChanged(modifiers));
+    harness.event(egui::Event::PointerMoved(from));
+    harness.step();
+    harness.event(egui::Event::PointerButton {
+        pos: from,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers,
+    });
+    harness.step();
+    for k in 1..=6 {
+        let p = from + (to - from) * (k as f32 / 6.0);
+        harness.event(egui::Event::PointerMoved(p));
+        harness.step();
+    }
+    harness.event(egui::Event::PointerButton {
+        pos: to,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers,
+    });
+    harness.step();
+    harness.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    harness.step();
+}
+
+#[test]
+fn dragging_the_lamp_handle_moves_the_lamp_and_not_the_camera() {
+    let mut harness = harness();
+    let (handle, radius) = harness
+        .state()
+        .lamp_handle()
+        .expect("the lamp is on screen");
+    assert!(radius >= 14.0);
+    let camera = harness.state().camera();
+    let (theta, phi) = (
+        harness.state().scene().lamp_theta_deg,
+        harness.state().scene().lamp_phi_deg,
+    );
+    drag(
+        &mut harness,
+        handle,
+        handle + egui::vec2(40.0, 30.0),
+        egui::Modifiers::NONE,
+    );
+    let moved = harness.state().scene().clone();
+    assert!(
+        (moved.lamp_theta_deg - theta).abs() > 1.0 || (moved.lamp_phi_deg - phi).abs() > 1.0,
+        "the lamp moved: {theta},{phi} -> {},{}",
+        moved.lamp_theta_deg,
+        moved.lamp_phi_deg
+    );
+    assert_eq!(harness.state().camera(), camera, "the camera did not orbit");
+    // The handle follows the lamp: it is now near where the pointer let go.
+    let (after, _) = harness.state().lamp_handle().unwrap();
+    assert!(
+        after.distance(handle + egui::vec2(40.0, 30.0)) < 12.0,
+        "{after:?}"
+    );
+
+    // A drag elsewhere orbits the camera and leaves the lamp alone...
+    let elsewhere = handle + egui::vec2(-300.0, 60.0);
+    drag(
+        &mut harness,
+        elsewhere,
+        elsewhere + egui::vec2(50.0, 0.0),
+        egui::Modifiers::NONE,
+    );
+    assert_ne!(harness.state().camera(), camera);
+    assert_eq!(harness.state().scene().lamp_theta_deg, moved.lamp_theta_deg);
+    // ...and ctrl-drag anywhere still moves the lamp.
+    drag(
+        &mut harness,
+        elsewhere,
+        elsewhere + egui::vec2(0.0, 40.0),
+        egui::Modifiers::COMMAND,
+    );
+    assert!((harness.state().scene().lamp_theta_deg - moved.lamp_theta_deg).abs() > 1.0);
+}
+
+#[test]
+fn the_load_progress_bar_names_the_file_and_the_stage() {
+    let progress = LoadProgress {
+        stage: LoadStage::Heightfield,
+        name: "al3d-1.al3d".into(),
+        synthetic: false,
+    };
+    assert!((progress.fraction() - 0.6).abs() < 1e-6);
+    let harness = Harness::new_ui(move |ui| load_progress_ui(ui, Some(&progress)));
+    harness.get_by_label("al3d-1.al3d: building the heightfield (4/5)");
+}
+
+#[test]
+fn the_screenshot_scene_files_open_with_their_display_options() {
+    let folder = concat!(env!("CARGO_MANIFEST_DIR"), "/screenshots/scenes");
+    let read = |name: &str| {
+        let text = std::fs::read_to_string(format!("{folder}/{name}")).unwrap();
+        gonio::app::state::parse_scene_file(&text).unwrap()
+    };
+    let (scene, view) = read("paths-polar.json");
+    let view = view.unwrap();
+    assert!(view.polar && view.show_ray_paths && view.show_hemisphere);
+    assert_eq!(scene.surfaces.len(), 1);
+    let (scene, view) = read("grades-reference.json");
+    assert_eq!(view.unwrap().normalisation, Normalisation::Reference);
+    assert_eq!(scene.surfaces.len(), 3);
+    assert!(scene.surfaces[0].reference && !scene.surfaces[1].reference);
+}
+
+#[test]
+fn a_loading_surface_shows_its_stage_in_a_progress_bar() {
+    let mut harness = harness();
+    // A map large enough that its stages take many frames.
+    let id = harness.state_mut().add_synthetic(SurfaceSource::Synthetic {
+        grade: PaperGrade::Coated,
+        magnification: 3,
+        nx: 512,
+        ny: 512,
+        seed: 2,
+    });
+    let slot_of = |app: &GonioApp| {
+        app.surfaces()
+            .iter()
+            .find(|s| s.id == id)
+            .map(|s| (s.load_progress.clone(), s.loaded().is_some()))
+            .unwrap()
+    };
+    let deadline = std::time::Instant::now() + WAIT;
+    // (progress text, how many widgets showed it) for the frames drawn while loading.
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    while std::time::Instant::now() < deadline {
+        harness.step();
+        let (progress, loaded) = slot_of(harness.state());
+        if loaded {
+            break;
+        }
+        if let Some(progress) = progress {
+            let text = progress.text();
+            let shown = harness.query_all_by_label(&text).count();
+            seen.push((text, shown));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(!seen.is_empty(), "progress reports arrived while loading");
+    assert!(seen
+        .iter()
+        .all(|(text, _)| text.starts_with("C x50 (synthetic): ")));
+    // Shown in the menu bar and in the surfaces list.
+    assert!(seen.iter().any(|(_, shown)| *shown >= 2), "{seen:?}");
+    settle(&mut harness);
+    let (progress, loaded) = slot_of(harness.state());
+    assert!(progress.is_none() && loaded);
+}
