@@ -153,7 +153,11 @@ impl Heightfield {
                 }
             }
         }
-        if !(t_lo <= t_hi) {
+        // Also true when either bound is NaN (a degenerate ray).
+        if !matches!(
+            t_lo.partial_cmp(&t_hi),
+            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+        ) {
             // Misses the box entirely: it passes beside or above the map.
             return self.classify(
                 if g.z > 0.0 {

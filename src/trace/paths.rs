@@ -127,8 +127,10 @@ mod tests {
             .collect();
         let map = HeightMap::new(nx, ny, dx, dx, heights).unwrap();
         let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
-        let mut config = TraceConfig::default();
-        config.edges = EdgeMode::Periodic;
+        let mut config = TraceConfig {
+            edges: EdgeMode::Periodic,
+            ..TraceConfig::default()
+        };
         config.lamp.theta = 0.0;
         config.lamp.radius = 5e-6;
         config.rays = 200;
