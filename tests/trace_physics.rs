@@ -352,10 +352,10 @@ fn small_slope_lobe_width_v2() {
 
 #[test]
 fn masking_matches_smith_v4() {
-    // Smith's G1 neglects the correlation of heights along the ray; on real Gaussian maps the visible
-    // fraction comes out a few per cent lower, most at grazing angles (measured here: -2 % at 75 deg,
-    // -4 % at 80, -7 % at 85 for alpha 0.3, about 1.5 times that for alpha 0.5, whatever the sampling of
-    // Lc). physics.md: "expect agreement of a few per cent"; the bound below allows 10 %.
+    // physics.md V4, at the map's own measured alpha, with the visible fraction weighted by area
+    // projected onto the direction (what Smith's G1 describes). Measured here: 0.5-1.2 % above Smith
+    // for alpha 0.3 and 0.5 at 75-85 deg. (Weighted by microsurface area instead, the same maps come
+    // out 2-10 % below: facets turned away from the direction are masked more often.)
     for alpha_wanted in [0.3, 0.5] {
         let (field, alpha) = gaussian_for_alpha(alpha_wanted, 7);
         let mut previous = 1.0;
@@ -363,7 +363,7 @@ fn masking_matches_smith_v4() {
             let measured = measure_masking(&field, f64::to_radians(theta), 0.3, 40_000, 9);
             let smith = optics::smith_g1(f64::to_radians(theta), alpha);
             assert!(
-                (measured - smith).abs() / smith < 0.10,
+                (measured - smith).abs() / smith < 0.03,
                 "alpha {alpha} at {theta}: {measured} vs {smith}"
             );
             assert!(
@@ -373,6 +373,55 @@ fn masking_matches_smith_v4() {
             previous = measured;
         }
     }
+}
+
+#[test]
+fn masking_obeys_the_projected_area_balance() {
+    // Every line from a direction meets a periodic height map exactly once, so the visible projected
+    // area equals cos(theta) times the footprint: G1 = cos(theta) / mean(<omega . m> / m_z) over the
+    // map, whatever the slope distribution. A traversal that missed facets, or hit hidden ones, breaks it.
+    let lc = 2.0e-6;
+    let map = rough_map(0.5 * lc / 2.0, lc, 256, 13);
+    let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
+    for (theta, phi) in [(60.0f64, 0.0f64), (80.0, 1.1), (85.0, 2.5)] {
+        let omega = gonio::trace::direction(theta.to_radians(), phi);
+        let measured = measure_masking(&field, theta.to_radians(), phi, 60_000, 3);
+        let mean_projected = mean_projected_area(&map, omega);
+        let balance = theta.to_radians().cos() / mean_projected;
+        assert!(
+            (measured - balance).abs() < 0.012,
+            "theta {theta}: measured {measured} vs balance {balance}"
+        );
+    }
+}
+
+/// mean over the map's facets of <omega . m> / m_z (facet area projected onto omega per unit plane area).
+fn mean_projected_area(map: &HeightMap, omega: glam::DVec3) -> f64 {
+    let (nx, ny) = (map.nx(), map.ny());
+    let h = map.heights();
+    let (dx, dy) = (map.dx(), map.dy());
+    let mut sum = 0.0;
+    let mut count = 0usize;
+    for j in 0..ny {
+        for i in 0..nx {
+            let (i1, j1) = ((i + 1) % nx, (j + 1) % ny);
+            let (z00, z10, z01, z11) = (
+                h[j * nx + i],
+                h[j * nx + i1],
+                h[j1 * nx + i],
+                h[j1 * nx + i1],
+            );
+            for (sx, sy) in [
+                ((z10 - z00) / dx, (z11 - z10) / dy),
+                ((z11 - z01) / dx, (z01 - z00) / dy),
+            ] {
+                // <omega . m> / m_z with m = (-sx, -sy, 1) / |.|: the |.| cancels.
+                sum += (-sx * omega.x - sy * omega.y + omega.z).max(0.0);
+                count += 1;
+            }
+        }
+    }
+    sum / count as f64
 }
 
 #[test]

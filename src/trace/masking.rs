@@ -1,6 +1,12 @@
-//! Masking measured on the map itself: the probability that a point of the surface is visible from a
-//! direction. Smith's G1 (physics.md V4) predicts it for a Gaussian surface; this measures it by tracing
-//! a ray from random surface points (uniform by microsurface area, facing the direction) towards it.
+//! Masking measured on the map itself: the fraction of the microsurface, weighted by its area projected
+//! onto a direction, that is visible from that direction. This is the quantity Smith's G1 (physics.md V4)
+//! predicts and the one light transport needs (a facet intercepts light in proportion to its projected
+//! area). It is measured by tracing a ray from random surface points facing the direction towards it.
+//!
+//! Weighting matters on real maps: facets turned away from the direction are masked more often than
+//! facets turned towards it, so an unweighted (microsurface-area) average comes out a few per cent below
+//! Smith at grazing angles, while the projected-area average obeys the exact balance
+//! `G1 * mean(<omega . m> / m_z) = cos(theta)` (every line from the direction meets the surface once).
 
 use super::heightfield::Heightfield;
 use super::intersect::{FacetId, GridRay, Traversal};
@@ -8,8 +14,10 @@ use super::lamp::direction;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 
-/// Fraction of the microsurface facing direction (theta, phi) that sees it unobstructed, from
-/// `samples` random surface points (seeded). The visibility rays use the field's own edge mode.
+/// Fraction of the microsurface facing direction (theta, phi) that sees it unobstructed, weighted by
+/// projected area onto that direction, from `samples` random surface points (seeded). The visibility
+/// rays use the field's own edge mode (use periodic edges: with clip edges rays leaving through the
+/// side count as visible).
 pub fn measure_masking(
     field: &Heightfield,
     theta: f64,
@@ -44,9 +52,9 @@ pub fn measure_masking(
         taken += 1;
         let [z00, ..] = corners;
         let z = z00 + sx * field.dx * u + sy * field.dy * v;
-        // Uniform in the plane gives points weighted by projected area: 1 / cos(normal) restores
-        // uniform microsurface area.
-        let weight = 1.0 / normal.z;
+        // Uniform in the plane gives points weighted by their area projected on the plane (m_z);
+        // <omega . m> / m_z turns that into the area projected onto omega.
+        let weight = normal.dot(omega) / normal.z;
         let ray = GridRay {
             origin: DVec3::new(x, y, z),
             direction: omega,
