@@ -629,7 +629,7 @@ fn decompression_limit_is_enforced() {
     options.limits.max_decompressed_bytes = 1 << 20; // the Ski data member is 4.5 MB
     let result = load(data("SkiInfiniteFocus.x3p"), &options);
     match result {
-        Err(FormatError::Unsupported { what, .. }) => assert!(what.contains("limit"), "{what}"),
+        Err(FormatError::DecompressionLimit { limit, .. }) => assert_eq!(limit, 1 << 20),
         other => panic!("expected a refusal, got {other:?}"),
     }
 }

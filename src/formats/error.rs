@@ -33,6 +33,14 @@ pub enum FormatError {
         ny: u64,
         limit: u64,
     },
+    /// Compressed data that would expand beyond `Limits::max_decompressed_bytes` (a zip bomb, or a
+    /// map too large for the limits); nothing beyond the limit is inflated.
+    #[error("{format} file: {what} expands beyond the limit of {limit} bytes")]
+    DecompressionLimit {
+        format: &'static str,
+        what: String,
+        limit: u64,
+    },
     /// The format stores no lateral spacing (or height scale) and none was given.
     #[error("{format} file has no {what}; give it explicitly")]
     MissingScale { format: &'static str, what: String },

@@ -346,10 +346,11 @@ fn point_bytes<'a>(
 }
 
 fn decompression_limit(limit: u64) -> FormatError {
-    FormatError::unsupported(
-        FORMAT,
-        format!("the compressed points expand to more than the limit of {limit} bytes"),
-    )
+    FormatError::DecompressionLimit {
+        format: FORMAT,
+        what: "the compressed points".into(),
+        limit,
+    }
 }
 
 /// Reads the first object of a Digital Surf file as a height map in metres.
@@ -739,7 +740,10 @@ mod tests {
             ..ReadOptions::default()
         };
         let error = read(&file, &options).unwrap_err();
-        assert!(error.to_string().contains("limit"), "{error}");
+        assert!(
+            matches!(error, FormatError::DecompressionLimit { limit: 20, .. }),
+            "{error}"
+        );
     }
 
     #[test]

@@ -287,7 +287,7 @@ mod tests {
         options.limits.max_decompressed_bytes = 40;
         assert!(matches!(
             read(&whole, &options),
-            Err(FormatError::Unsupported { .. })
+            Err(FormatError::DecompressionLimit { limit: 40, .. })
         ));
     }
 }

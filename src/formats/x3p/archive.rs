@@ -122,13 +122,10 @@ impl<'a> Archive<'a> {
     pub fn read(&mut self, index: usize) -> Result<Vec<u8>, FormatError> {
         let limit = self.max_member_bytes;
         let name = self.name(index).to_string();
-        let too_large = |size: u64| {
-            FormatError::unsupported(
-                FORMAT,
-                format!(
-                    "member {name} decompresses to {size} bytes or more, beyond the limit of {limit} bytes"
-                ),
-            )
+        let too_large = |size: u64| FormatError::DecompressionLimit {
+            format: FORMAT,
+            what: format!("member {name} ({size} bytes or more)"),
+            limit,
         };
         let mut member = self.zip.by_index(index).map_err(|error| {
             FormatError::corrupt(FORMAT, format!("member {name} cannot be read: {error}"))
