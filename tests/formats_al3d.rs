@@ -8,6 +8,8 @@
 //!   (profiles along x, each levelled by its mean) and 6.620876133506353e-06 m for the transposed
 //!   map (profiles along y). These two fix the orientation: the transposed reading swaps them.
 
+mod common;
+
 use gonio::formats::{detect_format, load, read_bytes, Format, FormatError, ReadOptions};
 use gonio::surface::HeightMap;
 
@@ -118,27 +120,5 @@ const DAMAGE_SAMPLES: [&str; 1] = [SAMPLE];
 /// panic.
 #[test]
 fn damaged_copies_never_panic() {
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
-    for path in DAMAGE_SAMPLES {
-        let bytes = std::fs::read(path).unwrap();
-        let step = (bytes.len() / 400).max(1);
-        for cut in (0..bytes.len()).step_by(step) {
-            let _ = read_bytes(&bytes[..cut], None, &ReadOptions::default());
-        }
-        for _ in 0..400 {
-            let mut damaged = bytes.clone();
-            let head = damaged.len().min(1400);
-            for _ in 0..1 + next() % 4 {
-                let at = (next() % head as u64) as usize;
-                damaged[at] = next() as u8;
-            }
-            let _ = read_bytes(&damaged, None, &ReadOptions::default());
-        }
-    }
+    common::damaged_copies_never_panic(&DAMAGE_SAMPLES);
 }

@@ -9,6 +9,8 @@
 //! - SurfaceTopography `test/IO/test_sdf.py`: sdf-1.sdf is 7 x 4 points over 7 um x 4 um.
 //! - The sample files' own headers and data (Xscale = Yscale = 1e-6, Zscale = 1e-6 in sdf-1.sdf).
 
+mod common;
+
 use gonio::formats::{detect_format, load, read_bytes, Format, FormatError, ReadOptions};
 use gonio::surface::HeightMap;
 use std::path::PathBuf;
@@ -207,27 +209,5 @@ const DAMAGE_SAMPLES: [&str; 4] = [
 /// panic.
 #[test]
 fn damaged_copies_never_panic() {
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
-    for path in DAMAGE_SAMPLES {
-        let bytes = std::fs::read(path).unwrap();
-        let step = (bytes.len() / 400).max(1);
-        for cut in (0..bytes.len()).step_by(step) {
-            let _ = read_bytes(&bytes[..cut], None, &ReadOptions::default());
-        }
-        for _ in 0..400 {
-            let mut damaged = bytes.clone();
-            let head = damaged.len().min(1400);
-            for _ in 0..1 + next() % 4 {
-                let at = (next() % head as u64) as usize;
-                damaged[at] = next() as u8;
-            }
-            let _ = read_bytes(&damaged, None, &ReadOptions::default());
-        }
-    }
+    common::damaged_copies_never_panic(&DAMAGE_SAMPLES);
 }

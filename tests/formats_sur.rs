@@ -6,6 +6,8 @@
 //! - The header as Gwyddion's `surffile.c` and SurfaceTopography read it: 563 points per line,
 //!   484 lines, x and y spacing 0.003484 mm, z spacing 1.0e-7 mm (f32), zmin = 89120, all units mm.
 
+mod common;
+
 use gonio::formats::{detect_format, load, read_bytes, Format, FormatError, Limits, ReadOptions};
 use std::io::Write;
 
@@ -166,27 +168,5 @@ const DAMAGE_SAMPLES: [&str; 1] = [SAMPLE];
 /// panic.
 #[test]
 fn damaged_copies_never_panic() {
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
-    for path in DAMAGE_SAMPLES {
-        let bytes = std::fs::read(path).unwrap();
-        let step = (bytes.len() / 400).max(1);
-        for cut in (0..bytes.len()).step_by(step) {
-            let _ = read_bytes(&bytes[..cut], None, &ReadOptions::default());
-        }
-        for _ in 0..400 {
-            let mut damaged = bytes.clone();
-            let head = damaged.len().min(1400);
-            for _ in 0..1 + next() % 4 {
-                let at = (next() % head as u64) as usize;
-                damaged[at] = next() as u8;
-            }
-            let _ = read_bytes(&damaged, None, &ReadOptions::default());
-        }
-    }
+    common::damaged_copies_never_panic(&DAMAGE_SAMPLES);
 }

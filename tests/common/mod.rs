@@ -1,0 +1,32 @@
+//! Helpers shared by the format test files (`mod common;` in each).
+
+use gonio::formats::{read_bytes, ReadOptions};
+
+/// Reads damaged copies of each sample: cut at 400 places, and 400 copies with 1-4 header bytes
+/// (the first 1400) overwritten by a fixed pseudo-random sequence. Each must give a map or a typed
+/// error; a panic fails the calling test.
+pub fn damaged_copies_never_panic(paths: &[&str]) {
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for path in paths {
+        let bytes = std::fs::read(path).unwrap();
+        let step = (bytes.len() / 400).max(1);
+        for cut in (0..bytes.len()).step_by(step) {
+            let _ = read_bytes(&bytes[..cut], None, &ReadOptions::default());
+        }
+        for _ in 0..400 {
+            let mut damaged = bytes.clone();
+            let head = damaged.len().min(1400);
+            for _ in 0..1 + next() % 4 {
+                let at = (next() % head as u64) as usize;
+                damaged[at] = next() as u8;
+            }
+            let _ = read_bytes(&damaged, None, &ReadOptions::default());
+        }
+    }
+}
