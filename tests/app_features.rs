@@ -142,6 +142,58 @@ fn ray_paths_and_the_exit_hemisphere_come_from_the_worker() {
     assert!(total > 0.0 && total <= result.reflectance + 1e-9, "{total}");
 }
 
+#[test]
+fn toggling_ray_paths_or_the_hemisphere_keeps_the_trace() {
+    let mut harness = harness();
+    let generation = harness.state().generation();
+    let before = harness.state().surfaces()[0].result.clone().unwrap();
+    assert!(before.complete);
+    assert!(
+        before.hemisphere.is_some(),
+        "the hemisphere is tallied by every trace"
+    );
+
+    harness.get_by_label(RAY_PATHS_LABEL).click();
+    harness.run_steps(2);
+    assert!(harness.state().view().show_ray_paths);
+    assert_eq!(
+        harness.state().generation(),
+        generation,
+        "switching the paths on sent no trace request"
+    );
+    settle(&mut harness);
+    let app = harness.state();
+    let slot = &app.surfaces()[0];
+    let paths = slot.paths.as_ref().expect("the paths arrived on their own");
+    assert_eq!(paths.len(), app.view().ray_path_count);
+    assert_eq!(
+        slot.paths_for,
+        Some((generation, app.view().ray_path_count))
+    );
+    let kept = slot.result.as_ref().unwrap();
+    assert!(kept.complete && kept.rays == before.rays);
+    // The very same result: a retrace would have measured its own time.
+    assert_eq!(kept.elapsed_s, before.elapsed_s);
+    assert_eq!(kept.indicatrix, before.indicatrix);
+
+    // The dome and switching the paths off again do not retrace either.
+    harness.get_by_label(HEMISPHERE_LABEL).click();
+    harness.run_steps(2);
+    harness.get_by_label(RAY_PATHS_LABEL).click();
+    harness.run_steps(2);
+    assert!(harness.state().view().show_hemisphere && !harness.state().view().show_ray_paths);
+    settle(&mut harness);
+    assert_eq!(harness.state().generation(), generation);
+    let kept = harness.state().surfaces()[0].result.clone().unwrap();
+    assert_eq!(kept.elapsed_s, before.elapsed_s);
+
+    // A change of the scene does retrace, and the (off) paths of the old scene are dropped.
+    harness.state_mut().scene_mut().lamp_theta_deg = 60.0;
+    settle(&mut harness);
+    assert!(harness.state().generation() > generation);
+    assert!(harness.state().surfaces()[0].paths.is_none());
+}
+
 fn drag(
     harness: &mut Harness<'static, GonioApp>,
     from: egui::Pos2,

@@ -139,3 +139,74 @@ fn a_corrupt_file_shows_an_error_and_the_app_keeps_working() {
     let result = harness.state().surfaces()[0].result.clone().unwrap();
     assert!(result.complete && (result.theta_deg - 60.0).abs() < 1e-9);
 }
+
+/// The texts of the notifications of `level` posted so far.
+fn notified(harness: &Harness<'static, GonioApp>, level: Level) -> Vec<String> {
+    harness
+        .state()
+        .notifications()
+        .iter()
+        .filter(|n| n.level == level)
+        .map(|n| n.text.clone())
+        .collect()
+}
+
+#[test]
+fn saving_exporting_and_opening_files_runs_off_the_ui_thread_with_notifications() {
+    let mut harness = harness();
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = dir.path().join("scene.json");
+    let csv_path = dir.path().join("indicatrix.csv");
+    harness.state_mut().scene_mut().lamp_theta_deg = 62.0;
+    settle(&mut harness);
+    harness.state_mut().save_scene(&scene_path).unwrap();
+    harness.state_mut().export_indicatrix(&csv_path).unwrap();
+    // Queued, not written by the calls themselves: the app is busy until the file thread answers.
+    assert!(harness.state().is_busy());
+    settle(&mut harness);
+
+    // Both files are complete, and no temporary is left next to them.
+    let text = std::fs::read_to_string(&scene_path).unwrap();
+    let (saved, _) = gonio::app::state::parse_scene_file(&text).unwrap();
+    assert_eq!(saved.lamp_theta_deg, 62.0);
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    assert_eq!(csv.lines().count(), 1 + result.view_angles_deg.len());
+    assert!(csv.starts_with("angle_deg,JET+ x50 (synthetic) total"));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    let infos = notified(&harness, Level::Info);
+    assert!(
+        infos.iter().any(|t| t.starts_with("saved scene")),
+        "{infos:?}"
+    );
+    assert!(infos.iter().any(|t| t.starts_with("exported")), "{infos:?}");
+
+    // Opening the scene applies it once the file thread has read it.
+    harness.state_mut().scene_mut().lamp_theta_deg = 30.0;
+    settle(&mut harness);
+    harness.state_mut().open_scene(&scene_path);
+    assert_eq!(harness.state().scene().lamp_theta_deg, 30.0);
+    settle(&mut harness);
+    assert_eq!(harness.state().scene().lamp_theta_deg, 62.0);
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    assert!(result.complete && (result.theta_deg - 62.0).abs() < 1e-9);
+    assert!(notified(&harness, Level::Info)
+        .iter()
+        .any(|t| t.starts_with("opened scene")));
+
+    // A missing scene and a folder that does not exist are errors on screen; the scene stays.
+    harness
+        .state_mut()
+        .open_scene(&dir.path().join("missing.json"));
+    harness
+        .state_mut()
+        .save_scene(&dir.path().join("no-such-folder/scene.json"))
+        .unwrap();
+    settle(&mut harness);
+    let errors = notified(&harness, Level::Error);
+    assert_eq!(errors.len(), 2, "{errors:?}");
+    assert!(errors[0].contains("cannot open scene") && errors[0].contains("missing.json"));
+    assert!(errors[1].contains("cannot save the scene") && errors[1].contains("no-such-folder"));
+    harness.get_by_label_contains("cannot open scene");
+    assert_eq!(harness.state().scene().lamp_theta_deg, 62.0);
+}

@@ -54,7 +54,10 @@ fn main_view_snapshot() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("plot.png");
     harness.state_mut().export_plot_png(&path).unwrap();
-    harness.run_steps(3);
+    // The screenshot arrives in a frame; the file thread crops, encodes and writes it.
+    harness.run_steps(2);
+    assert!(harness.state_mut().wait_until_idle(Duration::from_secs(30)));
+    harness.run_steps(1);
     let image = image::open(&path)
         .expect("the plot PNG was written")
         .to_rgba8();
@@ -75,4 +78,27 @@ fn main_view_snapshot() {
         .notifications()
         .iter()
         .any(|n| n.text.contains("saved the plot as")));
+
+    // "Save screenshot…": the whole window, encoded and written off the UI thread.
+    let window = dir.path().join("window.png");
+    harness.state_mut().save_screenshot(&window);
+    let saved = format!("saved {}", window.display());
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while std::time::Instant::now() < deadline
+        && !harness
+            .state()
+            .notifications()
+            .iter()
+            .any(|n| n.text == saved)
+    {
+        harness.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let image = image::open(&window)
+        .expect("the screenshot was written")
+        .to_rgba8();
+    let size = harness.ctx.content_rect().size() * ppp;
+    assert!((image.width() as f32 - size.x).abs() <= 1.0, "{size:?}");
+    assert!((image.height() as f32 - size.y).abs() <= 1.0, "{size:?}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }

@@ -5,6 +5,9 @@ use crate::trace::TraceResult;
 use eframe::egui;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+static TEMPORARY_SERIAL: AtomicU64 = AtomicU64::new(0);
 
 /// Writes `bytes` to `path` atomically (temporary file + rename).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -16,7 +19,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    let temporary = folder.join(format!(".{name}.{}.tmp", std::process::id()));
+    // Unique per write, so two writes of the same file (from two threads) never share a temporary.
+    let serial = TEMPORARY_SERIAL.fetch_add(1, Ordering::Relaxed);
+    let temporary = folder.join(format!(".{name}.{}.{serial}.tmp", std::process::id()));
     let result = (|| {
         let mut file = std::fs::File::create(&temporary)?;
         file.write_all(bytes)?;

@@ -1,28 +1,25 @@
 //! The app's state machine: surfaces and curves being loaded, traces being run, and the small public
 //! API the egui_kittest tests drive it through. Drawing lives in `layout.rs` and the panels.
 
-use super::export::{indicatrix_csv, save_plot_png, write_atomically};
+use super::file_jobs::{FileJob, FileJobs, FileOutcome};
 use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
 use super::measured::MeasuredCurve;
 use super::notifications::Notifications;
 use super::screenshot::ScreenshotTask;
-use super::state::{
-    parse_scene_file, scene_file_json, CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings,
-};
+use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};
 use super::view3d::{Camera, View3d};
 use super::worker::{TraceJob, TraceRequest, TraceWorker, WorkerMessage};
 use crate::surface::Levelling;
-use crate::trace::{HemisphereBins, RayPath, TraceConfig, TraceResult};
+use crate::trace::{RayPath, TraceConfig, TraceResult};
 use eframe::egui;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// What a trace request was made of: the config, the (slot, map) pairs, the ray paths asked for.
-type RequestKey = (Result<TraceConfig, String>, Vec<(u64, usize)>, usize);
-
-/// Outcome of a plot PNG export, filled in by the screenshot callback.
-type ExportOutcome = Arc<Mutex<Option<Result<PathBuf, String>>>>;
+/// What a trace request was made of: the config and the (slot, map) pairs. The ray paths and the
+/// exit hemisphere are not part of it: switching them on or off keeps the trace (the hemisphere is
+/// always tallied, `Receptor::default()`; the paths are sampled on their own).
+type RequestKey = (Result<TraceConfig, String>, Vec<(u64, usize)>);
 
 /// Storage keys.
 const SCENE_KEY: &str = "gonio-scene";
@@ -55,6 +52,10 @@ pub struct SurfaceSlot {
     pub load_progress: Option<LoadProgress>,
     /// The latest sample of ray paths for the 3D view.
     pub paths: Option<Arc<Vec<RayPath>>>,
+    /// (trace generation, number asked for) that `paths`, or their failure, belong to.
+    pub paths_for: Option<(u64, usize)>,
+    /// (trace generation, number) of the newest ray paths asked of the worker.
+    paths_requested: Option<(u64, usize)>,
 }
 
 impl SurfaceSlot {
@@ -110,6 +111,8 @@ pub struct GonioApp {
     pub(crate) notifications: Notifications,
     pub(crate) worker: Option<TraceWorker>,
     pub(crate) loader: Option<Loader>,
+    /// Reads scene files and writes every export.
+    pub(crate) files: Option<FileJobs>,
     /// Generation of the newest trace request.
     pub(crate) generation: u64,
     /// What the newest request traced (to notice changes): config, surfaces, ray paths asked.
@@ -127,8 +130,6 @@ pub struct GonioApp {
     ctx: egui::Context,
     /// Where the indicatrix plot was drawn last frame (points).
     pub(crate) plot_rect: Option<egui::Rect>,
-    /// Plot PNG exports waiting for their screenshot.
-    plot_exports: Vec<ExportOutcome>,
     /// The lamp handle's centre and radius on screen last frame (points), for hit-testing.
     pub(crate) lamp_handle: Option<(egui::Pos2, f32)>,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
@@ -203,6 +204,10 @@ impl GonioApp {
         let loader = Loader::spawn(move || repaint_ctx.request_repaint())
             .map_err(|e| notifications.error(format!("cannot start the loader thread: {e}"), 0.0))
             .ok();
+        let repaint_ctx = ctx.clone();
+        let files = FileJobs::spawn(move || repaint_ctx.request_repaint())
+            .map_err(|e| notifications.error(format!("cannot start the file thread: {e}"), 0.0))
+            .ok();
         let entries = scene.surfaces.clone();
         let curve_entries = scene.curves.clone();
         let mut app = GonioApp {
@@ -213,6 +218,7 @@ impl GonioApp {
             notifications,
             worker,
             loader,
+            files,
             generation: 0,
             last_request: None,
             solo: None,
@@ -224,7 +230,6 @@ impl GonioApp {
             now: 0.0,
             ctx: ctx.clone(),
             plot_rect: None,
-            plot_exports: Vec::new(),
             lamp_handle: None,
             dragging_lamp: false,
         };
@@ -268,6 +273,8 @@ impl GonioApp {
             trace_error: None,
             load_progress: None,
             paths: None,
+            paths_for: None,
+            paths_requested: None,
         });
         if self.selected.is_none() {
             self.selected = Some(id);
@@ -402,49 +409,82 @@ impl GonioApp {
     }
 
     /// Saves the indicatrix plot, as drawn, to a PNG file: asks the integration for a screenshot of
-    /// the window and crops it to the plot (done when the screenshot arrives, with a notification).
+    /// the window; the screenshot callback only hands the image to the file thread, which crops,
+    /// encodes and writes it (atomically) and answers with a notification.
     pub fn export_plot_png(&mut self, path: impl AsRef<Path>) -> Result<(), String> {
         let path = path.as_ref().to_path_buf();
-        let Some(rect) = self.plot_rect else {
-            let error = "the plot has not been drawn yet".to_string();
-            self.notifications.error(error.clone(), self.now);
-            return Err(error);
-        };
-        let pixels_per_point = self.ctx.pixels_per_point();
-        let outcome: ExportOutcome = Arc::new(Mutex::new(None));
-        self.plot_exports.push(outcome.clone());
-        let repaint = self.ctx.clone();
-        self.ctx.request_screenshot(move |image| {
-            let saved = save_plot_png(&image, rect, pixels_per_point, &path);
-            if let Ok(mut slot) = outcome.lock() {
-                *slot = Some(saved);
+        let outcome = match (self.plot_rect, &self.files) {
+            (None, _) => Err("the plot has not been drawn yet".to_string()),
+            (_, None) => Err("the file thread is not running".to_string()),
+            (Some(rect), Some(files)) => {
+                let pixels_per_point = self.ctx.pixels_per_point();
+                let sender = files.sender();
+                let repaint = self.ctx.clone();
+                self.ctx.request_screenshot(move |image| {
+                    // The file thread has gone only when the app is closing.
+                    let _ = sender.submit(FileJob::ExportPlotPng {
+                        path,
+                        image,
+                        rect,
+                        pixels_per_point,
+                    });
+                    repaint.request_repaint();
+                });
+                Ok(())
             }
-            repaint.request_repaint();
-        });
-        Ok(())
+        };
+        if let Err(error) = &outcome {
+            self.notifications
+                .error(format!("cannot export the plot: {error}"), self.now);
+        }
+        outcome
     }
 
-    /// Posts the notifications of plot exports whose screenshot has arrived.
-    pub(crate) fn finish_plot_exports(&mut self) {
-        let mut done = Vec::new();
-        self.plot_exports.retain(
-            |outcome| match outcome.lock().ok().and_then(|mut o| o.take()) {
-                Some(result) => {
-                    done.push(result);
-                    false
+    /// Saves a screenshot of the whole window to `path` once loading and tracing are done (the
+    /// window stays open; a notification says when it is written). The PNG is encoded and written
+    /// off the UI thread.
+    pub fn save_screenshot(&mut self, path: impl AsRef<Path>) {
+        self.screenshot = Some(ScreenshotTask::new_keep_open(path.as_ref().to_path_buf()));
+    }
+
+    /// Queues a job on the file thread; an error (no thread) becomes a notification.
+    fn submit_file_job(&mut self, job: FileJob) -> Result<(), String> {
+        let outcome = match &self.files {
+            Some(files) => files.submit(job),
+            None => Err("the file thread is not running".to_string()),
+        };
+        if let Err(error) = &outcome {
+            self.notifications.error(error.clone(), self.now);
+        }
+        outcome
+    }
+
+    /// Turns the file thread's answers into scenes and notifications.
+    fn handle_file_outcome(&mut self, outcome: FileOutcome) {
+        match outcome {
+            FileOutcome::SceneRead { path, result } => match result {
+                Ok(parsed) => {
+                    let (scene, view) = *parsed;
+                    self.set_scene(scene);
+                    if let Some(view) = view {
+                        let recent = std::mem::take(&mut self.view.recent_files);
+                        self.view = ViewSettings {
+                            recent_files: recent,
+                            ..view
+                        };
+                    }
+                    self.notifications
+                        .info(format!("opened scene {}", path.display()), self.now);
                 }
-                None => true,
+                Err(e) => self.notifications.error(
+                    format!("cannot open scene {}: {e}", path.display()),
+                    self.now,
+                ),
             },
-        );
-        for result in done {
-            match result {
-                Ok(path) => self
-                    .notifications
-                    .info(format!("saved the plot as {}", path.display()), self.now),
-                Err(error) => self
-                    .notifications
-                    .error(format!("cannot export the plot: {error}"), self.now),
-            }
+            FileOutcome::Written { path, kind, result } => match result {
+                Ok(()) => self.notifications.info(kind.success_text(&path), self.now),
+                Err(e) => self.notifications.error(kind.failure_text(&e), self.now),
+            },
         }
     }
 
@@ -479,62 +519,43 @@ impl GonioApp {
         }
     }
 
-    /// Reads a scene JSON file; errors become notifications.
+    /// Opens a scene JSON file: read and parsed on the file thread, applied when it arrives
+    /// (errors become notifications).
     pub fn open_scene(&mut self, path: &Path) {
-        let parsed = std::fs::read_to_string(path)
-            .map_err(|e| e.to_string())
-            .and_then(|text| parse_scene_file(&text));
-        match parsed {
-            Ok((scene, view)) => {
-                self.set_scene(scene);
-                if let Some(view) = view {
-                    let recent = std::mem::take(&mut self.view.recent_files);
-                    self.view = ViewSettings {
-                        recent_files: recent,
-                        ..view
-                    };
-                }
-                self.notifications
-                    .info(format!("opened scene {}", path.display()), self.now);
-            }
-            Err(e) => self.notifications.error(
-                format!("cannot open scene {}: {e}", path.display()),
-                self.now,
-            ),
-        }
+        let _ = self.submit_file_job(FileJob::ReadScene {
+            path: path.to_path_buf(),
+        });
     }
 
-    /// Saves the scene as JSON (atomically).
+    /// Saves the scene as JSON (atomically, on the file thread; a notification says when it is
+    /// written). Errors only when the job could not be queued.
     pub fn save_scene(&mut self, path: &Path) -> Result<(), String> {
         self.sync_scene_lists();
-        let json = scene_file_json(&self.scene, &self.view)?;
-        let outcome = write_atomically(path, json.as_bytes()).map_err(|e| e.to_string());
-        self.report(outcome.clone(), &format!("saved scene {}", path.display()));
-        outcome
+        self.submit_file_job(FileJob::SaveScene {
+            path: path.to_path_buf(),
+            scene: Box::new(self.scene.clone()),
+            view: Box::new(self.view.clone()),
+        })
     }
 
-    /// Writes the indicatrices of the visible surfaces as CSV (atomically).
+    /// Writes the indicatrices of the visible surfaces as CSV (atomically, on the file thread; a
+    /// notification says when it is written). Errors when there is nothing to export yet.
     pub fn export_indicatrix(&mut self, path: &Path) -> Result<(), String> {
-        let curves: Vec<(String, &TraceResult)> = self
+        let curves: Vec<(String, TraceResult)> = self
             .surfaces
             .iter()
             .filter(|s| self.is_shown(s))
-            .filter_map(|s| s.result.as_ref().map(|r| (s.label(), r)))
+            .filter_map(|s| s.result.as_ref().map(|r| (s.label(), r.clone())))
             .collect();
-        let outcome = if curves.is_empty() {
-            Err("no indicatrix to export yet".to_string())
-        } else {
-            write_atomically(path, indicatrix_csv(&curves).as_bytes()).map_err(|e| e.to_string())
-        };
-        self.report(outcome.clone(), &format!("exported {}", path.display()));
-        outcome
-    }
-
-    fn report(&mut self, outcome: Result<(), String>, success: &str) {
-        match outcome {
-            Ok(()) => self.notifications.info(success, self.now),
-            Err(e) => self.notifications.error(e, self.now),
+        if curves.is_empty() {
+            let error = "no indicatrix to export yet".to_string();
+            self.notifications.error(error.clone(), self.now);
+            return Err(error);
         }
+        self.submit_file_job(FileJob::ExportIndicatrix {
+            path: path.to_path_buf(),
+            curves,
+        })
     }
 
     /// Whether a surface is drawn (its visibility and the solo choice).
@@ -550,6 +571,10 @@ impl GonioApp {
     /// Handles loader and worker answers and sends a new trace request when the scene changed.
     pub(crate) fn pump(&mut self) {
         self.sync_scene_lists();
+        let file_outcomes = self.files.as_ref().map(|f| f.poll()).unwrap_or_default();
+        for outcome in file_outcomes {
+            self.handle_file_outcome(outcome);
+        }
         let load_messages = self.loader.as_ref().map(|l| l.poll()).unwrap_or_default();
         for message in load_messages {
             self.handle_load(message);
@@ -560,6 +585,7 @@ impl GonioApp {
             self.handle_worker(message);
         }
         self.dispatch_if_changed();
+        self.request_paths_if_needed();
     }
 
     /// The scene's lists mirror the slots (the panels edit the slots' entries).
@@ -667,9 +693,29 @@ impl GonioApp {
                     target.trace_error = None;
                 }
             }
-            WorkerMessage::Paths { slot, paths, .. } => {
+            WorkerMessage::Paths {
+                slot,
+                paths,
+                requested,
+                generation,
+            } => {
                 if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
                     target.paths = Some(paths);
+                    target.paths_for = Some((generation, requested));
+                }
+            }
+            WorkerMessage::PathsFailed {
+                slot,
+                requested,
+                generation,
+                error,
+            } => {
+                let now = self.now;
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    self.notifications
+                        .error(format!("{}: {error}", target.label()), now);
+                    target.paths = None;
+                    target.paths_for = Some((generation, requested));
                 }
             }
             WorkerMessage::Model { slot, values, .. } => {
@@ -689,19 +735,18 @@ impl GonioApp {
         }
     }
 
-    fn dispatch_if_changed(&mut self) {
-        let show_hemisphere = self.view.show_hemisphere;
-        let config = self.scene.trace_config().map(|mut config| {
-            if show_hemisphere {
-                config.receptor.hemisphere = Some(HemisphereBins::default());
-            }
-            config
-        });
-        let paths = if self.view.show_ray_paths {
+    /// Number of ray paths the 3D view asks for (0 when they are off).
+    fn wanted_paths(&self) -> usize {
+        if self.view.show_ray_paths {
             self.view.ray_path_count.clamp(1, crate::trace::MAX_PATHS)
         } else {
             0
-        };
+        }
+    }
+
+    fn dispatch_if_changed(&mut self) {
+        let config = self.scene.trace_config();
+        let paths = self.wanted_paths();
         let ready: Vec<(u64, Arc<LoadedSurface>)> = self
             .surfaces
             .iter()
@@ -714,12 +759,11 @@ impl GonioApp {
                 .iter()
                 .map(|(id, l)| (*id, Arc::as_ptr(&l.map) as usize))
                 .collect::<Vec<_>>(),
-            paths,
         );
         if self.last_request.as_ref() == Some(&key) {
             return;
         }
-        let previous_config_error = matches!(&self.last_request, Some((Err(_), _, _)));
+        let previous_config_error = matches!(&self.last_request, Some((Err(_), _)));
         self.last_request = Some(key);
         let config = match config {
             Ok(config) => config,
@@ -733,6 +777,20 @@ impl GonioApp {
         };
         let Some(worker) = &self.worker else { return };
         self.generation += 1;
+        let generation = self.generation;
+        for slot in &mut self.surfaces {
+            if ready.iter().any(|(id, _)| *id == slot.id) {
+                if paths > 0 {
+                    // Traced with the new request, before its full trace.
+                    slot.paths_requested = Some((generation, paths));
+                } else {
+                    // Stale from now on, and not drawn: dropped so that switching the paths on
+                    // never shows another scene's rays.
+                    slot.paths = None;
+                    slot.paths_for = None;
+                }
+            }
+        }
         let jobs = ready
             .into_iter()
             .map(|(slot, loaded)| TraceJob {
@@ -749,13 +807,53 @@ impl GonioApp {
                     .filter(|_| self.view.show_facet_model),
             })
             .collect();
-        worker.submit(TraceRequest {
-            generation: self.generation,
-            jobs,
-        });
+        worker.submit(TraceRequest { generation, jobs });
     }
 
-    /// True while a surface or curve is loading or a trace of the current scene is running.
+    /// The ray paths of the current trace, when the 3D view shows them and they are missing (just
+    /// switched on, or their number changed): asked of the worker's paths thread alone, so the
+    /// trace and its result are kept.
+    fn request_paths_if_needed(&mut self) {
+        let paths = self.wanted_paths();
+        if paths == 0 {
+            return;
+        }
+        let Some((Ok(config), _)) = &self.last_request else {
+            return;
+        };
+        let Some(worker) = &self.worker else { return };
+        let generation = self.generation;
+        let wanted = Some((generation, paths));
+        let solo = self.solo;
+        let mut jobs = Vec::new();
+        for slot in &mut self.surfaces {
+            let shown = match solo {
+                Some(id) => slot.id == id,
+                None => slot.entry.visible,
+            };
+            let Some(loaded) = slot.loaded().cloned().filter(|_| shown) else {
+                continue;
+            };
+            if slot.paths_for == wanted || slot.paths_requested == wanted {
+                continue;
+            }
+            slot.paths_requested = wanted;
+            jobs.push(TraceJob {
+                slot: slot.id,
+                map: loaded.map.clone(),
+                field: loaded.field.clone(),
+                config: config.clone(),
+                model_slope: None,
+                paths,
+            });
+        }
+        if !jobs.is_empty() {
+            worker.submit_paths(TraceRequest { generation, jobs });
+        }
+    }
+
+    /// True while a surface or curve is loading, a scene file is being read or an export written,
+    /// a trace of the current scene is running, or the ray paths the 3D view shows are on their way.
     pub fn is_busy(&self) -> bool {
         let loading = self
             .surfaces
@@ -765,7 +863,8 @@ impl GonioApp {
                 .curves
                 .iter()
                 .any(|c| c.curve.is_none() && c.error.is_none())
-            || self.loader.as_ref().is_some_and(|l| l.pending() > 0);
+            || self.loader.as_ref().is_some_and(|l| l.pending() > 0)
+            || self.files.as_ref().is_some_and(|f| f.pending() > 0);
         let tracing = self.surfaces.iter().any(|s| {
             self.is_shown(s)
                 && s.loaded().is_some()
@@ -773,7 +872,17 @@ impl GonioApp {
                 && !(s.result_generation == self.generation
                     && s.result.as_ref().is_some_and(|r| r.complete))
         });
-        loading || tracing
+        let paths = self.wanted_paths();
+        let traced = matches!(&self.last_request, Some((Ok(_), _))) && self.worker.is_some();
+        let sampling_paths = paths > 0
+            && traced
+            && self.surfaces.iter().any(|s| {
+                self.is_shown(s)
+                    && s.loaded().is_some()
+                    && s.trace_error.is_none()
+                    && s.paths_for != Some((self.generation, paths))
+            });
+        loading || tracing || sampling_paths
     }
 
     /// Blocks (processing background answers) until nothing is loading or tracing, or `timeout`.

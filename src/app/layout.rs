@@ -104,8 +104,7 @@ impl GonioApp {
                 }
                 if ui.button("Save screenshot…").clicked() {
                     if let Some(path) = save_file("Save a screenshot", "gonio.png", "png") {
-                        self.screenshot =
-                            Some(super::screenshot::ScreenshotTask::new_keep_open(path));
+                        self.save_screenshot(path);
                     }
                 }
             });
@@ -117,6 +116,9 @@ impl GonioApp {
             if let Some(slot) = loading {
                 ui.label("loading");
                 super::surface_panel::load_progress_ui(ui, slot.load_progress.as_ref());
+            } else if self.files.as_ref().is_some_and(|f| f.pending() > 0) {
+                ui.spinner();
+                ui.label("reading or writing a file…");
             } else if self.is_busy() {
                 ui.spinner();
                 ui.label("tracing…");
@@ -211,7 +213,6 @@ impl GonioApp {
                 self.ask_export_plot_png();
             }
         });
-        self.finish_plot_exports();
         self.notifications.show(&ctx);
         self.pump();
         if self.is_busy() {

@@ -3,10 +3,12 @@
 //! One file per concern: [`state`] (the scene, persisted), [`loader`] and [`worker`] (background
 //! threads: the UI thread never loads files or traces), [`controls`], [`plots`], [`surface_panel`],
 //! [`view3d`] (wgpu mesh in an egui paint callback), [`screenshot`] (`--screenshot`), [`export`]
-//! (atomic writes), [`notifications`].
+//! (atomic writes), [`file_jobs`] (the file thread: scene files read, exports written),
+//! [`notifications`].
 
 pub mod controls;
 pub mod export;
+pub mod file_jobs;
 mod gonio_app;
 mod layout;
 pub mod loader;

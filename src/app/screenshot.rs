@@ -1,5 +1,6 @@
 //! `gonio app --screenshot OUT.png`: wait until every visible surface is traced, let a few frames
-//! settle, ask the integration for a screenshot, save it as PNG (atomically) and close the window.
+//! settle, ask the integration for a screenshot, save it as PNG (encoded and written atomically on
+//! a background thread) and close the window.
 
 use super::export::write_atomically;
 use eframe::egui;
@@ -41,6 +42,14 @@ pub fn png_bytes(image: &egui::ColorImage) -> Result<Vec<u8>, String> {
         )
         .map_err(|e| e.to_string())?;
     Ok(bytes)
+}
+
+/// Encodes `image` as PNG and writes it to `path` atomically.
+pub fn save_png(image: &egui::ColorImage, path: &std::path::Path) -> Result<PathBuf, String> {
+    png_bytes(image)
+        .and_then(|bytes| write_atomically(path, &bytes).map_err(|e| e.to_string()))
+        .map(|()| path.to_path_buf())
+        .map_err(|e| format!("cannot save the screenshot {}: {e}", path.display()))
 }
 
 impl ScreenshotTask {
@@ -106,14 +115,25 @@ impl ScreenshotTask {
         let outcome = self.outcome.clone();
         let repaint = ctx.clone();
         ctx.request_screenshot(move |image| {
-            let saved = png_bytes(&image)
-                .and_then(|bytes| write_atomically(&path, &bytes).map_err(|e| e.to_string()))
-                .map(|()| path.clone())
-                .map_err(|e| format!("cannot save the screenshot {}: {e}", path.display()));
-            if let Ok(mut slot) = outcome.lock() {
-                *slot = Some(saved);
+            // The callback runs on the UI thread: it only hands the image to a thread that
+            // encodes and writes it.
+            let finish = {
+                let outcome = outcome.clone();
+                let repaint = repaint.clone();
+                move |saved: Result<PathBuf, String>| {
+                    if let Ok(mut slot) = outcome.lock() {
+                        *slot = Some(saved);
+                    }
+                    repaint.request_repaint();
+                }
+            };
+            let finish_in_thread = finish.clone();
+            let spawned = std::thread::Builder::new()
+                .name("gonio-screenshot".into())
+                .spawn(move || finish_in_thread(save_png(&image, &path)));
+            if let Err(e) = spawned {
+                finish(Err(format!("cannot start the screenshot writer: {e}")));
             }
-            repaint.request_repaint();
         });
         ctx.request_repaint();
     }

@@ -6,6 +6,10 @@
 //! coalesce into one trace). Progressive results stream back after each batch and the UI is asked to
 //! repaint. The facet-model prediction of each job is computed here too (it integrates numerically),
 //! and so is the sample of ray paths the 3D view draws.
+//!
+//! Ray paths asked for on their own (the 3D view's "Ray paths" switched on, or their number changed,
+//! while the scene stays the same) go to a second, small thread with [`TraceWorker::submit_paths`]:
+//! they neither cancel nor wait for the trace in flight, whose result stays valid.
 
 use crate::optics::facet_indicatrix;
 use crate::surface::HeightMap;
@@ -54,11 +58,20 @@ pub enum WorkerMessage {
         slot: u64,
         values: Vec<f64>,
     },
-    /// A sample of ray paths (sent before the full trace starts).
+    /// A sample of ray paths (sent before the full trace starts, or on its own).
     Paths {
         generation: u64,
         slot: u64,
+        /// How many paths were asked for (fewer come back when the trace has fewer rays).
+        requested: usize,
         paths: Arc<Vec<RayPath>>,
+    },
+    /// The ray paths could not be traced (the indicatrix is not affected).
+    PathsFailed {
+        generation: u64,
+        slot: u64,
+        requested: usize,
+        error: String,
     },
     Failed {
         generation: u64,
@@ -75,6 +88,7 @@ impl WorkerMessage {
             WorkerMessage::Progress { generation, .. }
             | WorkerMessage::Model { generation, .. }
             | WorkerMessage::Paths { generation, .. }
+            | WorkerMessage::PathsFailed { generation, .. }
             | WorkerMessage::Failed { generation, .. }
             | WorkerMessage::Finished { generation } => *generation,
         }
@@ -84,6 +98,8 @@ impl WorkerMessage {
 /// Handle of the worker thread.
 pub struct TraceWorker {
     requests: Sender<(TraceRequest, Arc<AtomicBool>)>,
+    /// Ray-path-only requests, for the paths thread.
+    path_requests: Sender<TraceRequest>,
     messages: Receiver<WorkerMessage>,
     current_cancel: Mutex<Arc<AtomicBool>>,
     /// Newest generation submitted and newest finished.
@@ -121,6 +137,44 @@ fn field_for(cache: &mut Vec<CachedField>, job: &TraceJob) -> Result<Arc<Heightf
     Ok(field)
 }
 
+/// Samples `job.paths` ray paths of the job's trace (a few hundred rays: milliseconds).
+fn paths_message(field: &Heightfield, job: &TraceJob, generation: u64) -> WorkerMessage {
+    match trace_paths(field, &job.config, job.paths) {
+        Ok(paths) => WorkerMessage::Paths {
+            generation,
+            slot: job.slot,
+            requested: job.paths,
+            paths: Arc::new(paths),
+        },
+        Err(error) => WorkerMessage::PathsFailed {
+            generation,
+            slot: job.slot,
+            requested: job.paths,
+            error: format!("ray paths: {error}"),
+        },
+    }
+}
+
+/// Answers a ray-path-only request: the paths of every job, no trace.
+fn run_paths_request(
+    request: &TraceRequest,
+    cache: &mut Vec<CachedField>,
+    send: &dyn Fn(WorkerMessage),
+) {
+    for job in request.jobs.iter().filter(|job| job.paths > 0) {
+        let message = match field_for(cache, job) {
+            Ok(field) => paths_message(&field, job, request.generation),
+            Err(error) => WorkerMessage::PathsFailed {
+                generation: request.generation,
+                slot: job.slot,
+                requested: job.paths,
+                error: format!("ray paths: {error}"),
+            },
+        };
+        send(message);
+    }
+}
+
 fn run_request(
     request: &TraceRequest,
     cancel: &AtomicBool,
@@ -145,18 +199,7 @@ fn run_request(
         };
         if job.paths > 0 {
             // A few hundred rays: quick, and drawn before the full trace has finished.
-            match trace_paths(&field, &job.config, job.paths) {
-                Ok(paths) => send(WorkerMessage::Paths {
-                    generation,
-                    slot: job.slot,
-                    paths: Arc::new(paths),
-                }),
-                Err(error) => send(WorkerMessage::Failed {
-                    generation,
-                    slot: job.slot,
-                    error: format!("ray paths: {error}"),
-                }),
-            }
+            send(paths_message(&field, job, generation));
         }
         let outcome = trace_progressive(&field, &job.config, cancel, |partial| {
             send(WorkerMessage::Progress {
@@ -208,9 +251,28 @@ impl TraceWorker {
     /// Starts the thread; `repaint` is called after each message.
     pub fn spawn(repaint: impl Fn() + Send + Sync + 'static) -> std::io::Result<Self> {
         let (request_sender, request_receiver) = channel::<(TraceRequest, Arc<AtomicBool>)>();
+        let (path_request_sender, path_request_receiver) = channel::<TraceRequest>();
         let (message_sender, message_receiver) = channel();
         let finished = Arc::new(AtomicU64::new(0));
         let finished_thread = finished.clone();
+        let repaint = Arc::new(repaint);
+        let paths_repaint = repaint.clone();
+        let paths_sender = message_sender.clone();
+        std::thread::Builder::new()
+            .name("gonio-ray-paths".into())
+            .spawn(move || {
+                let mut cache = Vec::new();
+                let send = |message: WorkerMessage| {
+                    let _ = paths_sender.send(message);
+                    paths_repaint();
+                };
+                while let Ok(mut newest) = path_request_receiver.recv() {
+                    while let Ok(newer) = path_request_receiver.try_recv() {
+                        newest = newer;
+                    }
+                    run_paths_request(&newest, &mut cache, &send);
+                }
+            })?;
         std::thread::Builder::new()
             .name("gonio-tracer".into())
             .spawn(move || {
@@ -237,6 +299,7 @@ impl TraceWorker {
             })?;
         Ok(TraceWorker {
             requests: request_sender,
+            path_requests: path_request_sender,
             messages: message_receiver,
             current_cancel: Mutex::new(Arc::new(AtomicBool::new(false))),
             submitted: AtomicU64::new(0),
@@ -254,6 +317,12 @@ impl TraceWorker {
         self.submitted
             .fetch_max(request.generation, Ordering::SeqCst);
         let _ = self.requests.send((request, flag));
+    }
+
+    /// Queues a ray-path-only request (each job's `paths` paths of its config, no trace). The trace
+    /// in flight goes on; a burst of path requests keeps only the newest.
+    pub fn submit_paths(&self, request: TraceRequest) {
+        let _ = self.path_requests.send(request);
     }
 
     /// Messages received so far.
@@ -377,6 +446,47 @@ mod tests {
                 other => panic!("{other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn a_ray_path_request_neither_cancels_nor_waits_for_the_trace() {
+        let worker = TraceWorker::spawn(|| {}).unwrap();
+        worker.submit(TraceRequest {
+            generation: 1,
+            jobs: vec![flat_job(4, 400_000)],
+        });
+        let mut paths_job = flat_job(4, 400_000);
+        paths_job.paths = 20;
+        worker.submit_paths(TraceRequest {
+            generation: 1,
+            jobs: vec![paths_job],
+        });
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let mut order = Vec::new();
+        while Instant::now() < deadline && !order.contains(&"finished") {
+            match worker.wait(Duration::from_millis(100)) {
+                Some(WorkerMessage::Paths {
+                    paths, requested, ..
+                }) => {
+                    assert_eq!((paths.len(), requested), (20, 20));
+                    order.push("paths");
+                }
+                Some(WorkerMessage::Progress { result, .. }) if result.complete => {
+                    assert_eq!(result.rays, 400_000, "the trace ran to the end");
+                    // (The last progress report and the result are both complete.)
+                    if order.last() != Some(&"complete") {
+                        order.push("complete");
+                    }
+                }
+                Some(WorkerMessage::Finished { generation }) => {
+                    assert_eq!(generation, 1);
+                    order.push("finished");
+                }
+                _ => {}
+            }
+        }
+        // The paths came while the trace was still running, and the trace was not cancelled.
+        assert_eq!(order, ["paths", "complete", "finished"]);
     }
 
     #[test]

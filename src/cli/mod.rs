@@ -48,7 +48,8 @@ pub enum Command {
 /// Options of the desktop app.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct AppArgs {
-    /// Opens this height map instead of the bundled example.
+    /// Opens this height map instead of the bundled example, or a scene file (.json, as saved by
+    /// File > Save scene: surfaces, lamp, receptor and display options).
     #[arg(long)]
     pub surface: Option<PathBuf>,
     /// Lamp polar angle, degrees.
