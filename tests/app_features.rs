@@ -2,6 +2,9 @@
 //! polar plot, normalisation to a reference grade with the Table 2 peaks, the ACF/PSD plots, ray
 //! paths and the exit hemisphere, dragging the lamp handle, and the load progress bar.
 
+mod app_common;
+
+use app_common::{harness, settle, WAIT};
 use eframe::egui;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
@@ -14,25 +17,6 @@ use gonio::app::view3d::{HEMISPHERE_LABEL, RAY_PATHS_LABEL};
 use gonio::app::GonioApp;
 use gonio::surface::synthesis::PaperGrade;
 use std::time::Duration;
-
-const WAIT: Duration = Duration::from_secs(120);
-
-fn harness() -> Harness<'static, GonioApp> {
-    let mut harness = Harness::builder()
-        .with_size([1400.0, 900.0])
-        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
-    settle(&mut harness);
-    harness
-}
-
-fn settle(harness: &mut Harness<'static, GonioApp>) {
-    harness.step();
-    assert!(
-        harness.state_mut().wait_until_idle(WAIT),
-        "the app did not become idle"
-    );
-    harness.run_steps(3);
-}
 
 fn rough_grade() -> SurfaceSource {
     SurfaceSource::Synthetic {

@@ -1,34 +1,17 @@
 //! The desktop app driven as a user would, with egui_kittest (no GPU needed: the 3D view shows its
 //! placeholder without a wgpu renderer).
 
+mod app_common;
+
+use app_common::{harness, settle};
 use eframe::egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use gonio::app::controls::LAMP_POLAR_LABEL;
 use gonio::app::notifications::Level;
 use gonio::app::GonioApp;
-use std::time::Duration;
-
-const WAIT: Duration = Duration::from_secs(120);
-
-fn harness() -> Harness<'static, GonioApp> {
-    let mut harness = Harness::builder()
-        .with_size([1400.0, 900.0])
-        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
-    settle(&mut harness);
-    harness
-}
 
 /// Lets the background threads finish, then draws a few frames.
-fn settle(harness: &mut Harness<'static, GonioApp>) {
-    harness.step();
-    assert!(
-        harness.state_mut().wait_until_idle(WAIT),
-        "the app did not become idle"
-    );
-    harness.run_steps(3);
-}
-
 fn peak_angle(points: &[f64], angles: &[f64]) -> f64 {
     let (index, _) = points
         .iter()

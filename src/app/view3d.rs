@@ -541,63 +541,42 @@ impl View3d {
             multiview_mask: None,
             cache: None,
         });
-        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("gonio 3D lines"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_line"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: LINE_STRIDE,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &line_attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..Default::default()
-            },
-            depth_stencil: Some(depth(false)),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_line"),
-                compilation_options: Default::default(),
-                targets: &blend_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let triangle_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("gonio 3D dome"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_line"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: LINE_STRIDE,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &line_attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(depth(false)),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_line"),
-                compilation_options: Default::default(),
-                targets: &blend_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        // Ray paths (lines) and the exit dome (translucent triangles) share one vertex format and
+        // shader; they differ only in topology.
+        let overlay_pipeline = |label: &str, topology: wgpu::PrimitiveTopology| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&scene_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_line"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: LINE_STRIDE,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &line_attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(depth(false)),
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some("fs_line"),
+                    compilation_options: Default::default(),
+                    targets: &blend_target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let line_pipeline = overlay_pipeline("gonio 3D lines", wgpu::PrimitiveTopology::LineList);
+        let triangle_pipeline =
+            overlay_pipeline("gonio 3D dome", wgpu::PrimitiveTopology::TriangleList);
         let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("gonio 3D blit"),
             layout: Some(&blit_pipeline_layout),
