@@ -193,3 +193,29 @@ fn saving_exporting_and_opening_files_runs_off_the_ui_thread_with_notifications(
     harness.get_by_label_contains("cannot open scene");
     assert_eq!(harness.state().scene().lamp_theta_deg, 62.0);
 }
+
+#[test]
+fn a_lamp_spot_larger_than_the_map_is_explained() {
+    // The test scene is a 128 x 128 synthetic x50 grade (20 x 20 µm) under the paper's x50 lamp (25 µm
+    // at 75°: a 193 x 50 µm spot), so most of the light misses the map and the readouts say so.
+    let mut harness = harness();
+    let missed = harness.state().surfaces()[0]
+        .result
+        .as_ref()
+        .map(|r| r.missed_fraction)
+        .unwrap_or(0.0);
+    assert!(missed > 0.1, "the test scene should lose light: {missed}");
+    harness.get_by_label_contains("of the lamp's rays miss the map");
+    // A 2 µm lamp (a 15 x 4 µm spot) lands entirely on the map: the warning goes away.
+    harness.state_mut().scene_mut().lamp_radius_um = 2.0;
+    settle(&mut harness);
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    assert!(
+        result.missed_fraction < 0.02,
+        "a 2 µm lamp lands on the map: {}",
+        result.missed_fraction
+    );
+    assert!(harness
+        .query_by_label_contains("of the lamp's rays miss the map")
+        .is_none());
+}

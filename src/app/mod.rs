@@ -18,6 +18,7 @@ pub mod normalise;
 pub mod notifications;
 pub mod plots;
 pub mod screenshot;
+pub mod side_loss;
 pub mod spectra;
 pub mod state;
 pub mod surface_panel;

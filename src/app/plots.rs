@@ -2,6 +2,7 @@
 
 use super::gonio_app::{CurveSlot, SurfaceSlot};
 use super::normalise::PeakInputs;
+use super::side_loss::side_loss_warning;
 use super::state::{Normalisation, Scene, ViewSettings};
 use crate::optics::gloss_units_at;
 use crate::trace::TraceResult;
@@ -401,6 +402,26 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
     egui::ScrollArea::vertical()
         .id_salt("readouts")
         .show(ui, |ui| {
+            for slot in visible {
+                let (Some(result), Some(surface)) = (&slot.result, slot.loaded()) else {
+                    continue;
+                };
+                let map = &surface.map;
+                let field_x_um = map.nx().saturating_sub(1) as f64 * map.dx() * 1e6;
+                let field_y_um = map.ny().saturating_sub(1) as f64 * map.dy() * 1e6;
+                if let Some(text) = side_loss_warning(
+                    result.missed_fraction,
+                    scene.lamp_radius_um,
+                    scene.lamp_theta_deg,
+                    field_x_um,
+                    field_y_um,
+                ) {
+                    ui.horizontal_wrapped(|ui| {
+                        ui.colored_label(colour(slot.entry.colour), slot.label());
+                        ui.colored_label(Color32::from_rgb(230, 160, 60), text);
+                    });
+                }
+            }
             egui::Grid::new("readouts-grid")
                 .striped(true)
                 .num_columns(5)
