@@ -5,9 +5,8 @@
 
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::Heightfield;
-use super::receptor::ReceptorGeometry;
 use super::tally::Tally;
-use super::tracer::{chunk_rng, trace_ray, PathEnd, CHUNK_RAYS};
+use super::tracer::{checked_geometry, chunk_rng, trace_ray, PathEnd, CHUNK_RAYS};
 use glam::DVec3;
 
 /// Most paths one call returns (a drawing aid, not a measurement).
@@ -38,18 +37,12 @@ pub fn trace_paths(
     config: &TraceConfig,
     count: usize,
 ) -> Result<Vec<RayPath>, TraceError> {
-    config.validate()?;
+    let geometry = checked_geometry(field, config)?;
     if count > MAX_PATHS {
         return Err(TraceError::InvalidParameter(format!(
             "at most {MAX_PATHS} ray paths can be drawn, {count} were asked for"
         )));
     }
-    if field.edges() != config.edges {
-        return Err(TraceError::InvalidParameter(
-            "the heightfield was built for another edge mode".into(),
-        ));
-    }
-    let geometry = ReceptorGeometry::new(&config.receptor, config.lamp.theta, config.lamp.phi);
     let frame = config.lamp.frame();
     let count = count.min(config.rays);
     let mut tally = Tally::new(&geometry, config.max_bounces);

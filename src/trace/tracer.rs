@@ -45,6 +45,24 @@ pub fn trace(field: &Heightfield, config: &TraceConfig) -> Result<TraceResult, T
     trace_progressive(field, config, &AtomicBool::new(false), |_| {})
 }
 
+/// Checks a request against its heightfield and returns the receptor geometry it traces into.
+pub(crate) fn checked_geometry(
+    field: &Heightfield,
+    config: &TraceConfig,
+) -> Result<ReceptorGeometry, TraceError> {
+    config.validate()?;
+    if field.edges() != config.edges {
+        return Err(TraceError::InvalidParameter(
+            "the heightfield was built for another edge mode".into(),
+        ));
+    }
+    Ok(ReceptorGeometry::new(
+        &config.receptor,
+        config.lamp.theta,
+        config.lamp.phi,
+    ))
+}
+
 /// Traces in batches, calling `on_batch` with the result so far after each batch, and stops with
 /// `TraceError::Cancelled` as soon as `cancel` is set (checked between batches).
 pub fn trace_progressive(
@@ -53,13 +71,7 @@ pub fn trace_progressive(
     cancel: &AtomicBool,
     mut on_batch: impl FnMut(&TraceResult),
 ) -> Result<TraceResult, TraceError> {
-    config.validate()?;
-    if field.edges() != config.edges {
-        return Err(TraceError::InvalidParameter(
-            "the heightfield was built for another edge mode".into(),
-        ));
-    }
-    let geometry = ReceptorGeometry::new(&config.receptor, config.lamp.theta, config.lamp.phi);
+    let geometry = checked_geometry(field, config)?;
     let chunks = config.rays.div_ceil(CHUNK_RAYS);
     let mut chunks_per_batch = config.batch_rays.div_ceil(CHUNK_RAYS).max(1);
     let started = Instant::now();
