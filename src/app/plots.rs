@@ -406,16 +406,9 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                 let (Some(result), Some(surface)) = (&slot.result, slot.loaded()) else {
                     continue;
                 };
-                let map = &surface.map;
-                let field_x_um = map.nx().saturating_sub(1) as f64 * map.dx() * 1e6;
-                let field_y_um = map.ny().saturating_sub(1) as f64 * map.dy() * 1e6;
-                if let Some(text) = side_loss_warning(
-                    result.missed_fraction,
-                    scene.lamp_radius_um,
-                    scene.lamp_theta_deg,
-                    field_x_um,
-                    field_y_um,
-                ) {
+                if let Some(text) =
+                    side_loss_warning(result.missed_fraction, &scene.lamp(), &surface.map)
+                {
                     ui.horizontal_wrapped(|ui| {
                         ui.colored_label(colour(slot.entry.colour), slot.label());
                         ui.colored_label(Color32::from_rgb(230, 160, 60), text);

@@ -259,6 +259,18 @@ impl Scene {
             .map_err(|e| e.to_string())
     }
 
+    /// The engine's lamp for this scene (SI units).
+    pub fn lamp(&self) -> Lamp {
+        Lamp {
+            theta: self.lamp_theta_deg.to_radians(),
+            phi: self.lamp_phi_deg.to_radians(),
+            radius: self.lamp_radius_um * 1e-6,
+            distance: self.lamp_distance_um * 1e-6,
+            spread: self.lamp_spread_deg.to_radians(),
+            sampling: LampSampling::Fibonacci,
+        }
+    }
+
     /// The engine's trace request for this scene. Progress is reported by time: a small first
     /// batch (so the plot appears at once), then batches sized from the measured speed to take
     /// about [`BATCH_SECONDS`] each, whatever the machine (few enough that building and sending
@@ -268,14 +280,7 @@ impl Scene {
         let rays = self.rays.max(1);
         let batch_rays = FIRST_BATCH_CHUNKS * CHUNK_RAYS;
         let config = TraceConfig {
-            lamp: Lamp {
-                theta: self.lamp_theta_deg.to_radians(),
-                phi: self.lamp_phi_deg.to_radians(),
-                radius: self.lamp_radius_um * 1e-6,
-                distance: self.lamp_distance_um * 1e-6,
-                spread: self.lamp_spread_deg.to_radians(),
-                sampling: LampSampling::Fibonacci,
-            },
+            lamp: self.lamp(),
             receptor: Receptor {
                 aperture: self.aperture_deg.to_radians(),
                 disk: self.disk_receptor.then_some(DiskReceptor {
