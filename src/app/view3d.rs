@@ -752,26 +752,19 @@ impl CallbackTrait for ViewCallback {
         resources.ensure_offscreen(device, self.size_px);
         resources.ensure_mesh(device, &self.mesh);
         queue.write_buffer(&resources.uniforms, 0, &self.uniforms);
-        resources.lines = (self.line_count > 0).then(|| {
-            (
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("gonio 3D lines"),
-                    contents: &self.lines,
+        // The overlay vertices (ray paths, exit dome), or None when there is nothing to draw.
+        let overlay = |label: &str, contents: &[u8], count: u32| {
+            (count > 0).then(|| {
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
                     usage: wgpu::BufferUsages::VERTEX,
-                }),
-                self.line_count,
-            )
-        });
-        resources.triangles = (self.triangle_count > 0).then(|| {
-            (
-                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("gonio 3D dome"),
-                    contents: &self.triangles,
-                    usage: wgpu::BufferUsages::VERTEX,
-                }),
-                self.triangle_count,
-            )
-        });
+                });
+                (buffer, count)
+            })
+        };
+        resources.lines = overlay("gonio 3D lines", &self.lines, self.line_count);
+        resources.triangles = overlay("gonio 3D dome", &self.triangles, self.triangle_count);
         let (Some(offscreen), Some(mesh)) = (&resources.offscreen, &resources.mesh) else {
             return Vec::new();
         };
