@@ -3,36 +3,9 @@
 
 use crate::trace::TraceResult;
 use eframe::egui;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
-static TEMPORARY_SERIAL: AtomicU64 = AtomicU64::new(0);
-
-/// Writes `bytes` to `path` atomically (temporary file + rename).
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let folder = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
-    // Unique per write, so two writes of the same file (from two threads) never share a temporary.
-    let serial = TEMPORARY_SERIAL.fetch_add(1, Ordering::Relaxed);
-    let temporary = folder.join(format!(".{name}.{}.{serial}.tmp", std::process::id()));
-    let result = (|| {
-        let mut file = std::fs::File::create(&temporary)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        std::fs::rename(&temporary, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temporary);
-    }
-    result
-}
+pub use crate::formats::write_atomically;
 
 /// The indicatrix of one or more surfaces as CSV: `angle_deg` then, per surface, the total and the
 /// single-scatter I(t) (fractions of the incident energy).

@@ -6,6 +6,7 @@
 
 mod al3d;
 mod ascii_matrix;
+mod atomic_write;
 mod binary_reader;
 mod error;
 mod gwy;
@@ -18,6 +19,7 @@ mod x3p;
 mod x3p_writer;
 mod xyz;
 
+pub use atomic_write::write_atomically;
 pub use binary_reader::BinaryReader;
 pub use error::FormatError;
 pub use limits::Limits;

@@ -13,7 +13,6 @@ use super::FormatError;
 use crate::surface::HeightMap;
 use std::io::Write;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 use zip::write::SimpleFileOptions;
 use zip::CompressionMethod;
 
@@ -69,43 +68,7 @@ pub fn write_x3p(map: &HeightMap, path: &Path) -> Result<(), FormatError> {
         path: path.display().to_string(),
         source,
     };
-    let file_name = path.file_name().ok_or_else(|| {
-        io_error(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "the path names no file",
-        ))
-    })?;
-    let folder = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
-    static SEQUENCE: AtomicU64 = AtomicU64::new(0);
-    let temporary = folder.join(format!(
-        ".{}.{}-{}.tmp",
-        file_name.to_string_lossy(),
-        std::process::id(),
-        SEQUENCE.fetch_add(1, Ordering::Relaxed)
-    ));
-    let written = (|| -> std::io::Result<()> {
-        let mut file = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&temporary)?;
-        file.write_all(&bytes)?;
-        file.sync_all()?;
-        drop(file);
-        std::fs::rename(&temporary, path)
-    })();
-    if let Err(error) = written {
-        // Best effort: the temporary file is useless now.
-        let _ = std::fs::remove_file(&temporary);
-        return Err(io_error(error));
-    }
-    // Make the rename itself durable where folders can be synced (best effort).
-    if let Ok(directory) = std::fs::File::open(folder) {
-        let _ = directory.sync_all();
-    }
-    Ok(())
+    super::atomic_write::write_atomically(path, &bytes).map_err(io_error)
 }
 
 /// Escapes the five XML special characters.
