@@ -38,22 +38,51 @@ pub struct Heightfield {
     pub(crate) cells_y: usize,
     pub(crate) dx: f64,
     pub(crate) dy: f64,
-    /// Heights relative to the mean height, metres, row-major, NaN where masked.
+    /// 1 / dx and 1 / dy (grid-space directions are multiplied, not divided).
+    pub(crate) inv_dx: f64,
+    pub(crate) inv_dy: f64,
+    /// Heights relative to the mean height, metres, NaN where masked; row-major with `z_stride` values
+    /// per row. In periodic mode one more column and row repeat the first ones, so the four corners of
+    /// every cell are at `base`, `base + 1`, `base + z_stride` and `base + z_stride + 1`.
     pub(crate) z: Vec<f64>,
+    pub(crate) z_stride: usize,
     /// Mean height of the map that was subtracted (the lamp aims at c = (0, 0, mean height)).
     pub(crate) mean_height: f64,
-    /// Lowest and highest valid height (relative to the mean): the slab rays are clipped to.
+    /// Lowest and highest valid height (relative to the mean).
     pub(crate) z_min: f64,
     pub(crate) z_max: f64,
-    /// Margin added above and below the slab so that a flat map is a slab of non-zero thickness.
-    pub(crate) slab_pad: f64,
+    /// The slab rays are clipped to: [z_min, z_max] widened by a margin, so that a flat map is a slab
+    /// of non-zero thickness.
+    pub(crate) slab_min: f64,
+    pub(crate) slab_max: f64,
     pub(crate) edges: EdgeMode,
-    /// `levels[k]` holds the block maxima of level `k` (level 0: cells), row-major with
-    /// `level_dims[k].0` blocks per row.
-    pub(crate) levels: Vec<Vec<f32>>,
-    pub(crate) level_dims: Vec<(usize, usize)>,
-    /// Fraction of cells that are holes (touch a masked point).
+    /// The block maxima of every level, one after the other (see [`Level`]).
+    pub(crate) pyramid: Vec<f32>,
+    /// `levels[k]`: where level `k` (blocks of `2^k x 2^k` cells; level 0 are the cells) lies in
+    /// `pyramid`.
+    pub(crate) levels: Vec<Level>,
+    /// Number of cells that touch a masked point.
     pub(crate) hole_cells: usize,
+}
+
+/// One level of the maximum mipmap inside [`Heightfield::pyramid`]: `width x height` blocks stored
+/// row-major with `stride = width + 1` values per row, plus one more row. The extra column and row
+/// hold -infinity (nothing there), so a traversal may look one block past the map's last one without
+/// a bounds test and a child index `2 i + 1` is always stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Level {
+    pub offset: usize,
+    pub stride: usize,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl Level {
+    /// Index of block (bx, by) in the pyramid.
+    #[inline(always)]
+    pub fn index(&self, bx: usize, by: usize) -> usize {
+        self.offset + by * self.stride + bx
+    }
 }
 
 /// Errors raised when a map cannot be traced.
@@ -85,30 +114,63 @@ impl Heightfield {
         let mean_height = map
             .mean_height()
             .ok_or_else(|| HeightfieldError::NoSurface("no valid point".into()))?;
-        let z: Vec<f64> = map.heights().iter().map(|h| h - mean_height).collect();
-        let (cells_x, cells_y) = match edges {
-            EdgeMode::Clip => (px - 1, py - 1),
-            EdgeMode::Periodic => (px, py),
+        let heights = map.heights();
+        let (cells_x, cells_y, z_stride, z) = match edges {
+            EdgeMode::Clip => (
+                px - 1,
+                py - 1,
+                px,
+                heights
+                    .iter()
+                    .map(|h| h - mean_height)
+                    .collect::<Vec<f64>>(),
+            ),
+            EdgeMode::Periodic => {
+                // One more column and row: the first ones again.
+                let mut z = Vec::with_capacity((px + 1) * (py + 1));
+                for j in (0..py).chain(std::iter::once(0)) {
+                    let row = &heights[j * px..(j + 1) * px];
+                    z.extend(row.iter().map(|h| h - mean_height));
+                    z.push(row[0] - mean_height);
+                }
+                (px, py, px + 1, z)
+            }
         };
         let mut z_min = f64::INFINITY;
         let mut z_max = f64::NEG_INFINITY;
-        for &h in z.iter().filter(|h| h.is_finite()) {
-            z_min = z_min.min(h);
-            z_max = z_max.max(h);
+        for &h in heights.iter().filter(|h| h.is_finite()) {
+            z_min = z_min.min(h - mean_height);
+            z_max = z_max.max(h - mean_height);
         }
+        // The levels' places in the pyramid.
+        let mut levels = Vec::new();
+        let (mut width, mut height, mut offset) = (cells_x, cells_y, 0);
+        loop {
+            levels.push(Level {
+                offset,
+                stride: width + 1,
+                width,
+                height,
+            });
+            offset += (width + 1) * (height + 1);
+            if width == 1 && height == 1 {
+                break;
+            }
+            (width, height) = (width.div_ceil(2), height.div_ceil(2));
+        }
+        let mut pyramid = vec![f32::NEG_INFINITY; offset];
         // Level 0: the maximum of each cell's valid corners (a hole cell still bounds its valid corners,
         // so a block is never skipped while the ray is below a point on its border).
-        let mut level0 = vec![f32::NEG_INFINITY; cells_x * cells_y];
-        let counts: Vec<(usize, usize)> = level0
-            .par_chunks_mut(cells_x)
+        let level0 = levels[0];
+        let counts: Vec<(usize, usize)> = pyramid[..level0.stride * cells_y]
+            .par_chunks_mut(level0.stride)
             .enumerate()
             .map(|(cj, row)| {
-                let j1 = if cj + 1 == py { 0 } else { cj + 1 };
-                let (below, above) = (&z[cj * px..(cj + 1) * px], &z[j1 * px..(j1 + 1) * px]);
+                let below = &z[cj * z_stride..(cj + 1) * z_stride];
+                let above = &z[(cj + 1) * z_stride..(cj + 2) * z_stride];
                 let (mut holes, mut valid) = (0, 0);
-                for (ci, cell) in row.iter_mut().enumerate() {
-                    let i1 = if ci + 1 == px { 0 } else { ci + 1 };
-                    let corners = [below[ci], below[i1], above[ci], above[i1]];
+                for (ci, cell) in row[..cells_x].iter_mut().enumerate() {
+                    let corners = [below[ci], below[ci + 1], above[ci], above[ci + 1]];
                     let mut m = f64::NEG_INFINITY;
                     let mut hole = false;
                     for c in corners {
@@ -123,11 +185,9 @@ impl Heightfield {
                     } else {
                         valid += 1;
                     }
-                    *cell = if m.is_finite() {
-                        round_up_f32(m)
-                    } else {
-                        f32::NEG_INFINITY
-                    };
+                    if m.is_finite() {
+                        *cell = round_up_f32(m);
+                    }
                 }
                 (holes, valid)
             })
@@ -139,30 +199,24 @@ impl Heightfield {
                 "every cell touches a masked point".into(),
             ));
         }
-        let mut levels = vec![level0];
-        let mut level_dims = vec![(cells_x, cells_y)];
-        while {
-            let (w, h) = level_dims[level_dims.len() - 1];
-            w > 1 || h > 1
-        } {
-            let (w, h) = level_dims[level_dims.len() - 1];
-            let (nw, nh) = (w.div_ceil(2), h.div_ceil(2));
-            let prev = &levels[levels.len() - 1];
-            let mut next = vec![f32::NEG_INFINITY; nw * nh];
-            for bj in 0..nh {
-                for bi in 0..nw {
-                    let mut m = f32::NEG_INFINITY;
-                    for cj in (2 * bj)..(2 * bj + 2).min(h) {
-                        for ci in (2 * bi)..(2 * bi + 2).min(w) {
-                            m = m.max(prev[cj * w + ci]);
-                        }
-                    }
-                    next[bj * nw + bi] = m;
+        for k in 1..levels.len() {
+            let (child, parent) = (levels[k - 1], levels[k]);
+            let (done, rest) = pyramid.split_at_mut(parent.offset);
+            for by in 0..parent.height {
+                // Children 2 b + 1 past the last block are the -infinity padding.
+                let upper = &done[child.index(0, 2 * by)..child.index(0, 2 * by + 2)];
+                let (row0, row1) = upper.split_at(child.stride);
+                let out = &mut rest[by * parent.stride..by * parent.stride + parent.width];
+                for (bx, value) in out.iter_mut().enumerate() {
+                    let (a, b) = (
+                        row0[2 * bx].max(row0[2 * bx + 1]),
+                        row1[2 * bx].max(row1[2 * bx + 1]),
+                    );
+                    *value = a.max(b);
                 }
             }
-            levels.push(next);
-            level_dims.push((nw, nh));
         }
+        let slab_pad = 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy());
         Ok(Self {
             points_x: px,
             points_y: py,
@@ -170,14 +224,18 @@ impl Heightfield {
             cells_y,
             dx: map.dx(),
             dy: map.dy(),
+            inv_dx: 1.0 / map.dx(),
+            inv_dy: 1.0 / map.dy(),
             z,
+            z_stride,
             mean_height,
             z_min,
             z_max,
-            slab_pad: 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy()),
+            slab_min: z_min - slab_pad,
+            slab_max: z_max + slab_pad,
             edges,
+            pyramid,
             levels,
-            level_dims,
             hole_cells,
         })
     }
@@ -208,27 +266,25 @@ impl Heightfield {
     }
     /// Bytes held by the heights and the pyramid.
     pub fn memory_bytes(&self) -> usize {
-        self.z.len() * 8 + self.levels.iter().map(|l| l.len() * 4).sum::<usize>()
-    }
-
-    /// Height of point (i, j) (wrapped in periodic mode), relative to the mean.
-    #[inline(always)]
-    pub(crate) fn point(&self, i: usize, j: usize) -> f64 {
-        // i < points_x + 1 and j < points_y + 1 always hold for callers (cell index + 1).
-        let i = if i == self.points_x { 0 } else { i };
-        let j = if j == self.points_y { 0 } else { j };
-        self.z[j * self.points_x + i]
+        self.z.len() * 8 + self.pyramid.len() * 4
     }
 
     /// The four corners (z00, z10, z01, z11) of cell (ci, cj).
     #[inline(always)]
     pub(crate) fn cell_corners(&self, ci: usize, cj: usize) -> [f64; 4] {
+        let base = cj * self.z_stride + ci;
         [
-            self.point(ci, cj),
-            self.point(ci + 1, cj),
-            self.point(ci, cj + 1),
-            self.point(ci + 1, cj + 1),
+            self.z[base],
+            self.z[base + 1],
+            self.z[base + self.z_stride],
+            self.z[base + self.z_stride + 1],
         ]
+    }
+
+    /// Highest point touching block (bx, by) of level `k` (-infinity past the map's last block).
+    #[cfg(test)]
+    pub(crate) fn block_max(&self, k: usize, bx: usize, by: usize) -> f32 {
+        self.pyramid[self.levels[k].index(bx, by)]
     }
 
     /// Slopes (dz/dx, dz/dy) of one facet: `upper` is the triangle (i,j)(i+1,j+1)(i,j+1).
@@ -277,14 +333,20 @@ mod tests {
             .unwrap();
         for edges in [EdgeMode::Clip, EdgeMode::Periodic] {
             let hf = Heightfield::new(&map, edges).unwrap();
-            let top = hf.levels.last().unwrap();
-            assert_eq!(top.len(), 1);
-            assert!(top[0] as f64 >= hf.z_max);
-            for (k, level) in hf.levels.iter().enumerate() {
-                let (w, _) = hf.level_dims[k];
+            let top = hf.levels.len() - 1;
+            assert_eq!((hf.levels[top].width, hf.levels[top].height), (1, 1));
+            assert!(hf.block_max(top, 0, 0) as f64 >= hf.z_max);
+            for k in 0..hf.levels.len() {
+                let level = hf.levels[k];
+                for b in 0..=level.width {
+                    assert_eq!(hf.block_max(k, b, level.height), f32::NEG_INFINITY);
+                }
+                for b in 0..=level.height {
+                    assert_eq!(hf.block_max(k, level.width, b), f32::NEG_INFINITY);
+                }
                 for cj in 0..hf.cells_y {
                     for ci in 0..hf.cells_x {
-                        let block = level[(cj >> k) * w + (ci >> k)] as f64;
+                        let block = hf.block_max(k, ci >> k, cj >> k) as f64;
                         for c in hf.cell_corners(ci, cj) {
                             assert!(block >= c, "level {k} cell {ci},{cj}");
                         }

@@ -100,20 +100,30 @@ impl Heightfield {
     /// Traces one straight ray segment until it meets the surface or leaves the map.
     /// `exclude` is the facet the ray has just left (none for a lamp ray).
     pub(crate) fn intersect(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
-        let o = ray.origin;
-        let d = ray.direction;
-        let g = DVec3::new(d.x / self.dx, d.y / self.dy, d.z);
-        let inv_gx = 1.0 / g.x;
-        let inv_gy = 1.0 / g.y;
+        match self.edges {
+            EdgeMode::Clip => self.traverse::<false>(ray, exclude),
+            EdgeMode::Periodic => self.traverse::<true>(ray, exclude),
+        }
+    }
 
-        // Interval of the ray inside the slab [z_min, z_max] (and the footprint for clip edges).
+    /// The traversal, compiled once per edge mode. In periodic mode the ray is moved by whole map
+    /// periods so that it always runs over the stored tile (`shift` remembers by how much).
+    fn traverse<const PERIODIC: bool>(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
+        let d = ray.direction;
+        // Grid-space direction; -0 becomes +0 so that a zero component never produces a NaN below.
+        let gx = d.x * self.inv_dx + 0.0;
+        let gy = d.y * self.inv_dy + 0.0;
+        let gz = d.z;
+        let (inv_gx, inv_gy) = (1.0 / gx, 1.0 / gy);
+        let mut o = ray.origin;
+
+        // Interval of the ray inside the slab (and the footprint for clip edges).
         let (mut t_lo, mut t_hi, mut face) = (0.0f64, f64::INFINITY, ExitFace::Side);
         let mut entered_side = false;
-        let (slab_min, slab_max) = (self.z_min - self.slab_pad, self.z_max + self.slab_pad);
-        if g.z != 0.0 {
-            let t_bottom = (slab_min - o.z) / g.z;
-            let t_top = (slab_max - o.z) / g.z;
-            let (enter, exit, exit_face) = if g.z > 0.0 {
+        if gz != 0.0 {
+            let t_bottom = (self.slab_min - o.z) / gz;
+            let t_top = (self.slab_max - o.z) / gz;
+            let (enter, exit, exit_face) = if gz > 0.0 {
                 (t_bottom, t_top, ExitFace::Top)
             } else {
                 (t_top, t_bottom, ExitFace::Bottom)
@@ -123,21 +133,21 @@ impl Heightfield {
                 t_hi = exit;
                 face = exit_face;
             }
-        } else if o.z < slab_min || o.z > slab_max {
-            return if o.z > slab_max {
+        } else if o.z < self.slab_min || o.z > self.slab_max {
+            return if o.z > self.slab_max {
                 Traversal::Escaped
             } else {
                 Traversal::ThroughHole
             };
         }
-        if self.edges == EdgeMode::Clip {
+        if !PERIODIC {
             for (origin, inv, extent) in [
                 (o.x, inv_gx, self.cells_x as f64),
                 (o.y, inv_gy, self.cells_y as f64),
             ] {
                 if inv.is_infinite() {
                     if origin < 0.0 || origin > extent {
-                        return self.classify(ExitFace::Side, g.z);
+                        return classify(ExitFace::Side, gz);
                     }
                     continue;
                 }
@@ -154,102 +164,125 @@ impl Heightfield {
             }
         }
         // Also true when either bound is NaN (a degenerate ray).
-        if !matches!(
-            t_lo.partial_cmp(&t_hi),
-            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
-        ) {
+        if !(t_lo <= t_hi) {
             // Misses the box entirely: it passes beside or above the map.
-            return self.classify(
-                if g.z > 0.0 {
+            return classify(
+                if gz > 0.0 {
                     ExitFace::Top
                 } else {
                     ExitFace::Side
                 },
-                g.z,
+                gz,
             );
         }
 
         let top = self.levels.len() - 1;
-        let step_x: i64 = if g.x > 0.0 { 1 } else { -1 };
-        let step_y: i64 = if g.y > 0.0 { 1 } else { -1 };
-        // Start at the level whose blocks are about as wide as the ray's path through the slab: the
-        // levels above would only be descended through.
-        let extent = g.x.abs().max(g.y.abs()) * (t_hi - t_lo);
-        let mut level = if exclude.is_some() {
-            // A ray leaving the surface starts in the cell it left: blocks above would be descended
-            // through at once; it climbs the pyramid as it crosses block borders.
-            0
-        } else if extent.is_finite() && extent < 1e15 {
-            // Blocks of about an eighth of the path (the bit length of extent / 8): the path crosses
-            // a handful of them, and the levels above would only be descended through.
-            (64 - ((extent as u64) >> 3).leading_zeros() as usize).min(top)
-        } else {
-            top
-        };
-        let (mut node_x, mut node_y) = match exclude {
-            // A ray leaving a facet of a clipped map starts in that facet's cell (level 0).
-            Some(facet) if self.edges == EdgeMode::Clip && level == 0 => (
-                Node {
-                    period: 0,
-                    index: facet.cell_x as i64,
-                },
-                Node {
-                    period: 0,
-                    index: facet.cell_y as i64,
-                },
-            ),
-            _ => {
-                let start = o + g * t_lo;
-                (
-                    self.node_of(start.x, self.cells_x, level, 0),
-                    self.node_of(start.y, self.cells_y, level, 1),
-                )
+        let (cells_x, cells_y) = (self.cells_x as i64, self.cells_y as i64);
+        // Where the traversal starts: a ray leaving the surface in the cell of the facet it left (the
+        // blocks above would be descended through at once; it climbs as it crosses block borders); a
+        // lamp ray at the level whose blocks are about an eighth of its path through the slab (the
+        // bit length of extent / 8: the path crosses a handful of them, and the levels above would
+        // only be descended through).
+        let mut shift = DVec3::ZERO;
+        let (mut level, mut ix, mut iy) = match exclude {
+            Some(facet) => {
+                let (cx, cy) = (facet.cell_x as i64, facet.cell_y as i64);
+                if PERIODIC {
+                    // Whole periods between the origin and the stored copy of that cell.
+                    shift.x = ((o.x - cx as f64 - 0.5) / self.cells_x as f64).round()
+                        * self.cells_x as f64;
+                    shift.y = ((o.y - cy as f64 - 0.5) / self.cells_y as f64).round()
+                        * self.cells_y as f64;
+                }
+                (0, cx, cy)
+            }
+            None => {
+                let extent = gx.abs().max(gy.abs()) * (t_hi - t_lo);
+                let level = if extent.is_finite() && extent < 1e15 {
+                    (64 - ((extent as u64) >> 3).leading_zeros() as usize).min(top)
+                } else {
+                    top
+                };
+                let (sx, sy) = (o.x + gx * t_lo, o.y + gy * t_lo);
+                if PERIODIC {
+                    shift.x = (sx / self.cells_x as f64).floor() * self.cells_x as f64;
+                    shift.y = (sy / self.cells_y as f64).floor() * self.cells_y as f64;
+                }
+                let cell_x = fast_floor(sx - shift.x).clamp(0, cells_x - 1);
+                let cell_y = fast_floor(sy - shift.y).clamp(0, cells_y - 1);
+                (level, cell_x >> level, cell_y >> level)
             }
         };
+        o.x -= shift.x;
+        o.y -= shift.y;
+
+        // Per-ray constants of the loop: the node border the ray leaves through is (i + 1) << level
+        // along an axis it moves up (or does not move) along, i << level along an axis it moves down.
+        let (step_x, border_x) = if gx >= 0.0 { (1i64, 1i64) } else { (-1, 0) };
+        let (step_y, border_y) = if gy >= 0.0 { (1i64, 1i64) } else { (-1, 0) };
+        let downwards = gz < 0.0;
         let mut t = t_lo;
         // Below the surface is only possible after falling into a hole, or when a lamp ray comes in
         // through the side of the map's block (it meets the sample's edge, not its top surface).
         let mut below = if entered_side { Below::Side } else { Below::No };
-        let periodic = self.edges == EdgeMode::Periodic;
         let max_steps = 64 * (self.cells_x + self.cells_y) + 4096;
         for _ in 0..max_steps {
-            let (nodes_x, nodes_y) = self.level_dims[level];
-            let (x_lo, x_hi) = node_x.span(self.cells_x, level);
-            let (y_lo, y_hi) = node_y.span(self.cells_y, level);
-            let tx = if g.x > 0.0 {
-                (x_hi - o.x) * inv_gx
-            } else if g.x < 0.0 {
-                (x_lo - o.x) * inv_gx
+            let node = self.levels[level];
+            let (mut edge_x, mut edge_y) = ((ix + border_x) << level, (iy + border_y) << level);
+            if PERIODIC {
+                // The last block of a level may be narrower than 2^level cells.
+                edge_x = edge_x.min(cells_x);
+                edge_y = edge_y.min(cells_y);
+            }
+            let tx = (edge_x as f64 - o.x) * inv_gx;
+            let ty = (edge_y as f64 - o.y) * inv_gy;
+            let t_node_exit = if tx < ty { tx } else { ty };
+            let t_end = if t_node_exit < t_hi {
+                t_node_exit
             } else {
-                f64::INFINITY
+                t_hi
             };
-            let ty = if g.y > 0.0 {
-                (y_hi - o.y) * inv_gy
-            } else if g.y < 0.0 {
-                (y_lo - o.y) * inv_gy
-            } else {
-                f64::INFINITY
-            };
-            let t_node_exit = tx.min(ty);
-            let t_end = t_node_exit.min(t_hi);
-            let block_max =
-                self.levels[level][node_y.index as usize * nodes_x + node_x.index as usize] as f64;
-            let z_low = o.z + g.z * if g.z < 0.0 { t_end } else { t };
+            // ix, iy lie in 0..=width, 0..=height (checked when they move), so the index is stored.
+            let block_max = self.pyramid[node.index(ix as usize, iy as usize)] as f64;
+            let z_low = o.z + gz * if downwards { t_end } else { t };
             let clear = z_low > block_max;
             if clear {
                 below = Below::No;
             } else if level > 0 {
-                // Descend into the child that holds the ray at t.
-                let p = o + g * t;
+                // Descend into the child that holds the ray at t: the second child starts at cell
+                // (2 i + 1) << (level - 1), and floor(c) >= m exactly when c >= m for an integer m.
                 level -= 1;
-                let (child_x, child_y) = self.level_dims[level];
-                node_x = node_x.child(p.x, self.cells_x, child_x, level);
-                node_y = node_y.child(p.y, self.cells_y, child_y, level);
+                let (second_x, second_y) = (2 * ix + 1, 2 * iy + 1);
+                let child = self.levels[level];
+                let (px, py) = (o.x + gx * t, o.y + gy * t);
+                let beyond_x = PERIODIC && second_x >= child.width as i64;
+                let beyond_y = PERIODIC && second_y >= child.height as i64;
+                ix = if !beyond_x && px >= (second_x << level) as f64 {
+                    second_x
+                } else {
+                    second_x - 1
+                };
+                iy = if !beyond_y && py >= (second_y << level) as f64 {
+                    second_y
+                } else {
+                    second_y - 1
+                };
                 continue;
             } else {
-                let cell = (node_x.index as usize, node_y.index as usize, x_lo, y_lo);
-                match self.cell_test(ray, g, cell, t, t_end, exclude, below) {
-                    CellOutcome::Hit(hit) => return Traversal::Hit(hit),
+                match self.cell_test(
+                    ray.direction,
+                    o,
+                    (gx, gy, gz),
+                    (ix, iy),
+                    t,
+                    t_end,
+                    exclude,
+                    below,
+                ) {
+                    CellOutcome::Hit(mut hit) => {
+                        hit.point += shift;
+                        return Traversal::Hit(hit);
+                    }
                     CellOutcome::Below => {
                         return if below == Below::Side {
                             Traversal::LostSide
@@ -262,86 +295,82 @@ impl Heightfield {
                 }
             }
             if t_end >= t_hi {
-                return self.classify(face, g.z);
+                return classify(face, gz);
             }
             t = t_node_exit;
             let crossed_parent = if tx <= ty {
-                node_x.step(step_x, nodes_x, periodic)
-            } else {
-                node_y.step(step_y, nodes_y, periodic)
-            };
-            match crossed_parent {
-                None => return self.classify(ExitFace::Side, g.z),
-                // Climb only after a block the ray passed over: next to the surface, the parent
-                // would be descended into again at once.
-                Some(true) if clear && level < top => {
-                    level += 1;
-                    node_x.index >>= 1;
-                    node_y.index >>= 1;
+                let old = ix;
+                ix += step_x;
+                if ix < 0 || ix > node.width as i64 || (PERIODIC && ix == node.width as i64) {
+                    if !PERIODIC {
+                        return classify(ExitFace::Side, gz);
+                    }
+                    // Into the next period.
+                    let period = step_x as f64 * self.cells_x as f64;
+                    o.x -= period;
+                    shift.x += period;
+                    ix = if step_x > 0 { 0 } else { node.width as i64 - 1 };
+                    true
+                } else {
+                    ix >> 1 != old >> 1
                 }
-                Some(_) => {}
+            } else {
+                let old = iy;
+                iy += step_y;
+                if iy < 0 || iy > node.height as i64 || (PERIODIC && iy == node.height as i64) {
+                    if !PERIODIC {
+                        return classify(ExitFace::Side, gz);
+                    }
+                    let period = step_y as f64 * self.cells_y as f64;
+                    o.y -= period;
+                    shift.y += period;
+                    iy = if step_y > 0 {
+                        0
+                    } else {
+                        node.height as i64 - 1
+                    };
+                    true
+                } else {
+                    iy >> 1 != old >> 1
+                }
+            };
+            // Climb only after a block the ray passed over: next to the surface, the parent would be
+            // descended into again at once.
+            if crossed_parent && clear && level < top {
+                level += 1;
+                ix >>= 1;
+                iy >>= 1;
             }
         }
         // A ray skimming the surface for an absurd distance (periodic maps): decide by its direction.
-        self.classify(ExitFace::Side, g.z)
+        classify(ExitFace::Side, gz)
     }
 
-    fn classify(&self, face: ExitFace, gz: f64) -> Traversal {
-        match face {
-            ExitFace::Top => Traversal::Escaped,
-            ExitFace::Bottom => Traversal::ThroughHole,
-            ExitFace::Side => {
-                if gz > 0.0 {
-                    Traversal::Escaped
-                } else {
-                    Traversal::LostSide
-                }
-            }
-        }
-    }
-
-    /// The node at `level` holding grid coordinate `coordinate` along one axis.
-    fn node_of(&self, coordinate: f64, cells: usize, level: usize, axis: usize) -> Node {
-        let nodes = if axis == 0 {
-            self.level_dims[level].0
-        } else {
-            self.level_dims[level].1
-        } as i64;
-        let cell = fast_floor(coordinate);
-        match self.edges {
-            EdgeMode::Clip => Node {
-                period: 0,
-                index: (cell.clamp(0, cells as i64 - 1) >> level).min(nodes - 1),
-            },
-            EdgeMode::Periodic => Node {
-                period: cell.div_euclid(cells as i64),
-                index: (cell.rem_euclid(cells as i64) >> level).min(nodes - 1),
-            },
-        }
-    }
-
+    /// The facets of cell (ci, cj) against the ray piece [ta, tb]; `o` and `g` are the ray's
+    /// grid-space origin and direction, `direction` its physical direction.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn cell_test(
         &self,
-        ray: &GridRay,
-        g: DVec3,
-        (ci, cj, x0, y0): (usize, usize, f64, f64),
+        direction: DVec3,
+        o: DVec3,
+        (gx, gy, gz): (f64, f64, f64),
+        (ci, cj): (i64, i64),
         ta: f64,
         tb: f64,
         exclude: Option<FacetId>,
         below: Below,
     ) -> CellOutcome {
-        let corners = self.cell_corners(ci, cj);
-        if corners.iter().any(|c| !c.is_finite()) {
+        let (ci, cj) = (ci as usize, cj as usize);
+        let [z00, z10, z01, z11] = self.cell_corners(ci, cj);
+        // NaN (a masked corner) makes the sum NaN.
+        if !(z00 + z10 + z01 + z11).is_finite() {
             return CellOutcome::Hole;
         }
-        let [z00, z10, z01, z11] = corners;
-        let o = ray.origin;
-        let (u0, v0) = (o.x - x0, o.y - y0);
+        let (u0, v0) = (o.x - ci as f64, o.y - cj as f64);
         // Split at the diagonal u = v.
         let e0 = u0 - v0;
-        let de = g.x - g.y;
+        let de = gx - gy;
         let mut pieces = [(ta, tb), (tb, tb)];
         if de != 0.0 {
             let td = -e0 / de;
@@ -366,11 +395,9 @@ impl Heightfield {
             } else {
                 (z10 - z00, z11 - z10)
             };
-            let f = |t: f64| o.z + g.z * t - (z00 + p * (u0 + g.x * t) + q * (v0 + g.y * t));
+            let f = |t: f64| o.z + gz * t - (z00 + p * (u0 + gx * t) + q * (v0 + gy * t));
             let fa = f(a);
-            let slope_x = p / self.dx;
-            let slope_y = q / self.dy;
-            let n_unnormalised = DVec3::new(-slope_x, -slope_y, 1.0);
+            let n_unnormalised = DVec3::new(-p * self.inv_dx, -q * self.inv_dy, 1.0);
             let t_hit = if fa > 0.0 {
                 let fb = f(b);
                 if fb > 0.0 {
@@ -381,12 +408,12 @@ impl Heightfield {
                 if below != Below::No {
                     return CellOutcome::Below;
                 }
-                if ray.direction.dot(n_unnormalised) >= 0.0 {
+                if direction.dot(n_unnormalised) >= 0.0 {
                     continue;
                 }
                 a
             };
-            let point = o + g * t_hit;
+            let point = DVec3::new(o.x + gx * t_hit, o.y + gy * t_hit, o.z + gz * t_hit);
             return CellOutcome::Hit(SurfaceHit {
                 point,
                 normal: n_unnormalised.normalize(),
@@ -401,59 +428,17 @@ impl Heightfield {
     }
 }
 
-/// A node of the pyramid along one axis: which copy of the map (`period`, always 0 for clip edges)
-/// and its index within the level.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Node {
-    period: i64,
-    index: i64,
-}
-
-impl Node {
-    /// Cell span [lo, hi) in unwrapped cell units.
-    #[inline(always)]
-    fn span(&self, cells: usize, level: usize) -> (f64, f64) {
-        // Signed integers convert to f64 in one instruction (usize needs several).
-        let cells = cells as i64;
-        let base = (self.period * cells) as f64;
-        let lo = self.index << level;
-        let hi = ((self.index + 1) << level).min(cells);
-        (base + lo as f64, base + hi as f64)
-    }
-
-    /// The child (at `child_level`, with `child_nodes` per row) that holds `coordinate`.
-    #[inline(always)]
-    fn child(&self, coordinate: f64, cells: usize, child_nodes: usize, child_level: usize) -> Node {
-        // The second child starts at cell (2 index + 1) << child_level: floor(c) >= m exactly when
-        // c >= m for an integer m, so one comparison replaces a floor and a shift.
-        let second = 2 * self.index + 1;
-        let boundary = (self.period * cells as i64 + (second << child_level)) as f64;
-        let index = if second < child_nodes as i64 && coordinate >= boundary {
-            second
-        } else {
-            second - 1
-        };
-        Node {
-            period: self.period,
-            index,
-        }
-    }
-
-    /// Moves one node along the axis. Returns None when the ray leaves a clipped map, otherwise
-    /// whether the move crossed into another parent node.
-    #[inline(always)]
-    fn step(&mut self, step: i64, nodes: usize, periodic: bool) -> Option<bool> {
-        let old_parent = self.index >> 1;
-        self.index += step;
-        if self.index < 0 || self.index >= nodes as i64 {
-            if !periodic {
-                return None;
+fn classify(face: ExitFace, gz: f64) -> Traversal {
+    match face {
+        ExitFace::Top => Traversal::Escaped,
+        ExitFace::Bottom => Traversal::ThroughHole,
+        ExitFace::Side => {
+            if gz > 0.0 {
+                Traversal::Escaped
+            } else {
+                Traversal::LostSide
             }
-            self.period += step;
-            self.index = if step > 0 { 0 } else { nodes as i64 - 1 };
-            return Some(true);
         }
-        Some(self.index >> 1 != old_parent)
     }
 }
 
@@ -465,5 +450,167 @@ fn fast_floor(x: f64) -> i64 {
         t - 1
     } else {
         t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::HeightMap;
+    use rand::{Rng, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// The first front-facing facet the ray meets, by testing every facet of every tile within
+    /// `tiles` periods (Möller-Trumbore in grid space, where the ray parameter is unchanged):
+    /// (t, point, facet), never the excluded facet and only for t > 0.
+    fn brute_force(
+        field: &Heightfield,
+        ray: &GridRay,
+        exclude: Option<FacetId>,
+        tiles: i64,
+    ) -> Option<(f64, DVec3, FacetId)> {
+        let d = ray.direction;
+        let g = DVec3::new(d.x / field.dx, d.y / field.dy, d.z);
+        let mut best: Option<(f64, DVec3, FacetId)> = None;
+        for ty in -tiles..=tiles {
+            for tx in -tiles..=tiles {
+                for cj in 0..field.cells_y {
+                    for ci in 0..field.cells_x {
+                        let [z00, z10, z01, z11] = field.cell_corners(ci, cj);
+                        let (x, y) = (
+                            (ci as i64 + tx * field.cells_x as i64) as f64,
+                            (cj as i64 + ty * field.cells_y as i64) as f64,
+                        );
+                        let p00 = DVec3::new(x, y, z00);
+                        let p10 = DVec3::new(x + 1.0, y, z10);
+                        let p01 = DVec3::new(x, y + 1.0, z01);
+                        let p11 = DVec3::new(x + 1.0, y + 1.0, z11);
+                        for (upper, triangle) in [(false, [p00, p10, p11]), (true, [p00, p11, p01])]
+                        {
+                            let facet = FacetId {
+                                cell_x: ci as u32,
+                                cell_y: cj as u32,
+                                upper,
+                            };
+                            if exclude == Some(facet) {
+                                continue;
+                            }
+                            let [a, b, c] = triangle;
+                            let (e1, e2) = (b - a, c - a);
+                            // Front facing: the ray moves against the upward normal.
+                            if g.dot(e1.cross(e2)) >= 0.0 {
+                                continue;
+                            }
+                            let h = g.cross(e2);
+                            let det = e1.dot(h);
+                            let s = ray.origin - a;
+                            let u = s.dot(h) / det;
+                            let q = s.cross(e1);
+                            let v = g.dot(q) / det;
+                            let t = e2.dot(q) / det;
+                            let tol = 1e-12;
+                            if u >= -tol && v >= -tol && u + v <= 1.0 + tol && t > 1e-12 {
+                                if best.is_none_or(|(bt, _, _)| t < bt) {
+                                    best = Some((t, ray.origin + g * t, facet));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    fn random_field(rng: &mut Pcg64, edges: EdgeMode) -> Heightfield {
+        let (nx, ny) = (rng.random_range(2..14usize), rng.random_range(2..11usize));
+        let amplitude = rng.random_range(0.05..0.4);
+        let heights: Vec<f64> = (0..nx * ny)
+            .map(|_| rng.random_range(-amplitude..amplitude))
+            .collect();
+        let map = HeightMap::new(nx, ny, 1.0, 1.3, heights).unwrap();
+        Heightfield::new(&map, edges).unwrap()
+    }
+
+    fn random_direction(rng: &mut Pcg64, upwards: bool) -> DVec3 {
+        // Elevation of at least 30 deg, so that periodic rays stay within one tile of the map.
+        let z: f64 = rng.random_range(0.5..1.0);
+        let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let h = (1.0 - z * z).sqrt();
+        DVec3::new(h * a.cos(), h * a.sin(), if upwards { z } else { -z })
+    }
+
+    /// Every traversal agrees with testing all facets: the same first hit (point and facet), and a
+    /// miss exactly when there is nothing to hit, for lamp rays and for rays leaving a facet.
+    #[test]
+    fn traversal_finds_the_first_facet_like_brute_force() {
+        let mut rng = Pcg64::seed_from_u64(7);
+        let (mut hits, mut misses) = (0, 0);
+        for map_index in 0..60 {
+            let edges = if map_index % 2 == 0 {
+                EdgeMode::Clip
+            } else {
+                EdgeMode::Periodic
+            };
+            let field = random_field(&mut rng, edges);
+            let tiles = if edges == EdgeMode::Periodic { 2 } else { 0 };
+            for _ in 0..40 {
+                // A lamp ray from above the slab, aimed inside the footprint.
+                let target = DVec3::new(
+                    rng.random_range(0.0..field.cells_x as f64),
+                    rng.random_range(0.0..field.cells_y as f64),
+                    0.0,
+                );
+                let direction = random_direction(&mut rng, false);
+                let g = DVec3::new(direction.x / field.dx, direction.y / field.dy, direction.z);
+                let lift = (field.slab_max + 0.1 - target.z) / -direction.z;
+                let mut ray = GridRay {
+                    origin: target - g * lift,
+                    direction,
+                };
+                let mut exclude = None;
+                // Follow up to three reflections, checking every segment.
+                for _ in 0..3 {
+                    let expected = brute_force(&field, &ray, exclude, tiles);
+                    match (field.intersect(&ray, exclude), expected) {
+                        (Traversal::Hit(hit), Some((_, point, facet))) => {
+                            assert!(
+                                (hit.point - point).length() < 1e-9,
+                                "{edges:?}: hit {:?} expected {point:?}",
+                                hit.point
+                            );
+                            assert_eq!(hit.facet, facet, "{edges:?} at {point:?}");
+                            hits += 1;
+                            ray = GridRay {
+                                origin: hit.point,
+                                direction: super::super::reflection::reflect(
+                                    ray.direction,
+                                    hit.normal,
+                                ),
+                            };
+                            exclude = Some(hit.facet);
+                            if ray.direction.z.abs() < 0.5 {
+                                break;
+                            }
+                        }
+                        (Traversal::Hit(hit), None) => {
+                            panic!(
+                                "{edges:?}: traversal hit {:?}, brute force nothing",
+                                hit.point
+                            )
+                        }
+                        (other, Some((_, point, _))) => {
+                            panic!("{edges:?}: traversal {other:?}, brute force hit {point:?}")
+                        }
+                        (_, None) => {
+                            misses += 1;
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("hits {hits} misses {misses}");
+        assert!(hits > 1000 && misses > 300, "hits {hits} misses {misses}");
     }
 }
