@@ -7,6 +7,29 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
+/// floor(x) as an integer without the library call (baseline x86-64 has no rounding instruction):
+/// the cast truncates towards zero. For |x| < 2^53; NaN gives 0.
+#[inline(always)]
+pub(crate) fn fast_floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
+    } else {
+        t
+    }
+}
+
+/// ceil(x) as an integer, like [`fast_floor`].
+#[inline(always)]
+pub(crate) fn fast_ceil(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x {
+        t + 1
+    } else {
+        t
+    }
+}
+
 /// The part of pi/2 that f64 rounding drops (Cephes MOREBITS).
 const MORE_BITS: f64 = 6.123_233_995_736_766e-17;
 /// tan(3 pi / 8).

@@ -30,14 +30,14 @@ pub enum EdgeMode {
 /// A height map prepared for ray tracing.
 #[derive(Debug, Clone)]
 pub struct Heightfield {
-    /// Points along x and y.
-    pub(crate) points_x: usize,
-    pub(crate) points_y: usize,
     /// Cells along x and y (points - 1 for clip, points for periodic).
     pub(crate) cells_x: usize,
     pub(crate) cells_y: usize,
     pub(crate) dx: f64,
     pub(crate) dy: f64,
+    /// Half the map's extent along x and y (physical x = grid x * dx - half_x).
+    pub(crate) half_x: f64,
+    pub(crate) half_y: f64,
     /// 1 / dx and 1 / dy (grid-space directions are multiplied, not divided).
     pub(crate) inv_dx: f64,
     pub(crate) inv_dy: f64,
@@ -218,12 +218,12 @@ impl Heightfield {
         }
         let slab_pad = 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy());
         Ok(Self {
-            points_x: px,
-            points_y: py,
             cells_x,
             cells_y,
             dx: map.dx(),
             dy: map.dy(),
+            half_x: (px - 1) as f64 * map.dx() / 2.0,
+            half_y: (py - 1) as f64 * map.dy() / 2.0,
             inv_dx: 1.0 / map.dx(),
             inv_dy: 1.0 / map.dy(),
             z,

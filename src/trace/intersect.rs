@@ -13,6 +13,7 @@
 //! left is excluded (a ray leaving a plane cannot meet it again), and its neighbours are only hit when
 //! the ray moves into them (a concave crease), which is physical.
 
+use super::fast_math::fast_floor;
 use super::heightfield::{EdgeMode, Heightfield};
 use glam::DVec3;
 
@@ -81,20 +82,20 @@ enum ExitFace {
 impl Heightfield {
     /// Grid-space x, y of a physical position (map centre at 0).
     pub(crate) fn to_grid(&self, physical: DVec3) -> DVec3 {
-        let half_x = (self.points_x - 1) as f64 * self.dx / 2.0;
-        let half_y = (self.points_y - 1) as f64 * self.dy / 2.0;
         DVec3::new(
-            (physical.x + half_x) / self.dx,
-            (physical.y + half_y) / self.dy,
+            (physical.x + self.half_x) / self.dx,
+            (physical.y + self.half_y) / self.dy,
             physical.z,
         )
     }
 
     /// Physical position of a grid-space point.
     pub(crate) fn to_physical(&self, grid: DVec3) -> DVec3 {
-        let half_x = (self.points_x - 1) as f64 * self.dx / 2.0;
-        let half_y = (self.points_y - 1) as f64 * self.dy / 2.0;
-        DVec3::new(grid.x * self.dx - half_x, grid.y * self.dy - half_y, grid.z)
+        DVec3::new(
+            grid.x * self.dx - self.half_x,
+            grid.y * self.dy - self.half_y,
+            grid.z,
+        )
     }
 
     /// Traces one straight ray segment until it meets the surface or leaves the map.
@@ -164,7 +165,10 @@ impl Heightfield {
             }
         }
         // Also true when either bound is NaN (a degenerate ray).
-        if !(t_lo <= t_hi) {
+        if !matches!(
+            t_lo.partial_cmp(&t_hi),
+            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+        ) {
             // Misses the box entirely: it passes beside or above the map.
             return classify(
                 if gz > 0.0 {
@@ -349,7 +353,7 @@ impl Heightfield {
     /// The facets of cell (ci, cj) against the ray piece [ta, tb]; `o` and `g` are the ray's
     /// grid-space origin and direction, `direction` its physical direction.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn cell_test(
         &self,
         direction: DVec3,
@@ -368,20 +372,18 @@ impl Heightfield {
             return CellOutcome::Hole;
         }
         let (u0, v0) = (o.x - ci as f64, o.y - cj as f64);
-        // Split at the diagonal u = v.
+        // Split at the diagonal u = v where the ray crosses it inside [ta, tb] (never when it runs
+        // parallel to it: then td is infinite or NaN).
         let e0 = u0 - v0;
         let de = gx - gy;
-        let mut pieces = [(ta, tb), (tb, tb)];
-        if de != 0.0 {
-            let td = -e0 / de;
-            if td > ta && td < tb {
-                pieces = [(ta, td), (td, tb)];
-            }
-        }
-        for (a, b) in pieces {
-            if b <= a && !(a == ta && b == tb) {
-                continue;
-            }
+        let td = -e0 / de;
+        let split = td > ta && td < tb;
+        for piece in 0..1 + split as usize {
+            let (a, b) = match (piece, split) {
+                (0, true) => (ta, td),
+                (0, false) => (ta, tb),
+                _ => (td, tb),
+            };
             let mid = 0.5 * (a + b);
             let upper = e0 + de * mid < 0.0; // u < v
             if let Some(ex) = exclude {
@@ -442,17 +444,6 @@ fn classify(face: ExitFace, gz: f64) -> Traversal {
     }
 }
 
-/// floor() without the libm call (the cast truncates towards zero; values here are far below 2^53).
-#[inline(always)]
-fn fast_floor(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) > x {
-        t - 1
-    } else {
-        t
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -509,10 +500,9 @@ mod tests {
                             let v = g.dot(q) / det;
                             let t = e2.dot(q) / det;
                             let tol = 1e-12;
-                            if u >= -tol && v >= -tol && u + v <= 1.0 + tol && t > 1e-12 {
-                                if best.is_none_or(|(bt, _, _)| t < bt) {
-                                    best = Some((t, ray.origin + g * t, facet));
-                                }
+                            let inside = u >= -tol && v >= -tol && u + v <= 1.0 + tol;
+                            if inside && t > 1e-12 && best.is_none_or(|(bt, _, _)| t < bt) {
+                                best = Some((t, ray.origin + g * t, facet));
                             }
                         }
                     }

@@ -8,6 +8,7 @@
 //! - Hemisphere map: exit directions in equal-solid-angle bins (bands uniform in cos(polar) x azimuth).
 
 use super::config::TraceError;
+use super::fast_math::{fast_ceil, fast_floor};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -232,15 +233,9 @@ impl ReceptorGeometry {
     #[inline]
     pub fn cone_indices(&self, t_e: f64, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
         let n = self.view_angles.len();
-        let lo = ((t_e - self.aperture - self.view_min) / self.view_step)
-            .ceil()
-            .max(0.0) as usize;
-        let hi = ((t_e + self.aperture - self.view_min) / self.view_step).floor();
-        let hi = if hi < 0.0 {
-            0
-        } else {
-            (hi as usize + 1).min(n)
-        };
+        let lo = fast_ceil((t_e - self.aperture - self.view_min) / self.view_step).max(0) as usize;
+        let hi = fast_floor((t_e + self.aperture - self.view_min) / self.view_step);
+        let hi = if hi < 0 { 0 } else { (hi as usize + 1).min(n) };
         (lo.min(hi)..hi)
             .filter(move |&k| e_h * self.view_sin[k] + e_z * self.view_cos[k] >= self.cos_aperture)
     }

@@ -1,6 +1,7 @@
 //! Per-chunk accumulators. Chunks are summed in chunk order, so a result does not depend on how many
 //! threads traced it.
 
+use super::fast_math::{fast_ceil, fast_floor};
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use glam::DVec3;
 
@@ -53,7 +54,8 @@ impl Tally {
         }
     }
 
-    /// Records an escaped ray: exit direction `e`, last hit point (physical, relative to c).
+    /// Records an escaped ray: exit direction `e`, last hit point (physical, relative to c; only
+    /// disk receptors use it).
     #[inline]
     pub fn escape(
         &mut self,
@@ -89,11 +91,10 @@ impl Tally {
                 .min(1.0)
                 .asin()
                 + 1e-9;
-            let lo = ((t_e - reach - geometry.view_min) / geometry.view_step)
-                .ceil()
-                .max(0.0) as usize;
-            let hi = ((t_e + reach - geometry.view_min) / geometry.view_step).floor();
-            if hi >= 0.0 {
+            let lo =
+                fast_ceil((t_e - reach - geometry.view_min) / geometry.view_step).max(0) as usize;
+            let hi = fast_floor((t_e + reach - geometry.view_min) / geometry.view_step);
+            if hi >= 0 {
                 let hi = (hi as usize).min(geometry.view_angles.len().saturating_sub(1));
                 for k in lo..=hi {
                     if geometry.disk_hit(disk, geometry.view_angles[k], point, e) {

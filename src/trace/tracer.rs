@@ -263,7 +263,12 @@ pub(crate) fn trace_ray(
                     tally.missed += 1;
                     tally.lost_side += weight;
                 } else {
-                    let point = field.to_physical(last_point);
+                    // Only a disk receptor needs to know where the ray left the surface.
+                    let point = if geometry.disk.is_some() {
+                        field.to_physical(last_point)
+                    } else {
+                        DVec3::ZERO
+                    };
                     tally.escape(geometry, direction, point, weight, bounces);
                     end = PathEnd::Escaped(direction);
                 }
