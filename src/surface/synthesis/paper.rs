@@ -244,10 +244,15 @@ pub struct VonKarman {
 impl VonKarman {
     /// The 2-D PSD at frequency `q` (cycles/m), m⁴; it integrates to `σ²` over the plane.
     pub fn psd(&self, q: f64) -> f64 {
+        self.psd_of_squared(q * q)
+    }
+
+    /// The PSD at the frequency whose square is `q2` (no square root needed on a grid).
+    fn psd_of_squared(&self, q2: f64) -> f64 {
         let a = std::f64::consts::TAU * self.correlation_m;
         let a2 = a * a;
         self.sigma_m * self.sigma_m * a2 * self.hurst / std::f64::consts::PI
-            * (1.0 + a2 * q * q).powf(-(1.0 + self.hurst))
+            * (1.0 + a2 * q2).powf(-(1.0 + self.hurst))
     }
 
     fn validate(&self, name: &str) -> Result<(), SurfaceError> {
@@ -285,6 +290,20 @@ impl GaussianRoughness {
             * (-(std::f64::consts::PI * l * q).powi(2)).exp()
     }
 
+    /// The PSD is separable on a grid, `psd(|(fx, fy)|) = peak * factor(fx) * factor(fy)`: this
+    /// returns `peak = σ² π L²` and `factor(f) = exp(-π² L² f²)` for each frequency.
+    fn separable(&self, frequencies: &[f64]) -> (f64, Vec<f64>) {
+        let l = self.correlation_m;
+        let factors = frequencies
+            .iter()
+            .map(|&f| (-(std::f64::consts::PI * l * f).powi(2)).exp())
+            .collect();
+        (
+            self.sigma_m * self.sigma_m * std::f64::consts::PI * l * l,
+            factors,
+        )
+    }
+
     fn validate(&self, name: &str) -> Result<(), SurfaceError> {
         let ok = self.sigma_m.is_finite()
             && self.sigma_m >= 0.0
@@ -311,7 +330,13 @@ pub struct Coating {
 impl Coating {
     /// Amplitude transmitted from the base sheet at frequency `q` (cycles/m).
     pub fn transfer(&self, q: f64) -> f64 {
-        (1.0 + (q * self.levelling_wavelength_m).powf(2.0 * self.order)).powf(-0.5)
+        self.transfer_of_squared(q * q)
+    }
+
+    /// The transfer at the frequency whose square is `q2`: `(1 + (q² λc²)^n)^(-1/2)`.
+    fn transfer_of_squared(&self, q2: f64) -> f64 {
+        let lc = self.levelling_wavelength_m;
+        1.0 / (1.0 + (q2 * lc * lc).powf(self.order)).sqrt()
     }
 }
 
@@ -424,7 +449,14 @@ impl PaperModel {
         let inverse_total = 1.0 / total as f64;
         let coating = self.coating;
         let formation = self.formation;
-        let fines = self.fines;
+        // The Gaussian components are separable on the grid: one exp per row and column, not per point.
+        let (fines_peak, fines_x) = self.fines.separable(&qx);
+        let (_, fines_y) = self.fines.separable(&qy);
+        let coating_factors = coating.map(|c| {
+            let (peak, x) = c.roughness.separable(&qx);
+            let (_, y) = c.roughness.separable(&qy);
+            (peak, x, y)
+        });
         spectrum
             .par_chunks_mut(gx)
             .zip(base_noise.par_chunks(gx))
@@ -436,13 +468,14 @@ impl PaperModel {
                     .map(|noise| &noise[j * gx..(j + 1) * gx]);
                 for (i, value) in row.iter_mut().enumerate() {
                     let fx = qx[i];
-                    let q = (fx * fx + fy * fy).sqrt();
-                    let base_power = formation.psd(q) + fines.psd(q);
+                    let q2 = fx * fx + fy * fy;
+                    let base_power =
+                        formation.psd_of_squared(q2) + fines_peak * fines_x[i] * fines_y[j];
                     let base = *value * inverse_total + base_row[i] * (base_power * cell).sqrt();
-                    *value = match (&coating, coating_row) {
-                        (Some(coating), Some(noise)) => {
-                            base * coating.transfer(q)
-                                + noise[i] * (coating.roughness.psd(q) * cell).sqrt()
+                    *value = match (&coating, coating_row, &coating_factors) {
+                        (Some(coating), Some(noise), Some((peak, cx, cy))) => {
+                            base * coating.transfer_of_squared(q2)
+                                + noise[i] * (peak * cx[i] * cy[j] * cell).sqrt()
                         }
                         _ => base,
                     };
