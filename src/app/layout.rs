@@ -50,13 +50,9 @@ impl GonioApp {
                             |ui| {
                                 for (index, objective) in MAGNIFICATIONS.iter().enumerate() {
                                     if ui.button(objective.label).clicked() {
-                                        self.add_synthetic(SurfaceSource::Synthetic {
-                                            grade,
-                                            magnification: index,
-                                            nx: 512,
-                                            ny: 410,
-                                            seed: 1,
-                                        });
+                                        self.add_synthetic(SurfaceSource::paper_field(
+                                            grade, index,
+                                        ));
                                     }
                                 }
                             },

@@ -29,13 +29,21 @@ pub enum SurfaceSource {
 }
 
 impl SurfaceSource {
-    /// The bundled example the app starts on: synthetic JET+ at x50, 512 x 410 points.
+    /// The bundled example the app starts on: synthetic JET+ at x50 over the paper's whole field
+    /// (1280 x 1024 points at 160 nm, 205 x 164 µm), so the paper's 25 µm lamp at 75 deg lands on the
+    /// map (a smaller field loses a share of the rays through the side).
     pub fn default_example() -> Self {
+        Self::paper_field(PaperGrade::JetPlus, 3)
+    }
+
+    /// A synthetic grade at objective `magnification` (index into `MAGNIFICATIONS`) over the paper's
+    /// image size, 1280 x 1024 points.
+    pub fn paper_field(grade: PaperGrade, magnification: usize) -> Self {
         SurfaceSource::Synthetic {
-            grade: PaperGrade::JetPlus,
-            magnification: 3,
-            nx: 512,
-            ny: 410,
+            grade,
+            magnification,
+            nx: crate::study::PAPER_NX,
+            ny: crate::study::PAPER_NY,
             seed: 1,
         }
     }
