@@ -91,15 +91,29 @@ pub(crate) fn fft_friendly_size(n: usize) -> usize {
 }
 
 /// Fills `out` with independent standard normal numbers (Box–Muller on the PCG stream, two per pair
-/// of uniforms). Deterministic for a given generator state.
+/// of uniforms). Deterministic for a given generator state, and identical to drawing the pairs one
+/// after the other: every pair takes exactly two draws, so blocks of pairs are generated in parallel
+/// from copies of the generator jumped ahead to their first draw (`advance`), and `rng` ends where the
+/// sequential loop would leave it.
 pub(crate) fn fill_standard_normal(rng: &mut Pcg64, out: &mut [f64]) {
-    let mut chunks = out.chunks_exact_mut(2);
-    for pair in &mut chunks {
-        let (a, b) = box_muller(rng);
-        pair[0] = a;
-        pair[1] = b;
-    }
-    for last in chunks.into_remainder() {
+    const BLOCK_PAIRS: usize = 1 << 14;
+    let pairs = out.len() / 2;
+    let (paired, rest) = out.split_at_mut(2 * pairs);
+    let start = rng.clone();
+    paired
+        .par_chunks_mut(2 * BLOCK_PAIRS)
+        .enumerate()
+        .for_each(|(block, values)| {
+            let mut local = start.clone();
+            local.advance(2 * (block * BLOCK_PAIRS) as u128);
+            for pair in values.chunks_exact_mut(2) {
+                let (a, b) = box_muller(&mut local);
+                pair[0] = a;
+                pair[1] = b;
+            }
+        });
+    rng.advance(2 * pairs as u128);
+    for last in rest {
         *last = box_muller(rng).0;
     }
 }
@@ -260,6 +274,38 @@ pub(crate) fn rescale_to_sq(heights: &mut [f64], sq_m: f64) -> Result<(), Surfac
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// The parallel fill gives the numbers of the sequential Box-Muller loop, bit for bit, and leaves
+    /// the generator in the same state (odd lengths and lengths spanning several blocks included).
+    #[test]
+    fn parallel_normals_equal_the_sequential_stream() {
+        for len in [0usize, 1, 2, 7, 32_768, 2 * 16_384 * 3 + 5] {
+            let mut sequential_rng = Pcg64::seed_from_u64(11);
+            let mut expected = Vec::with_capacity(len);
+            while expected.len() + 2 <= len {
+                let (a, b) = box_muller(&mut sequential_rng);
+                expected.extend([a, b]);
+            }
+            if expected.len() < len {
+                expected.push(box_muller(&mut sequential_rng).0);
+            }
+            let mut rng = Pcg64::seed_from_u64(11);
+            let mut values = vec![0.0; len];
+            fill_standard_normal(&mut rng, &mut values);
+            assert!(
+                values
+                    .iter()
+                    .zip(&expected)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "length {len}"
+            );
+            assert_eq!(
+                rng.random::<u64>(),
+                sequential_rng.random::<u64>(),
+                "length {len}"
+            );
+        }
+    }
 
     #[test]
     fn fft_round_trip_and_known_transform() {
