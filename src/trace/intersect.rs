@@ -100,6 +100,7 @@ impl Heightfield {
 
     /// Traces one straight ray segment until it meets the surface or leaves the map.
     /// `exclude` is the facet the ray has just left (none for a lamp ray).
+    #[inline(always)]
     pub(crate) fn intersect(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
         match self.edges {
             EdgeMode::Clip => self.traverse::<false>(ray, exclude),
@@ -109,6 +110,7 @@ impl Heightfield {
 
     /// The traversal, compiled once per edge mode. In periodic mode the ray is moved by whole map
     /// periods so that it always runs over the stored tile (`shift` remembers by how much).
+    #[inline(always)]
     fn traverse<const PERIODIC: bool>(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
         let d = ray.direction;
         // Grid-space direction; -0 becomes +0 so that a zero component never produces a NaN below.

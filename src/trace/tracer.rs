@@ -128,7 +128,43 @@ fn next_batch_chunks(last_chunks: usize, last_s: f64, target_s: f64) -> usize {
     wanted.clamp(threads, (last_chunks * 4).max(threads))
 }
 
+/// Traces one chunk. On x86-64 CPUs with AVX2, BMI2 and FMA (x86-64-v3) the same code is compiled a
+/// second time for them and chosen at run time: three-operand instructions and shifts by a register
+/// shorten the traversal. Results are bit-identical either way (Rust never fuses a multiply and an
+/// add on its own, and every other instruction rounds the same).
 fn trace_chunk(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    chunk: usize,
+) -> Tally {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("bmi1")
+        && std::is_x86_feature_detected!("bmi2")
+        && std::is_x86_feature_detected!("fma")
+        && std::is_x86_feature_detected!("lzcnt")
+    {
+        // SAFETY: the CPU has every feature the function is compiled for (checked just above).
+        return unsafe { trace_chunk_x86_64_v3(field, config, geometry, chunk) };
+    }
+    trace_chunk_body(field, config, geometry, chunk)
+}
+
+/// [`trace_chunk_body`] compiled for x86-64-v3.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,bmi1,bmi2,fma,lzcnt")]
+fn trace_chunk_x86_64_v3(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    chunk: usize,
+) -> Tally {
+    trace_chunk_body(field, config, geometry, chunk)
+}
+
+#[inline(always)]
+fn trace_chunk_body(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
@@ -176,6 +212,7 @@ pub enum PathEnd {
 /// Follows one lamp ray (physical origin, unit direction) through its reflections, adding it to `tally`. When `path` is given, the
 /// physical positions of the lamp point and of every hit are appended to it.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) fn trace_ray(
     field: &Heightfield,
     config: &TraceConfig,
@@ -393,6 +430,63 @@ impl TraceResult {
             } else {
                 0.0
             },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::synthesis::{gaussian, GaussianSpec};
+    use crate::trace::{EdgeMode, Lamp, Polarisation};
+
+    /// The run-time choice of instruction set (x86-64-v3 where the CPU has it) changes no bit of
+    /// any tally: compared with the baseline compilation, chunk by chunk, for both edge modes, with
+    /// polarisation, a disk receptor and Russian roulette at work.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let map = gaussian(&GaussianSpec {
+            nx: 96,
+            ny: 80,
+            dx: 0.2e-6,
+            sq_m: 0.3e-6,
+            lc_x_m: 1.0e-6,
+            lc_y_m: 1.0e-6,
+            seed: 3,
+        })
+        .unwrap();
+        for edges in [EdgeMode::Clip, EdgeMode::Periodic] {
+            let field = Heightfield::new(&map, edges).unwrap();
+            let config = TraceConfig {
+                rays: 3 * CHUNK_RAYS,
+                edges,
+                polarisation: Polarisation::S,
+                lamp: Lamp {
+                    radius: 4e-6,
+                    ..Lamp::default()
+                },
+                receptor: crate::trace::Receptor {
+                    disk: Some(crate::trace::DiskReceptor {
+                        radius: 50e-6,
+                        distance: 1000e-6,
+                        position: None,
+                    }),
+                    ..Default::default()
+                },
+                roulette_threshold: 0.05,
+                ..TraceConfig::default()
+            };
+            let geometry = checked_geometry(&field, &config).unwrap();
+            for chunk in 0..3 {
+                let dispatched = trace_chunk(&field, &config, &geometry, chunk);
+                let baseline = trace_chunk_body(&field, &config, &geometry, chunk);
+                assert_eq!(
+                    format!("{dispatched:?}"),
+                    format!("{baseline:?}"),
+                    "{edges:?} chunk {chunk}"
+                );
+                assert!(dispatched.escaped > 0.0 && dispatched.disk_signal > 0.0);
+            }
         }
     }
 }
