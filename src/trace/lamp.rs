@@ -119,6 +119,7 @@ impl Lamp {
     /// [`Lamp::ray_in_frame`] where the caller may pass (cos, sin) of the lattice angle
     /// `k * GOLDEN_ANGLE` (used by Fibonacci sampling only), stepped by rotation along a run of
     /// consecutive rays instead of a sine and cosine per ray.
+    #[inline(always)]
     pub(crate) fn ray_at_angle<R: Rng>(
         &self,
         frame: &LampFrame,

@@ -56,7 +56,7 @@ impl Tally {
 
     /// Records an escaped ray: exit direction `e`, last hit point (physical, relative to c; only
     /// disk receptors use it).
-    #[inline]
+    #[inline(always)]
     pub fn escape(
         &mut self,
         geometry: &ReceptorGeometry,
