@@ -305,40 +305,26 @@ impl Heightfield {
             }
             t = t_node_exit;
             let crossed_parent = if tx <= ty {
-                let old = ix;
-                ix += step_x;
-                if ix < 0 || ix > node.width as i64 || (PERIODIC && ix == node.width as i64) {
-                    if !PERIODIC {
-                        return classify(ExitFace::Side, gz);
-                    }
-                    // Into the next period.
-                    let period = step_x as f64 * self.cells_x as f64;
-                    o.x -= period;
-                    shift.x += period;
-                    ix = if step_x > 0 { 0 } else { node.width as i64 - 1 };
-                    true
-                } else {
-                    ix >> 1 != old >> 1
-                }
+                step_node::<PERIODIC>(
+                    &mut ix,
+                    step_x,
+                    node.width,
+                    self.cells_x,
+                    &mut o.x,
+                    &mut shift.x,
+                )
             } else {
-                let old = iy;
-                iy += step_y;
-                if iy < 0 || iy > node.height as i64 || (PERIODIC && iy == node.height as i64) {
-                    if !PERIODIC {
-                        return classify(ExitFace::Side, gz);
-                    }
-                    let period = step_y as f64 * self.cells_y as f64;
-                    o.y -= period;
-                    shift.y += period;
-                    iy = if step_y > 0 {
-                        0
-                    } else {
-                        node.height as i64 - 1
-                    };
-                    true
-                } else {
-                    iy >> 1 != old >> 1
-                }
+                step_node::<PERIODIC>(
+                    &mut iy,
+                    step_y,
+                    node.height,
+                    self.cells_y,
+                    &mut o.y,
+                    &mut shift.y,
+                )
+            };
+            let Some(crossed_parent) = crossed_parent else {
+                return classify(ExitFace::Side, gz);
             };
             // Climb only after a block the ray passed over: next to the surface, the parent would be
             // descended into again at once.
@@ -430,6 +416,35 @@ impl Heightfield {
         }
         CellOutcome::Miss
     }
+}
+
+/// Moves a node index one step (`step` = ±1) along an axis with `nodes` nodes at this level. Returns
+/// None when the ray leaves a clipped map (past the padding node), otherwise whether the step crossed
+/// into another parent node. A periodic ray entering the next copy of the map wraps the index, and
+/// its grid-space `origin` moves back by one period of `cells` while `shift` records it.
+#[inline(always)]
+fn step_node<const PERIODIC: bool>(
+    index: &mut i64,
+    step: i64,
+    nodes: usize,
+    cells: usize,
+    origin: &mut f64,
+    shift: &mut f64,
+) -> Option<bool> {
+    let old = *index;
+    *index += step;
+    let nodes = nodes as i64;
+    if *index < 0 || *index > nodes || (PERIODIC && *index == nodes) {
+        if !PERIODIC {
+            return None;
+        }
+        let period = step as f64 * cells as f64;
+        *origin -= period;
+        *shift += period;
+        *index = if step > 0 { 0 } else { nodes - 1 };
+        return Some(true);
+    }
+    Some(*index >> 1 != old >> 1)
 }
 
 fn classify(face: ExitFace, gz: f64) -> Traversal {
