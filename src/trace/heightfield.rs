@@ -72,16 +72,21 @@ pub struct Heightfield {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Level {
     pub offset: usize,
-    pub stride: usize,
     pub width: usize,
     pub height: usize,
 }
 
 impl Level {
+    /// Values per stored row: the blocks and the padding one.
+    #[inline(always)]
+    pub fn stride(&self) -> usize {
+        self.width + 1
+    }
+
     /// Index of block (bx, by) in the pyramid.
     #[inline(always)]
     pub fn index(&self, bx: usize, by: usize) -> usize {
-        self.offset + by * self.stride + bx
+        self.offset + by * self.stride() + bx
     }
 }
 
@@ -148,7 +153,6 @@ impl Heightfield {
         loop {
             levels.push(Level {
                 offset,
-                stride: width + 1,
                 width,
                 height,
             });
@@ -162,8 +166,8 @@ impl Heightfield {
         // Level 0: the maximum of each cell's valid corners (a hole cell still bounds its valid corners,
         // so a block is never skipped while the ray is below a point on its border).
         let level0 = levels[0];
-        let counts: Vec<(usize, usize)> = pyramid[..level0.stride * cells_y]
-            .par_chunks_mut(level0.stride)
+        let counts: Vec<(usize, usize)> = pyramid[..level0.stride() * cells_y]
+            .par_chunks_mut(level0.stride())
             .enumerate()
             .map(|(cj, row)| {
                 let below = &z[cj * z_stride..(cj + 1) * z_stride];
@@ -205,8 +209,8 @@ impl Heightfield {
             for by in 0..parent.height {
                 // Children 2 b + 1 past the last block are the -infinity padding.
                 let upper = &done[child.index(0, 2 * by)..child.index(0, 2 * by + 2)];
-                let (row0, row1) = upper.split_at(child.stride);
-                let out = &mut rest[by * parent.stride..by * parent.stride + parent.width];
+                let (row0, row1) = upper.split_at(child.stride());
+                let out = &mut rest[by * parent.stride()..by * parent.stride() + parent.width];
                 for (bx, value) in out.iter_mut().enumerate() {
                     let (a, b) = (
                         row0[2 * bx].max(row0[2 * bx + 1]),
