@@ -1,6 +1,7 @@
 //! The app's state machine: surfaces and curves being loaded, traces being run, and the small public
 //! API the egui_kittest tests drive it through. Drawing lives in `layout.rs` and the panels.
 
+use super::dialogs::{system_dialog, DialogBackend, DialogPurpose, DialogRequest, Dialogs};
 use super::file_jobs::{FileJob, FileJobs, FileOutcome};
 use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
 use super::measured::MeasuredCurve;
@@ -113,6 +114,8 @@ pub struct GonioApp {
     pub(crate) loader: Option<Loader>,
     /// Reads scene files and writes every export.
     pub(crate) files: Option<FileJobs>,
+    /// The open file dialog (on its own thread).
+    pub(crate) dialogs: Dialogs,
     /// Generation of the newest trace request.
     pub(crate) generation: u64,
     /// What the newest request traced (to notice changes): config, surfaces, ray paths asked.
@@ -219,6 +222,7 @@ impl GonioApp {
             worker,
             loader,
             files,
+            dialogs: Dialogs::new(Arc::new(system_dialog)),
             generation: 0,
             last_request: None,
             solo: None,
@@ -571,6 +575,9 @@ impl GonioApp {
     /// Handles loader and worker answers and sends a new trace request when the scene changed.
     pub(crate) fn pump(&mut self) {
         self.sync_scene_lists();
+        if let Some((purpose, path)) = self.dialogs.poll() {
+            self.handle_dialog_answer(purpose, path);
+        }
         let file_outcomes = self.files.as_ref().map(|f| f.poll()).unwrap_or_default();
         for outcome in file_outcomes {
             self.handle_file_outcome(outcome);
@@ -586,6 +593,46 @@ impl GonioApp {
         }
         self.dispatch_if_changed();
         self.request_paths_if_needed();
+    }
+
+    /// Shows a file dialog on its own thread; the answer is handled by a later frame.
+    pub(crate) fn ask(&mut self, request: DialogRequest) {
+        if let Err(e) = self.dialogs.show(&self.ctx, request) {
+            self.notifications.error(e, self.now);
+        }
+    }
+
+    /// Replaces the system's file dialog (tests script the user's answers).
+    pub fn set_dialog_backend(&mut self, backend: DialogBackend) {
+        self.dialogs = Dialogs::new(backend);
+    }
+
+    /// Whether a file dialog is open.
+    pub fn is_dialog_open(&self) -> bool {
+        self.dialogs.is_open()
+    }
+
+    fn handle_dialog_answer(&mut self, purpose: DialogPurpose, path: PathBuf) {
+        // Each of these reports its own errors as notifications.
+        match purpose {
+            DialogPurpose::OpenSurface => {
+                self.open_surface(path);
+            }
+            DialogPurpose::OpenCurve => {
+                self.open_curve(path);
+            }
+            DialogPurpose::OpenScene => self.open_scene(&path),
+            DialogPurpose::SaveScene => {
+                let _ = self.save_scene(&path);
+            }
+            DialogPurpose::ExportIndicatrixCsv => {
+                let _ = self.export_indicatrix(&path);
+            }
+            DialogPurpose::ExportPlotPng => {
+                let _ = self.export_plot_png(path);
+            }
+            DialogPurpose::SaveScreenshot => self.save_screenshot(path),
+        }
     }
 
     /// The scene's lists mirror the slots (the panels edit the slots' entries).

@@ -2,6 +2,7 @@
 //! indicatrix plot in the centre; file dialogs and drag-and-drop.
 
 use super::controls::controls_ui;
+use super::dialogs::{open_request, save_request, DialogPurpose};
 use super::gonio_app::GonioApp;
 use super::plots::plots_ui;
 use super::state::SurfaceSource;
@@ -15,33 +16,22 @@ const HEIGHT_MAP_EXTENSIONS: [&str; 12] = [
     "al3d", "x3p", "sur", "sdf", "gwy", "txt", "asc", "csv", "xyz", "png", "tif", "tiff",
 ];
 
-fn pick_file(title: &str, filters: &[(&str, &[&str])]) -> Option<PathBuf> {
-    let mut dialog = rfd::FileDialog::new().set_title(title);
-    for (name, extensions) in filters {
-        dialog = dialog.add_filter(*name, extensions);
-    }
-    dialog.pick_file()
-}
-
-fn save_file(title: &str, name: &str, extension: &str) -> Option<PathBuf> {
-    rfd::FileDialog::new()
-        .set_title(title)
-        .set_file_name(name)
-        .add_filter(extension, &[extension])
-        .save_file()
-}
-
 impl GonioApp {
     fn menu_ui(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
-                if ui.button("Open height map…").clicked() {
-                    if let Some(path) = pick_file(
+                // One file dialog at a time: the others wait until it closes.
+                let free = !self.dialogs.is_open();
+                if ui
+                    .add_enabled(free, egui::Button::new("Open height map…"))
+                    .clicked()
+                {
+                    self.ask(open_request(
+                        DialogPurpose::OpenSurface,
                         "Open a height map",
-                        &[("height maps", &HEIGHT_MAP_EXTENSIONS)],
-                    ) {
-                        self.open_surface(path);
-                    }
+                        "height maps",
+                        &HEIGHT_MAP_EXTENSIONS,
+                    ));
                 }
                 ui.menu_button("Add synthetic grade", |ui| {
                     for grade in PaperGrade::ALL {
@@ -59,13 +49,16 @@ impl GonioApp {
                         );
                     }
                 });
-                if ui.button("Open measured curve (CSV)…").clicked() {
-                    if let Some(path) = pick_file(
+                if ui
+                    .add_enabled(free, egui::Button::new("Open measured curve (CSV)…"))
+                    .clicked()
+                {
+                    self.ask(open_request(
+                        DialogPurpose::OpenCurve,
                         "Open a measured indicatrix",
-                        &[("CSV angle_deg,value", &["csv", "txt"])],
-                    ) {
-                        self.open_curve(path);
-                    }
+                        "CSV angle_deg,value",
+                        &["csv", "txt"],
+                    ));
                 }
                 ui.menu_button("Recent", |ui| {
                     let recent = self.view.recent_files.clone();
@@ -79,28 +72,46 @@ impl GonioApp {
                     }
                 });
                 ui.separator();
-                if ui.button("Open scene…").clicked() {
-                    if let Some(path) = pick_file("Open a scene", &[("scene", &["json"])]) {
-                        self.open_scene(&path);
-                    }
+                if ui
+                    .add_enabled(free, egui::Button::new("Open scene…"))
+                    .clicked()
+                {
+                    self.ask(open_request(
+                        DialogPurpose::OpenScene,
+                        "Open a scene",
+                        "scene",
+                        &["json"],
+                    ));
                 }
-                if ui.button("Save scene…").clicked() {
-                    if let Some(path) = save_file("Save the scene", "scene.json", "json") {
-                        let _ = self.save_scene(&path);
-                    }
-                }
-                if ui.button("Export indicatrix CSV…").clicked() {
-                    if let Some(path) = save_file("Export the indicatrix", "indicatrix.csv", "csv")
-                    {
-                        let _ = self.export_indicatrix(&path);
-                    }
-                }
-                if ui.button("Export plot as PNG…").clicked() {
-                    self.ask_export_plot_png();
-                }
-                if ui.button("Save screenshot…").clicked() {
-                    if let Some(path) = save_file("Save a screenshot", "gonio.png", "png") {
-                        self.save_screenshot(path);
+                let saves = [
+                    (
+                        "Save scene…",
+                        DialogPurpose::SaveScene,
+                        "Save the scene",
+                        "scene.json",
+                    ),
+                    (
+                        "Export indicatrix CSV…",
+                        DialogPurpose::ExportIndicatrixCsv,
+                        "Export the indicatrix",
+                        "indicatrix.csv",
+                    ),
+                    (
+                        "Export plot as PNG…",
+                        DialogPurpose::ExportPlotPng,
+                        "Export the indicatrix plot",
+                        "indicatrix.png",
+                    ),
+                    (
+                        "Save screenshot…",
+                        DialogPurpose::SaveScreenshot,
+                        "Save a screenshot",
+                        "gonio.png",
+                    ),
+                ];
+                for (label, purpose, title, file_name) in saves {
+                    if ui.add_enabled(free, egui::Button::new(label)).clicked() {
+                        self.ask_save(purpose, title, file_name);
                     }
                 }
             });
@@ -112,6 +123,8 @@ impl GonioApp {
             if let Some(slot) = loading {
                 ui.label("loading");
                 super::surface_panel::load_progress_ui(ui, slot.load_progress.as_ref());
+            } else if self.dialogs.is_open() {
+                ui.label("a file dialog is open");
             } else if self.files.as_ref().is_some_and(|f| f.pending() > 0) {
                 ui.spinner();
                 ui.label("reading or writing a file…");
@@ -124,10 +137,18 @@ impl GonioApp {
         });
     }
 
+    /// Asks where to save a file named like `file_name` (its extension is the filter).
+    fn ask_save(&mut self, purpose: DialogPurpose, title: &str, file_name: &str) {
+        let extension = file_name.rsplit('.').next().unwrap_or_default();
+        self.ask(save_request(purpose, title, file_name, extension));
+    }
+
     fn ask_export_plot_png(&mut self) {
-        if let Some(path) = save_file("Export the indicatrix plot", "indicatrix.png", "png") {
-            let _ = self.export_plot_png(path);
-        }
+        self.ask_save(
+            DialogPurpose::ExportPlotPng,
+            "Export the indicatrix plot",
+            "indicatrix.png",
+        );
     }
 
     fn handle_dropped_files(&mut self, ctx: &egui::Context) {

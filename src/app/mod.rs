@@ -3,10 +3,11 @@
 //! One file per concern: [`state`] (the scene, persisted), [`loader`] and [`worker`] (background
 //! threads: the UI thread never loads files or traces), [`controls`], [`plots`], [`surface_panel`],
 //! [`view3d`] (wgpu mesh in an egui paint callback), [`screenshot`] (`--screenshot`), [`export`]
-//! (atomic writes), [`file_jobs`] (the file thread: scene files read, exports written),
-//! [`notifications`].
+//! (atomic writes), [`file_jobs`] (the file thread: scene files read, exports written), [`dialogs`]
+//! (file dialogs on their own thread), [`notifications`].
 
 pub mod controls;
+pub mod dialogs;
 pub mod export;
 pub mod file_jobs;
 mod gonio_app;

@@ -1,8 +1,8 @@
 //! Snapshot of the main view rendered by wgpu (mesa lavapipe in CI), 3D view included.
 //!
 //! Without a GPU adapter the test fails when the environment variable CI is set and is skipped
-//! (with a message) elsewhere. Update the reference with `UPDATE_SNAPSHOTS=1 cargo test --test
-//! app_snapshot`.
+//! (with a message) elsewhere. Update the reference with `UPDATE_SNAPSHOTS=1 cargo test --test app
+//! snapshot`.
 
 use egui_kittest::wgpu::WgpuTestRenderer;
 use egui_kittest::{Harness, SnapshotOptions};

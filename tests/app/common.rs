@@ -1,5 +1,4 @@
-//! The app harness shared by the egui_kittest test files (`mod app_common;` in each).
-#![allow(dead_code)] // each test file uses its own subset
+//! The app harness shared by the egui_kittest test modules (`crate::common`).
 
 use egui_kittest::Harness;
 use gonio::app::GonioApp;

@@ -248,8 +248,9 @@ fn paper_study_has_one_row_per_objective() {
     );
 }
 
-/// The synthetic Fig. 2: mean levelled Sq per grade and objective (`cargo test --test study --
-/// --ignored --nocapture`). Small maps (256 x 204 over the paper's fields), 20 per point as in the paper.
+/// The synthetic Fig. 2: mean levelled Sq per grade and objective (`cargo test --test engine
+/// study:: -- --ignored --nocapture`). Small maps (256 x 204 over the paper's fields), 20 per point
+/// as in the paper.
 #[test]
 #[ignore]
 fn print_synthetic_fig2() {

@@ -6,7 +6,7 @@
 //! - The header as Gwyddion's `surffile.c` and SurfaceTopography read it: 563 points per line,
 //!   484 lines, x and y spacing 0.003484 mm, z spacing 1.0e-7 mm (f32), zmin = 89120, all units mm.
 
-mod common;
+use crate::common;
 
 use gonio::formats::{detect_format, load, read_bytes, Format, FormatError, Limits, ReadOptions};
 use std::io::Write;

@@ -8,7 +8,7 @@
 //!   (profiles along x, each levelled by its mean) and 6.620876133506353e-06 m for the transposed
 //!   map (profiles along y). These two fix the orientation: the transposed reading swaps them.
 
-mod common;
+use crate::common;
 
 use gonio::formats::{detect_format, load, read_bytes, Format, FormatError, ReadOptions};
 use gonio::surface::HeightMap;

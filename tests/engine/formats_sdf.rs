@@ -9,7 +9,7 @@
 //! - SurfaceTopography `test/IO/test_sdf.py`: sdf-1.sdf is 7 x 4 points over 7 um x 4 um.
 //! - The sample files' own headers and data (Xscale = Yscale = 1e-6, Zscale = 1e-6 in sdf-1.sdf).
 
-mod common;
+use crate::common;
 
 use gonio::formats::{detect_format, load, read_bytes, Format, FormatError, ReadOptions};
 use gonio::surface::HeightMap;

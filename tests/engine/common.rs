@@ -1,4 +1,4 @@
-//! Helpers shared by the format test files (`mod common;` in each).
+//! Helpers shared by the format test modules (`crate::common`).
 
 use gonio::formats::{read_bytes, ReadOptions};
 

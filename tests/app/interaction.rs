@@ -1,9 +1,7 @@
 //! The desktop app driven as a user would, with egui_kittest (no GPU needed: the 3D view shows its
 //! placeholder without a wgpu renderer).
 
-mod app_common;
-
-use app_common::{harness, settle};
+use crate::common::{harness, settle};
 use eframe::egui::accesskit::Role;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;

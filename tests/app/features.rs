@@ -2,9 +2,7 @@
 //! polar plot, normalisation to a reference grade with the Table 2 peaks, the ACF/PSD plots, ray
 //! paths and the exit hemisphere, dragging the lamp handle, and the load progress bar.
 
-mod app_common;
-
-use app_common::{harness, settle, WAIT};
+use crate::common::{harness, settle, WAIT};
 use eframe::egui;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;

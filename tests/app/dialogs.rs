@@ -1,0 +1,113 @@
+//! File dialogs run on a thread of their own: while one is open the window keeps drawing and the
+//! lamp can be moved (a retrace is sent), the other dialog items wait, and the user's answer is
+//! acted on when it comes.
+
+use crate::common::{harness, settle};
+use eframe::egui::accesskit::Role;
+use egui_kittest::kittest::{NodeT, Queryable};
+use egui_kittest::Harness;
+use gonio::app::controls::LAMP_POLAR_LABEL;
+use gonio::app::dialogs::{DialogBackend, DialogKind, DialogPurpose, DialogRequest};
+use gonio::app::GonioApp;
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// A dialog the test answers: requests come out of the first receiver, answers go into the sender.
+fn scripted_dialog() -> (
+    DialogBackend,
+    Receiver<DialogRequest>,
+    Sender<Option<PathBuf>>,
+) {
+    let (asked, requests) = channel::<DialogRequest>();
+    let (answer, answers) = channel::<Option<PathBuf>>();
+    let asked = Mutex::new(asked);
+    let answers = Mutex::new(answers);
+    let backend: DialogBackend = Arc::new(move |request: &DialogRequest| {
+        let _ = asked.lock().unwrap().send(request.clone());
+        answers.lock().unwrap().recv().ok().flatten()
+    });
+    (backend, requests, answer)
+}
+
+fn open_file_menu_item(harness: &mut Harness<'static, GonioApp>, item: &str) {
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    harness.get_by_label(item).click();
+    harness.run_steps(2);
+}
+
+#[test]
+fn the_window_keeps_working_while_a_file_dialog_is_open_and_acts_on_the_answer() {
+    let mut harness = harness();
+    let (backend, requests, answer) = scripted_dialog();
+    harness.state_mut().set_dialog_backend(backend);
+
+    open_file_menu_item(&mut harness, "Open measured curve (CSV)…");
+    let request = requests
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the dialog was shown");
+    assert_eq!(request.purpose, DialogPurpose::OpenCurve);
+    assert!(
+        matches!(&request.kind, DialogKind::Open { filters } if filters[0].1 == ["csv", "txt"])
+    );
+
+    // The dialog thread is still waiting for the user, yet frames are drawn and the lamp moves.
+    assert!(harness.state().is_dialog_open());
+    harness.get_by_label("a file dialog is open");
+    let generation = harness.state().generation();
+    harness
+        .get_by_role_and_label(Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(60.0);
+    harness.run_steps(2);
+    assert_eq!(harness.state().scene().lamp_theta_deg, 60.0);
+    assert!(
+        harness.state().generation() > generation,
+        "a retrace was sent"
+    );
+
+    // Another dialog item waits until this one closes.
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    assert!(harness
+        .get_by_label("Save scene…")
+        .accesskit_node()
+        .is_disabled());
+    harness.key_press(eframe::egui::Key::Escape);
+    harness.run_steps(2);
+
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("from-dialog.csv");
+    std::fs::write(&csv, "angle_deg,value\n70,0.2\n75,1.0\n80,0.3\n").unwrap();
+    answer.send(Some(csv)).unwrap();
+    for _ in 0..200 {
+        harness.step();
+        if !harness.state().is_dialog_open() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!harness.state().is_dialog_open());
+    settle(&mut harness);
+    harness.get_by_label("from-dialog.csv (3 points)");
+
+    // A cancelled save writes nothing and lets the next dialog open.
+    open_file_menu_item(&mut harness, "Save scene…");
+    let request = requests.recv_timeout(Duration::from_secs(10)).unwrap();
+    assert_eq!(request.purpose, DialogPurpose::SaveScene);
+    assert!(
+        matches!(&request.kind, DialogKind::Save { file_name, extension }
+        if file_name == "scene.json" && extension == "json")
+    );
+    answer.send(None).unwrap();
+    for _ in 0..200 {
+        harness.step();
+        if !harness.state().is_dialog_open() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!harness.state().is_dialog_open());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}

@@ -1,0 +1,18 @@
+//! The engine's integration tests, one module per concern, compiled into one test binary (each test
+//! binary links the whole crate with its GUI dependencies: one binary instead of twelve keeps a
+//! clean debug build's disk use small). Run one module with `cargo test --test engine formats_sur::`.
+
+mod common;
+
+mod cli;
+mod formats_al3d;
+mod formats_robustness;
+mod formats_sdf;
+mod formats_sur;
+mod formats_text_and_gwy;
+mod formats_x3p;
+mod optics_reference;
+mod roughness_reference;
+mod study;
+mod synthesis;
+mod trace_physics;
