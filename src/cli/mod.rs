@@ -4,6 +4,7 @@
 //! a non-zero exit code.
 
 mod bench;
+mod gloss_study;
 mod input;
 mod model;
 mod scales;
@@ -37,6 +38,8 @@ pub enum Command {
     Convert(ConvertArgs),
     /// Multiscale study: Sq and Lc per magnification, or over shrinking windows of one map.
     Scales(scales::ScalesArgs),
+    /// The virtual gloss per objective and its dispersion over maps (Tables 2 and 3).
+    Gloss(gloss_study::GlossArgs),
     /// Ray traces the virtual goniometer on a height map.
     Trace(trace_command::TraceArgs),
     /// Analytic predictions (Fresnel, Beckmann-Davies, facet model) and the validity report.
@@ -103,6 +106,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Scales(args) => scales::run(&args),
+        Command::Gloss(args) => gloss_study::run(&args),
         Command::Trace(args) => trace_command::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Bench(args) => bench::run(&args),

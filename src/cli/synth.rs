@@ -24,12 +24,12 @@ pub struct SynthArgs {
     /// Output X3P file.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Points along x.
-    #[arg(long, default_value_t = 512)]
-    pub nx: usize,
-    /// Points along y.
-    #[arg(long, default_value_t = 512)]
-    pub ny: usize,
+    /// Points along x [default: 512; paper: 1280, the paper's grid].
+    #[arg(long)]
+    pub nx: Option<usize>,
+    /// Points along y [default: 512; paper: 1024, the paper's grid].
+    #[arg(long)]
+    pub ny: Option<usize>,
     /// Spacing, µm (paper: the magnification's spacing unless given).
     #[arg(long)]
     pub dx_um: Option<f64>,
@@ -77,10 +77,16 @@ pub struct SynthArgs {
 /// Builds the requested map.
 pub fn generate(args: &SynthArgs) -> anyhow::Result<HeightMap> {
     let um = 1e-6;
+    // The paper's grade at an objective is the paper's whole image unless a size is given.
+    let (default_nx, default_ny) = match args.kind {
+        SynthKind::Paper => (crate::study::PAPER_NX, crate::study::PAPER_NY),
+        _ => (512, 512),
+    };
+    let (nx, ny) = (args.nx.unwrap_or(default_nx), args.ny.unwrap_or(default_ny));
     let dx = args.dx_um.unwrap_or(0.25) * um;
     let gaussian_spec = || GaussianSpec {
-        nx: args.nx,
-        ny: args.ny,
+        nx,
+        ny,
         dx,
         sq_m: args.sq_um * um,
         lc_x_m: args.lc_um * um,
@@ -88,11 +94,11 @@ pub fn generate(args: &SynthArgs) -> anyhow::Result<HeightMap> {
         seed: args.seed,
     };
     let map = match args.kind {
-        SynthKind::Flat => synthesis::flat(args.nx, args.ny, dx)?,
-        SynthKind::Plane => synthesis::plane(args.nx, args.ny, dx, args.slope_x, args.slope_y)?,
+        SynthKind::Flat => synthesis::flat(nx, ny, dx)?,
+        SynthKind::Plane => synthesis::plane(nx, ny, dx, args.slope_x, args.slope_y)?,
         SynthKind::Sine => synthesis::sine(
-            args.nx,
-            args.ny,
+            nx,
+            ny,
             dx,
             args.amplitude_um * um,
             args.wavelength_um * um,
@@ -101,8 +107,8 @@ pub fn generate(args: &SynthArgs) -> anyhow::Result<HeightMap> {
         SynthKind::Gaussian => synthesis::gaussian(&gaussian_spec())?,
         SynthKind::Exponential => synthesis::exponential(&gaussian_spec())?,
         SynthKind::Fractal => synthesis::fractal(&FractalSpec {
-            nx: args.nx,
-            ny: args.ny,
+            nx,
+            ny,
             dx,
             sq_m: args.sq_um * um,
             hurst: args.hurst,
@@ -128,7 +134,7 @@ pub fn generate(args: &SynthArgs) -> anyhow::Result<HeightMap> {
             if let Some(d) = args.dx_um {
                 magnification.spacing_m = d * um;
             }
-            synthesis::paper(grade, &magnification, args.nx, args.ny, args.seed)?
+            synthesis::paper(grade, &magnification, nx, ny, args.seed)?
         }
     };
     Ok(map)

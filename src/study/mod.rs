@@ -1,8 +1,10 @@
 //! Studies across scales and grades: the paper's objectives ([`MAGNIFICATIONS`]), the Sq / Lc
 //! study per magnification and per window size ([`multiscale`], Section 4A, Fig. 2) and the paper's
-//! published per-grade data ([`grades`]).
+//! published per-grade data ([`grades`]) and the virtual gloss per objective with its dispersion
+//! ([`gloss`], Section 4C, Tables 2 and 3).
 
 pub mod benchmark;
+pub mod gloss;
 pub mod grades;
 mod magnification;
 pub mod multiscale;

@@ -101,7 +101,7 @@ pub struct MagnificationRow {
 }
 
 /// Mean and sample standard deviation (0 for fewer than two values).
-fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
+pub(crate) fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     let n = values.clone().count();
     if n == 0 {
         return (f64::NAN, f64::NAN);
@@ -178,13 +178,19 @@ pub fn summarize_maps(label: &str, maps: &[HeightMap]) -> Result<MagnificationRo
     ))
 }
 
+/// Maps that belong to one objective (or one spacing).
+pub(crate) struct MapGroup {
+    /// "x50" where the objective is known, else the spacing ("160 nm").
+    pub label: String,
+    pub magnification: Option<f64>,
+    /// Positions of the group's maps in the list given.
+    pub indices: Vec<usize>,
+}
+
 /// Groups `maps` by objective (`metadata.magnification`) or, where it is unknown, by spacing
-/// (equal to 1 part in 10⁶), and summarises each group; rows run from the largest field (coarsest
-/// step) to the smallest, as the paper's x5 … x100.
-pub fn magnification_table(maps: &[HeightMap]) -> Result<Vec<MagnificationRow>, StudyError> {
-    if maps.is_empty() {
-        return Err(StudyError::NoMaps);
-    }
+/// (equal to 1 part in 10⁶); groups run from the largest mean spacing to the smallest, as the
+/// paper's x5 … x100.
+pub(crate) fn group_maps(maps: &[HeightMap]) -> Vec<MapGroup> {
     // Key: (has no magnification, magnification or spacing rounded to 1 ppm in log scale).
     let mut groups: BTreeMap<(bool, i64), Vec<usize>> = BTreeMap::new();
     for (index, map) in maps.iter().enumerate() {
@@ -194,18 +200,48 @@ pub fn magnification_table(maps: &[HeightMap]) -> Result<Vec<MagnificationRow>, 
         };
         groups.entry(key).or_default().push(index);
     }
-    let mut rows = Vec::with_capacity(groups.len());
-    for ((unknown, _), indices) in groups {
-        let group: Vec<HeightMap> = indices.iter().map(|&k| maps[k].clone()).collect();
-        let label = match (unknown, group[0].metadata.magnification) {
-            (false, Some(factor)) => magnification_label(factor),
-            _ => format_length(group[0].dx()),
-        };
-        rows.push(summarize_maps(&label, &group)?);
+    let mut listed: Vec<(f64, MapGroup)> = groups
+        .into_iter()
+        .map(|((unknown, _), indices)| {
+            let first = &maps[indices[0]];
+            let magnification = if unknown {
+                None
+            } else {
+                first.metadata.magnification
+            };
+            let label = match magnification {
+                Some(factor) => magnification_label(factor),
+                None => format_length(first.dx()),
+            };
+            let spacing = indices.iter().map(|&k| maps[k].dx()).sum::<f64>() / indices.len() as f64;
+            (
+                spacing,
+                MapGroup {
+                    label,
+                    magnification,
+                    indices,
+                },
+            )
+        })
+        .collect();
+    // Largest spacing first (a stable sort keeps the key order among equal spacings).
+    listed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    listed.into_iter().map(|(_, group)| group).collect()
+}
+
+/// Groups `maps` as [`group_maps`] and summarises each group; rows run from the largest field
+/// (coarsest step) to the smallest, as the paper's x5 … x100.
+pub fn magnification_table(maps: &[HeightMap]) -> Result<Vec<MagnificationRow>, StudyError> {
+    if maps.is_empty() {
+        return Err(StudyError::NoMaps);
     }
-    // Largest spacing first.
-    rows.sort_by(|a, b| b.spacing_m.total_cmp(&a.spacing_m));
-    Ok(rows)
+    group_maps(maps)
+        .into_iter()
+        .map(|group| {
+            let members: Vec<HeightMap> = group.indices.iter().map(|&k| maps[k].clone()).collect();
+            summarize_maps(&group.label, &members)
+        })
+        .collect()
 }
 
 fn log_key(value: f64) -> i64 {

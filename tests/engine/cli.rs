@@ -248,3 +248,111 @@ fn scales_tabulates_groups_and_windows() {
     );
     assert_eq!(v["windows"].as_array().unwrap().len(), 3);
 }
+
+#[test]
+fn synth_paper_is_the_papers_whole_image_unless_a_size_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.x3p").display().to_string();
+    let (code, _, err) = gonio(&[
+        "synth",
+        "paper",
+        "--grade",
+        "C",
+        "--magnification",
+        "x20",
+        "-o",
+        &out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, text, _) = gonio(&["stats", &out, "--json"]);
+    assert_eq!(code, 0);
+    let v = json(&text);
+    assert_eq!(
+        (v["nx"].as_u64(), v["ny"].as_u64()),
+        (Some(1280), Some(1024))
+    );
+    // The objective's step: 400 nm at x20.
+    assert!((v["dx_m"].as_f64().unwrap() - 0.4e-6).abs() < 1e-15, "{v}");
+}
+
+#[test]
+fn gloss_study_groups_by_objective_and_compares_with_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (magnification, seed) in [("x50", "1"), ("x50", "2"), ("x100", "1")] {
+        let out = dir
+            .path()
+            .join(format!("c-{magnification}-{seed}.x3p"))
+            .display()
+            .to_string();
+        let (code, _, err) = gonio(&[
+            "synth",
+            "paper",
+            "--grade",
+            "C",
+            "--magnification",
+            magnification,
+            "--nx",
+            "320",
+            "--ny",
+            "256",
+            "--dx-um",
+            if magnification == "x50" {
+                "0.64"
+            } else {
+                "0.32"
+            },
+            "--seed",
+            seed,
+            "-o",
+            &out,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        files.push(out);
+    }
+    let mut args: Vec<&str> = vec!["gloss", "--rays", "4096", "--json"];
+    args.extend(files.iter().map(String::as_str));
+    for file in &files {
+        args.extend(["--reference", file.as_str()]);
+    }
+    let (code, text, err) = gonio(&args);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&text);
+    let rows = v["objectives"].as_array().unwrap();
+    let labels: Vec<&str> = rows.iter().map(|r| r["label"].as_str().unwrap()).collect();
+    assert_eq!(labels, ["x50", "x100"]);
+    assert_eq!(rows[0]["count"], 2);
+    assert_eq!(rows[1]["count"], 1);
+    // The paper's lamps fit the paper's fields (205 x 164 µm at x50, 102 x 82 µm at x100).
+    assert!((rows[0]["lamp_radius_m"].as_f64().unwrap() - 25e-6).abs() < 1e-15);
+    assert!((rows[1]["lamp_radius_m"].as_f64().unwrap() - 12e-6).abs() < 1e-15);
+    for row in rows {
+        // Relative to the same maps: exactly 1.
+        assert_eq!(row["relative_peak"].as_f64(), Some(1.0), "{row}");
+        let gloss = row["gloss_mean"].as_f64().unwrap();
+        assert!(gloss > 0.0 && gloss < 0.1, "{row}");
+        for key in [
+            "gloss_std",
+            "gloss_dispersion",
+            "gloss_units_mean",
+            "peak_mean",
+            "peak_dispersion",
+            "lost_side_mean",
+        ] {
+            assert!(row[key].is_number(), "{key} in {row}");
+        }
+        assert_eq!(
+            row["maps"].as_array().unwrap().len(),
+            row["count"].as_u64().unwrap() as usize
+        );
+    }
+    assert_eq!(rows[1]["gloss_std"], 0.0, "one map has no spread");
+    assert!(rows[0]["gloss_std"].as_f64().unwrap() > 0.0);
+
+    let (code, _, err) = gonio(&["gloss", "missing.x3p"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("missing.x3p"), "{err}");
+    let (code, _, err) = gonio(&["gloss", &files[0], "--theta", "95"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("theta") || err.contains("polar"), "{err}");
+}

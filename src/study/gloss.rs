@@ -1,0 +1,413 @@
+//! The virtual gloss of a set of maps, per objective (paper Section 4C, Tables 2 and 3): every map
+//! is ray traced with the lamp of its objective, and each group of maps gives the mean and the
+//! dispersion (standard deviation / mean) of its simulated gloss and of the maximum of its
+//! indicatrix; relative to a reference grade's maps (JET+ in the paper), the maxima give Table 2's
+//! ray-tracing columns. "By analyzing the dispersion of the virtual gloss, it is possible to assess
+//! the optical uniformity of the paper surface" (Section 5).
+
+use super::magnification::MAGNIFICATIONS;
+use super::multiscale::{group_maps, mean_std, StudyError};
+use crate::optics::gloss_units_at;
+use crate::surface::HeightMap;
+use crate::trace::{trace, Heightfield, TraceConfig};
+use serde::Serialize;
+
+/// How the lamp radius of each group is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LampRadius {
+    /// The paper's radius for the group's objective (250 µm at x5 … 12 µm at x100, Section 4B)
+    /// where the objective is known (the file's magnification, or a spacing within 5 % of one of
+    /// the paper's) and the spot fits the map; otherwise [`LampRadius::Fitted`].
+    Paper,
+    /// A third of the map's smaller side times cos θ: the spot fits the map (as `gonio trace`).
+    Fitted,
+    /// This radius, metres, for every group.
+    Fixed(f64),
+}
+
+/// What a gloss study traces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlossStudyOptions {
+    /// Everything but the lamp radius, which [`GlossStudyOptions::lamp_radius`] sets per group.
+    pub config: TraceConfig,
+    pub lamp_radius: LampRadius,
+}
+
+impl Default for GlossStudyOptions {
+    /// The paper's trace: TAPPI 75°, 50 000 rays, n = 1.5, clipped edges, the paper's lamps.
+    fn default() -> Self {
+        GlossStudyOptions {
+            config: TraceConfig {
+                rays: 50_000,
+                ..TraceConfig::default()
+            },
+            lamp_radius: LampRadius::Paper,
+        }
+    }
+}
+
+/// One traced map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MapGloss {
+    /// Position of the map in the list given to [`gloss_study`].
+    pub index: usize,
+    /// Angular gloss I(θ): the fraction of the incident energy inside the receptor cone around the
+    /// specular direction.
+    pub gloss: f64,
+    /// The same in gloss units of the standard for θ (TAPPI T480 at 75°, ISO 2813 at 20/60/85°).
+    pub gloss_units: f64,
+    /// Maximum of the indicatrix and the viewing angle where it is reached.
+    pub peak: f64,
+    pub peak_angle_deg: f64,
+    pub reflectance: f64,
+    /// Share of the lamp's energy lost through the side of the map (clip edges).
+    pub lost_side: f64,
+}
+
+/// One objective (or spacing) of a gloss study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GlossRow {
+    /// "x50" where the objective is known, else the spacing ("160 nm").
+    pub label: String,
+    pub magnification: Option<f64>,
+    pub spacing_m: f64,
+    pub count: usize,
+    /// The lamp radius the group was traced with, metres, and why.
+    pub lamp_radius_m: f64,
+    pub lamp_radius_rule: String,
+    pub gloss_mean: f64,
+    /// Sample standard deviation over the maps (0 for one map).
+    pub gloss_std: f64,
+    /// gloss_std / gloss_mean: the paper's Table 3.
+    pub gloss_dispersion: f64,
+    pub gloss_units_mean: f64,
+    pub gloss_standard: String,
+    pub peak_mean: f64,
+    pub peak_std: f64,
+    pub peak_dispersion: f64,
+    pub lost_side_mean: f64,
+    /// peak_mean over the reference group's peak_mean at the same objective: the paper's Table 2
+    /// ray-tracing column (None without a reference, or when it has no such objective).
+    pub relative_peak: Option<f64>,
+    pub maps: Vec<MapGloss>,
+}
+
+/// The paper's objective for a group: its magnification when the files give one, else the
+/// objective whose spacing is within 5 % of the group's.
+fn paper_objective(
+    magnification: Option<f64>,
+    spacing_m: f64,
+) -> Option<&'static super::Magnification> {
+    match magnification {
+        Some(factor) => MAGNIFICATIONS
+            .iter()
+            .find(|m| (f64::from(m.factor) - factor).abs() < 1e-9),
+        None => MAGNIFICATIONS
+            .iter()
+            .find(|m| (spacing_m / m.spacing_m - 1.0).abs() <= 0.05),
+    }
+}
+
+/// Whether the spot of a lamp of `radius` (an ellipse with semi-axes r / cos θ along the plane of
+/// incidence at azimuth φ and r across it) lies inside a field of `field_x` x `field_y` centred on
+/// it.
+fn spot_fits(radius: f64, theta: f64, phi: f64, field_x: f64, field_y: f64) -> bool {
+    let along = radius / theta.cos().max(1e-12);
+    let (sin_phi, cos_phi) = phi.sin_cos();
+    let half_x = (along * along * cos_phi * cos_phi + radius * radius * sin_phi * sin_phi).sqrt();
+    let half_y = (along * along * sin_phi * sin_phi + radius * radius * cos_phi * cos_phi).sqrt();
+    half_x <= field_x / 2.0 && half_y <= field_y / 2.0
+}
+
+/// The lamp radius for a group whose smallest fields are `field_x` x `field_y` (metres), and the
+/// rule that gave it.
+fn lamp_radius_for(
+    rule: LampRadius,
+    objective: Option<&super::Magnification>,
+    (field_x, field_y): (f64, f64),
+    (theta, phi): (f64, f64),
+) -> (f64, String) {
+    let fitted = (
+        field_x.min(field_y) / 3.0 * theta.cos().max(0.05),
+        "fitted to the field".to_string(),
+    );
+    match rule {
+        LampRadius::Fixed(radius) => (radius, "given".into()),
+        LampRadius::Fitted => fitted,
+        LampRadius::Paper => match objective {
+            Some(m) if spot_fits(m.lamp_radius_m, theta, phi, field_x, field_y) => {
+                (m.lamp_radius_m, format!("the paper's for {}", m.label))
+            }
+            Some(m) => (
+                fitted.0,
+                format!(
+                    "fitted to the field (the paper's {} lamp would overflow it)",
+                    m.label
+                ),
+            ),
+            None => fitted,
+        },
+    }
+}
+
+/// The maximum of an indicatrix and where it is reached: the middle of the run of viewing angles
+/// that share it (a narrow lobe fills every cone within the aperture equally).
+fn peak_of(values: &[f64], angles_deg: &[f64]) -> (f64, f64) {
+    let peak = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let Some(first) = values.iter().position(|&v| v == peak) else {
+        return (peak, f64::NAN);
+    };
+    let run = values[first..].iter().take_while(|&&v| v == peak).count();
+    let angle = |k: usize| angles_deg.get(k).copied().unwrap_or(f64::NAN);
+    (peak, 0.5 * (angle(first) + angle(first + run - 1)))
+}
+
+/// Traces every map and summarises them per objective (grouped as
+/// [`super::multiscale::magnification_table`]: largest spacing first). Maps are traced one after
+/// the other, each on all threads; `on_map(done, total)` is called after each.
+pub fn gloss_study(
+    maps: &[HeightMap],
+    options: &GlossStudyOptions,
+    mut on_map: impl FnMut(usize, usize),
+) -> Result<Vec<GlossRow>, StudyError> {
+    if maps.is_empty() {
+        return Err(StudyError::NoMaps);
+    }
+    options
+        .config
+        .validate()
+        .map_err(|e| StudyError::InvalidParameter(e.to_string()))?;
+    if let LampRadius::Fixed(radius) = options.lamp_radius {
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(StudyError::InvalidParameter(format!(
+                "lamp radius {radius} m must be positive"
+            )));
+        }
+    }
+    let theta = options.config.lamp.theta;
+    let theta_deg = theta.to_degrees();
+    let mut done = 0;
+    let mut rows = Vec::new();
+    for group in group_maps(maps) {
+        let members: Vec<&HeightMap> = group.indices.iter().map(|&k| &maps[k]).collect();
+        let n = members.len() as f64;
+        let spacing_m = members.iter().map(|m| m.dx()).sum::<f64>() / n;
+        let smallest = |side: fn(&HeightMap) -> f64| {
+            members
+                .iter()
+                .map(|m| side(m))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let field = (
+            smallest(|m| m.nx() as f64 * m.dx()),
+            smallest(|m| m.ny() as f64 * m.dy()),
+        );
+        let objective = paper_objective(group.magnification, spacing_m);
+        let (lamp_radius_m, lamp_radius_rule) = lamp_radius_for(
+            options.lamp_radius,
+            objective,
+            field,
+            (theta, options.config.lamp.phi),
+        );
+        let mut config = options.config.clone();
+        config.lamp.radius = lamp_radius_m;
+        let mut traced = Vec::with_capacity(members.len());
+        for (&index, map) in group.indices.iter().zip(&members) {
+            let field = Heightfield::new(map, config.edges)
+                .map_err(|e| StudyError::InvalidParameter(format!("map {}: {e}", index + 1)))?;
+            let result = trace(&field, &config)
+                .map_err(|e| StudyError::InvalidParameter(format!("map {}: {e}", index + 1)))?;
+            let (peak, peak_angle_deg) = peak_of(&result.indicatrix, &result.view_angles_deg);
+            traced.push(MapGloss {
+                index,
+                gloss: result.gloss,
+                gloss_units: gloss_units_at(result.gloss, theta_deg).0,
+                peak,
+                peak_angle_deg,
+                reflectance: result.reflectance,
+                lost_side: result.lost_side,
+            });
+            done += 1;
+            on_map(done, maps.len());
+        }
+        let (gloss_mean, gloss_std) = mean_std(traced.iter().map(|m| m.gloss));
+        let (peak_mean, peak_std) = mean_std(traced.iter().map(|m| m.peak));
+        let (lost_side_mean, _) = mean_std(traced.iter().map(|m| m.lost_side));
+        let (gloss_units_mean, gloss_standard) = gloss_units_at(gloss_mean, theta_deg);
+        rows.push(GlossRow {
+            label: group.label,
+            magnification: group.magnification,
+            spacing_m,
+            count: traced.len(),
+            lamp_radius_m,
+            lamp_radius_rule,
+            gloss_mean,
+            gloss_std,
+            gloss_dispersion: ratio(gloss_std, gloss_mean),
+            gloss_units_mean,
+            gloss_standard,
+            peak_mean,
+            peak_std,
+            peak_dispersion: ratio(peak_std, peak_mean),
+            lost_side_mean,
+            relative_peak: None,
+            maps: traced,
+        });
+    }
+    Ok(rows)
+}
+
+fn ratio(numerator: f64, denominator: f64) -> f64 {
+    if denominator > 0.0 {
+        numerator / denominator
+    } else {
+        f64::NAN
+    }
+}
+
+/// Sets each row's [`GlossRow::relative_peak`] against the reference row with the same label
+/// (same objective, or same spacing when the objective is unknown).
+pub fn relative_to_reference(rows: &mut [GlossRow], reference: &[GlossRow]) {
+    for row in rows {
+        row.relative_peak = reference
+            .iter()
+            .find(|r| r.label == row.label)
+            .map(|r| ratio(row.peak_mean, r.peak_mean));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optics::fresnel_unpolarised;
+    use crate::surface::synthesis::{paper, PaperGrade};
+    use crate::trace::EdgeMode;
+
+    fn flat(nx: usize, dx: f64) -> HeightMap {
+        HeightMap::new(nx, nx, dx, dx, vec![0.0; nx * nx]).unwrap()
+    }
+
+    #[test]
+    fn flat_maps_give_fresnel_gloss_with_no_dispersion() {
+        // 64 x 64 points at the x50 step: 10 µm, too small for the paper's 25 µm lamp.
+        let maps = vec![flat(64, 0.16e-6), flat(64, 0.16e-6), flat(40, 1.6e-6)];
+        let options = GlossStudyOptions {
+            config: TraceConfig {
+                rays: 4096,
+                ..TraceConfig::default()
+            },
+            ..GlossStudyOptions::default()
+        };
+        let mut calls = Vec::new();
+        let rows = gloss_study(&maps, &options, |done, total| calls.push((done, total))).unwrap();
+        assert_eq!(calls, [(1, 3), (2, 3), (3, 3)]);
+        // Largest spacing first: x5 (one map), then x50 (two).
+        assert_eq!(
+            rows.iter()
+                .map(|r| (r.label.as_str(), r.count))
+                .collect::<Vec<_>>(),
+            [("1.60 µm", 1), ("160 nm", 2)]
+        );
+        let fresnel = fresnel_unpolarised(75f64.to_radians().cos(), 1.5);
+        for row in &rows {
+            assert!((row.gloss_mean - fresnel).abs() < 1e-9, "{row:?}");
+            assert_eq!(row.gloss_std, 0.0);
+            assert_eq!(row.gloss_dispersion, 0.0);
+            assert!(row.lost_side_mean < 1e-12);
+            assert!(
+                row.lamp_radius_rule.starts_with("fitted"),
+                "{}",
+                row.lamp_radius_rule
+            );
+            for map in &row.maps {
+                assert!((map.peak_angle_deg - 75.0).abs() < 1e-9);
+            }
+        }
+        // 40 points at 1.6 µm = 64 µm: the x5 lamp (250 µm) would overflow it.
+        assert!(rows[0].lamp_radius_rule.contains("x5"));
+        assert_eq!(
+            rows[1].maps.iter().map(|m| m.index).collect::<Vec<_>>(),
+            [0, 1]
+        );
+    }
+
+    #[test]
+    fn each_map_is_traced_as_a_single_trace_would_and_the_rough_grade_ranks_below() {
+        let objective = MAGNIFICATIONS[3].with_points_across(160);
+        let (nx, ny) = (160, 128);
+        let grade_maps = |grade, seeds: std::ops::Range<u64>| -> Vec<HeightMap> {
+            seeds
+                .map(|seed| {
+                    let mut map = paper(grade, &objective, nx, ny, seed).unwrap();
+                    map.metadata.magnification = Some(50.0);
+                    map.apply_levelling(crate::surface::Levelling::Plane)
+                        .unwrap()
+                })
+                .collect()
+        };
+        let jet = grade_maps(PaperGrade::JetPlus, 1..4);
+        let rough = grade_maps(PaperGrade::QMinus, 1..4);
+        let options = GlossStudyOptions {
+            config: TraceConfig {
+                rays: 8192,
+                ..TraceConfig::default()
+            },
+            ..GlossStudyOptions::default()
+        };
+        let mut reference = gloss_study(&jet, &options, |_, _| {}).unwrap();
+        let mut rows = gloss_study(&rough, &options, |_, _| {}).unwrap();
+        assert_eq!(reference.len(), 1);
+        assert_eq!(reference[0].label, "x50");
+        // The paper's x50 lamp (25 µm) fits a 205 x 164 µm field.
+        assert_eq!(reference[0].lamp_radius_m, 25e-6);
+
+        // The same numbers as tracing each map by itself.
+        let mut config = options.config.clone();
+        config.lamp.radius = 25e-6;
+        let single: Vec<f64> = jet
+            .iter()
+            .map(|m| {
+                trace(&Heightfield::new(m, EdgeMode::Clip).unwrap(), &config)
+                    .unwrap()
+                    .gloss
+            })
+            .collect();
+        let row = &reference[0];
+        assert_eq!(row.maps.iter().map(|m| m.gloss).collect::<Vec<_>>(), single);
+        let mean = single.iter().sum::<f64>() / 3.0;
+        let std = (single.iter().map(|g| (g - mean).powi(2)).sum::<f64>() / 2.0).sqrt();
+        assert!((row.gloss_mean - mean).abs() < 1e-15);
+        assert!((row.gloss_std - std).abs() < 1e-15);
+        assert!(row.gloss_std > 0.0, "different maps give different gloss");
+
+        // Table 2: relative to itself 1, the rough grade far below (the paper: 0.02 at x50).
+        let copy = reference.clone();
+        relative_to_reference(&mut reference, &copy);
+        assert_eq!(reference[0].relative_peak, Some(1.0));
+        relative_to_reference(&mut rows, &copy);
+        let relative = rows[0].relative_peak.unwrap();
+        assert!(relative > 0.0 && relative < 0.5, "{relative}");
+    }
+
+    #[test]
+    fn bad_requests_are_errors() {
+        let options = GlossStudyOptions::default();
+        assert_eq!(
+            gloss_study(&[], &options, |_, _| {}),
+            Err(StudyError::NoMaps)
+        );
+        let maps = vec![flat(16, 1e-6)];
+        let fixed = GlossStudyOptions {
+            lamp_radius: LampRadius::Fixed(-1.0),
+            ..GlossStudyOptions::default()
+        };
+        assert!(gloss_study(&maps, &fixed, |_, _| {}).is_err());
+        let mut absurd = GlossStudyOptions::default();
+        absurd.config.lamp.theta = f64::NAN;
+        assert!(gloss_study(&maps, &absurd, |_, _| {}).is_err());
+        let masked = HeightMap::new(4, 4, 1e-6, 1e-6, vec![f64::NAN; 16]).unwrap();
+        let error = gloss_study(&[masked], &options, |_, _| {}).unwrap_err();
+        assert!(error.to_string().contains("map 1"), "{error}");
+    }
+}
