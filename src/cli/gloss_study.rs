@@ -4,13 +4,15 @@
 use super::input::{print_json, InputOptions, LevelArg};
 use crate::optics::{ComplexIndex, Material};
 use crate::study::gloss::{
-    gloss_study, relative_to_reference, GlossRow, GlossStudyOptions, LampRadius,
+    gloss_study_loading, relative_to_reference, GlossRow, GlossStudyOptions, LampRadius,
 };
+use crate::study::{MapInfo, StudyError};
 use crate::surface::{format_length, HeightMap};
 use crate::trace::{Lamp, Receptor, TraceConfig};
 use serde::Serialize;
+use std::borrow::Cow;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct GlossArgs {
@@ -73,16 +75,26 @@ struct GlossReport {
     reference: Vec<GlossRow>,
 }
 
-fn load_all(args: &GlossArgs, files: &[PathBuf]) -> anyhow::Result<Vec<HeightMap>> {
+/// The maps' grids, read once to group them (the heights are read again when each is traced).
+fn infos(args: &GlossArgs, files: &[PathBuf]) -> anyhow::Result<Vec<MapInfo>> {
     files
         .iter()
-        .map(|f| Ok(args.input.load(f)?.apply_levelling(args.level.into())?))
+        .map(|f| Ok(MapInfo::of(&args.input.load(f)?)))
         .collect()
 }
 
+/// Loads and levels one map for tracing.
+fn load(args: &GlossArgs, file: &Path) -> Result<Cow<'static, HeightMap>, StudyError> {
+    args.input
+        .load(file)
+        .and_then(|map| Ok(map.apply_levelling(args.level.into())?))
+        .map(Cow::Owned)
+        .map_err(|e| StudyError::Input(format!("{e:#}")))
+}
+
 pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
-    let maps = load_all(args, &args.files)?;
-    let reference_maps = load_all(args, &args.reference)?;
+    let maps = infos(args, &args.files)?;
+    let reference_maps = infos(args, &args.reference)?;
     let options = GlossStudyOptions {
         config: TraceConfig {
             lamp: Lamp {
@@ -116,11 +128,17 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
             }
         }
     };
-    let mut objectives = gloss_study(&maps, &options, progress(0))?;
+    let mut objectives =
+        gloss_study_loading(&maps, |k| load(args, &args.files[k]), &options, progress(0))?;
     let reference = if reference_maps.is_empty() {
         Vec::new()
     } else {
-        gloss_study(&reference_maps, &options, progress(maps.len()))?
+        gloss_study_loading(
+            &reference_maps,
+            |k| load(args, &args.reference[k]),
+            &options,
+            progress(maps.len()),
+        )?
     };
     if !quiet {
         eprintln!();

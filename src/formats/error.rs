@@ -3,12 +3,13 @@ use thiserror::Error;
 /// Why a topography file could not be read or written. Messages are written for users.
 #[derive(Debug, Error)]
 pub enum FormatError {
-    /// The operating system refused to read or write the file.
-    #[error("could not access {path}: {source}")]
+    /// The operating system refused to read or write the file. The message includes the system's
+    /// reason (so it is not also given as the error's source, which would print it twice in a
+    /// chain).
+    #[error("could not access {path}: {reason}")]
     Io {
         path: String,
-        #[source]
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// The content matched no supported format.
     #[error("unrecognised file format{hint}: supported are Alicona AL3D, ISO 25178-72 X3P, Digital Surf SUR, ISO 25178-71 SDF, Gwyddion GWY, Gwyddion ASCII export, ASCII matrix, x y z triplets, 16-bit PNG and TIFF")]
@@ -44,12 +45,12 @@ pub enum FormatError {
     /// The format stores no lateral spacing (or height scale) and none was given.
     #[error("{format} file has no {what}; give it explicitly")]
     MissingScale { format: &'static str, what: String },
-    /// The map itself is unusable (no valid point, zero spacing...).
-    #[error("{format} file: {source}")]
+    /// The map itself is unusable (no valid point, zero spacing...). The message includes the
+    /// problem (not also given as the source, which would print it twice in a chain).
+    #[error("{format} file: {problem}")]
     Surface {
         format: &'static str,
-        #[source]
-        source: crate::surface::SurfaceError,
+        problem: crate::surface::SurfaceError,
     },
 }
 

@@ -158,7 +158,7 @@ pub fn read_format(
     if map.valid_count() == 0 {
         return Err(FormatError::Surface {
             format: format.name(),
-            source: crate::surface::SurfaceError::TooFewValidPoints {
+            problem: crate::surface::SurfaceError::TooFewValidPoints {
                 valid: 0,
                 operation: "a height map",
             },
@@ -173,9 +173,9 @@ pub fn read_format(
 /// Reads a height map from a file, detecting the format from its content.
 pub fn load(path: impl AsRef<Path>, options: &ReadOptions) -> Result<HeightMap, FormatError> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| FormatError::Io {
+    let bytes = std::fs::read(path).map_err(|reason| FormatError::Io {
         path: path.display().to_string(),
-        source,
+        reason,
     })?;
     let extension = path.extension().and_then(|e| e.to_str());
     read_bytes(&bytes, extension, options)
@@ -191,5 +191,5 @@ pub(crate) fn build_map(
     heights: Vec<f64>,
 ) -> Result<HeightMap, FormatError> {
     HeightMap::new(nx, ny, dx, dy, heights)
-        .map_err(|source| FormatError::Surface { format, source })
+        .map_err(|problem| FormatError::Surface { format, problem })
 }

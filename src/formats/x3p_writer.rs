@@ -37,11 +37,11 @@ pub fn x3p_bytes(map: &HeightMap) -> Result<Vec<u8>, FormatError> {
 
     let in_memory = |error: zip::result::ZipError| FormatError::Io {
         path: "X3P archive being built".to_string(),
-        source: std::io::Error::other(error),
+        reason: std::io::Error::other(error),
     };
-    let write_error = |source: std::io::Error| FormatError::Io {
+    let write_error = |reason: std::io::Error| FormatError::Io {
         path: "X3P archive being built".to_string(),
-        source,
+        reason,
     };
     let large = points.len() as u64 >= u64::from(u32::MAX);
     let options = SimpleFileOptions::default()
@@ -64,9 +64,9 @@ pub fn x3p_bytes(map: &HeightMap) -> Result<Vec<u8>, FormatError> {
 /// is flushed to disk (`fsync`) and then renamed over `path`, so readers never see half a file.
 pub fn write_x3p(map: &HeightMap, path: &Path) -> Result<(), FormatError> {
     let bytes = x3p_bytes(map)?;
-    let io_error = |source: std::io::Error| FormatError::Io {
+    let io_error = |reason: std::io::Error| FormatError::Io {
         path: path.display().to_string(),
-        source,
+        reason,
     };
     super::atomic_write::write_atomically(path, &bytes).map_err(io_error)
 }

@@ -6,11 +6,12 @@
 //! the optical uniformity of the paper surface" (Section 5).
 
 use super::magnification::MAGNIFICATIONS;
-use super::multiscale::{group_maps, mean_std, StudyError};
+use super::multiscale::{group_maps, mean_std, MapInfo, StudyError};
 use crate::optics::gloss_units_at;
 use crate::surface::HeightMap;
 use crate::trace::{trace, Heightfield, TraceConfig};
 use serde::Serialize;
+use std::borrow::Cow;
 
 /// How the lamp radius of each group is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -169,9 +170,21 @@ fn peak_of(values: &[f64], angles_deg: &[f64]) -> (f64, f64) {
 pub fn gloss_study(
     maps: &[HeightMap],
     options: &GlossStudyOptions,
+    on_map: impl FnMut(usize, usize),
+) -> Result<Vec<GlossRow>, StudyError> {
+    let infos: Vec<MapInfo> = maps.iter().map(MapInfo::of).collect();
+    gloss_study_loading(&infos, |k| Ok(Cow::Borrowed(&maps[k])), options, on_map)
+}
+
+/// [`gloss_study`] over maps that are loaded one at a time when they are traced (`load(k)` gives
+/// map `k`, described by `infos[k]`), so a study of hundreds of maps holds one in memory.
+pub fn gloss_study_loading<'a>(
+    infos: &[MapInfo],
+    mut load: impl FnMut(usize) -> Result<Cow<'a, HeightMap>, StudyError>,
+    options: &GlossStudyOptions,
     mut on_map: impl FnMut(usize, usize),
 ) -> Result<Vec<GlossRow>, StudyError> {
-    if maps.is_empty() {
+    if infos.is_empty() {
         return Err(StudyError::NoMaps);
     }
     options
@@ -189,20 +202,17 @@ pub fn gloss_study(
     let theta_deg = theta.to_degrees();
     let mut done = 0;
     let mut rows = Vec::new();
-    for group in group_maps(maps) {
-        let members: Vec<&HeightMap> = group.indices.iter().map(|&k| &maps[k]).collect();
+    for group in group_maps(infos) {
+        let members: Vec<&MapInfo> = group.indices.iter().map(|&k| &infos[k]).collect();
         let n = members.len() as f64;
-        let spacing_m = members.iter().map(|m| m.dx()).sum::<f64>() / n;
-        let smallest = |side: fn(&HeightMap) -> f64| {
+        let spacing_m = members.iter().map(|m| m.dx).sum::<f64>() / n;
+        let smallest = |side: fn(&MapInfo) -> f64| {
             members
                 .iter()
                 .map(|m| side(m))
                 .fold(f64::INFINITY, f64::min)
         };
-        let field = (
-            smallest(|m| m.nx() as f64 * m.dx()),
-            smallest(|m| m.ny() as f64 * m.dy()),
-        );
+        let field = (smallest(|m| m.field_m().0), smallest(|m| m.field_m().1));
         let objective = paper_objective(group.magnification, spacing_m);
         let (lamp_radius_m, lamp_radius_rule) = lamp_radius_for(
             options.lamp_radius,
@@ -213,11 +223,14 @@ pub fn gloss_study(
         let mut config = options.config.clone();
         config.lamp.radius = lamp_radius_m;
         let mut traced = Vec::with_capacity(members.len());
-        for (&index, map) in group.indices.iter().zip(&members) {
-            let field = Heightfield::new(map, config.edges)
-                .map_err(|e| StudyError::InvalidParameter(format!("map {}: {e}", index + 1)))?;
-            let result = trace(&field, &config)
-                .map_err(|e| StudyError::InvalidParameter(format!("map {}: {e}", index + 1)))?;
+        for &index in &group.indices {
+            let map = load(index)?;
+            let failed = |e: &dyn std::fmt::Display| {
+                StudyError::InvalidParameter(format!("map {}: {e}", index + 1))
+            };
+            let field = Heightfield::new(&map, config.edges).map_err(|e| failed(&e))?;
+            drop(map);
+            let result = trace(&field, &config).map_err(|e| failed(&e))?;
             let (peak, peak_angle_deg) = peak_of(&result.indicatrix, &result.view_angles_deg);
             traced.push(MapGloss {
                 index,
@@ -229,7 +242,7 @@ pub fn gloss_study(
                 lost_side: result.lost_side,
             });
             done += 1;
-            on_map(done, maps.len());
+            on_map(done, infos.len());
         }
         let (gloss_mean, gloss_std) = mean_std(traced.iter().map(|m| m.gloss));
         let (peak_mean, peak_std) = mean_std(traced.iter().map(|m| m.peak));

@@ -13,5 +13,5 @@ pub use crate::surface::synthesis::PaperGrade;
 pub use magnification::{Magnification, MAGNIFICATIONS, PAPER_NX, PAPER_NY};
 pub use multiscale::{
     magnification_table, paper_magnification_study, summarize_maps, window_study, MagnificationRow,
-    ScaleRow, StudyError, WindowStudyOptions,
+    MapInfo, ScaleRow, StudyError, WindowStudyOptions,
 };

@@ -36,6 +36,9 @@ pub enum StudyError {
     /// A roughness parameter could not be computed.
     #[error(transparent)]
     Roughness(#[from] RoughnessError),
+    /// A map could not be read (the message names it and says why).
+    #[error("{0}")]
+    Input(String),
     /// No map was given.
     #[error("the study needs at least one map")]
     NoMaps,
@@ -187,16 +190,43 @@ pub(crate) struct MapGroup {
     pub indices: Vec<usize>,
 }
 
-/// Groups `maps` by objective (`metadata.magnification`) or, where it is unknown, by spacing
+/// What grouping needs to know of a map: its objective (when the file gives it) and its grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapInfo {
+    pub magnification: Option<f64>,
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+}
+
+impl MapInfo {
+    pub fn of(map: &HeightMap) -> Self {
+        MapInfo {
+            magnification: map.metadata.magnification,
+            nx: map.nx(),
+            ny: map.ny(),
+            dx: map.dx(),
+            dy: map.dy(),
+        }
+    }
+
+    /// Field along x and y, metres.
+    pub fn field_m(&self) -> (f64, f64) {
+        (self.nx as f64 * self.dx, self.ny as f64 * self.dy)
+    }
+}
+
+/// Groups maps by objective (`metadata.magnification`) or, where it is unknown, by spacing
 /// (equal to 1 part in 10⁶); groups run from the largest mean spacing to the smallest, as the
 /// paper's x5 … x100.
-pub(crate) fn group_maps(maps: &[HeightMap]) -> Vec<MapGroup> {
+pub(crate) fn group_maps(maps: &[MapInfo]) -> Vec<MapGroup> {
     // Key: (has no magnification, magnification or spacing rounded to 1 ppm in log scale).
     let mut groups: BTreeMap<(bool, i64), Vec<usize>> = BTreeMap::new();
     for (index, map) in maps.iter().enumerate() {
-        let key = match map.metadata.magnification {
+        let key = match map.magnification {
             Some(factor) if factor.is_finite() && factor > 0.0 => (false, log_key(factor)),
-            _ => (true, -log_key(map.dx())),
+            _ => (true, -log_key(map.dx)),
         };
         groups.entry(key).or_default().push(index);
     }
@@ -204,16 +234,12 @@ pub(crate) fn group_maps(maps: &[HeightMap]) -> Vec<MapGroup> {
         .into_iter()
         .map(|((unknown, _), indices)| {
             let first = &maps[indices[0]];
-            let magnification = if unknown {
-                None
-            } else {
-                first.metadata.magnification
-            };
+            let magnification = if unknown { None } else { first.magnification };
             let label = match magnification {
                 Some(factor) => magnification_label(factor),
-                None => format_length(first.dx()),
+                None => format_length(first.dx),
             };
-            let spacing = indices.iter().map(|&k| maps[k].dx()).sum::<f64>() / indices.len() as f64;
+            let spacing = indices.iter().map(|&k| maps[k].dx).sum::<f64>() / indices.len() as f64;
             (
                 spacing,
                 MapGroup {
@@ -235,7 +261,8 @@ pub fn magnification_table(maps: &[HeightMap]) -> Result<Vec<MagnificationRow>, 
     if maps.is_empty() {
         return Err(StudyError::NoMaps);
     }
-    group_maps(maps)
+    let infos: Vec<MapInfo> = maps.iter().map(MapInfo::of).collect();
+    group_maps(&infos)
         .into_iter()
         .map(|group| {
             let members: Vec<HeightMap> = group.indices.iter().map(|&k| maps[k].clone()).collect();

@@ -63,7 +63,7 @@ pub const MAX_BOUNCES: u32 = 100_000;
 pub enum TraceError {
     #[error("invalid trace parameter: {0}")]
     InvalidParameter(String),
-    #[error("{0}")]
+    #[error(transparent)]
     Surface(#[from] super::heightfield::HeightfieldError),
     #[error("the trace was cancelled")]
     Cancelled,

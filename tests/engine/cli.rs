@@ -356,3 +356,24 @@ fn gloss_study_groups_by_objective_and_compares_with_the_reference() {
     assert_ne!(code, 0);
     assert!(err.contains("theta") || err.contains("polar"), "{err}");
 }
+
+#[test]
+fn an_error_says_why_once() {
+    // The reason of an unreadable file reaches the user once, not repeated by the error chain.
+    let (code, _, err) = gonio(&["stats", "no-such-file.x3p"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("no-such-file.x3p"), "{err}");
+    assert_eq!(err.matches("os error").count(), 1, "{err}");
+    // A file without any valid point: the surface problem is stated once too.
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.txt");
+    std::fs::write(&empty, "nan nan\nnan nan\n").unwrap();
+    let empty = empty.display().to_string();
+    let (code, _, err) = gonio(&["stats", &empty, "--spacing-um", "1", "--z-scale", "1e-6"]);
+    assert_ne!(code, 0);
+    let first_line = err.lines().next().unwrap_or_default();
+    let words: Vec<&str> = first_line.split(": ").collect();
+    let mut unique = words.clone();
+    unique.dedup();
+    assert_eq!(words, unique, "a part of the message repeats: {err}");
+}
