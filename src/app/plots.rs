@@ -443,8 +443,14 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                             (Some(result), None) => {
                                 progress_ui(ui, result, show_timings);
                                 let (gu, standard) = gloss_units_at(result.gloss, scene.lamp_theta_deg);
-                                ui.label(format!("{:.4}  ({gu:.1} GU)", result.gloss))
-                                    .on_hover_text(format!("GU relative to {standard}"));
+                                ui.label(format!(
+                                    "{:.4} ± {:.4}  ({gu:.1} GU)",
+                                    result.gloss, result.gloss_standard_error
+                                ))
+                                .on_hover_text(format!(
+                                    "± the Monte-Carlo standard error of the gloss (more rays \
+                                     shrink it as 1/√N); GU relative to {standard}"
+                                ));
                                 match result.receptor {
                                     Some(signal) => {
                                         let (gu, _) = gloss_units_at(signal, scene.lamp_theta_deg);

@@ -167,19 +167,29 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
 
 fn print_table(title: &str, rows: &[GlossRow]) {
     println!(
-        "{title}: {:<8} {:>5} {:>10} {:>9} {:>8} {:>10} {:>9} {:>9} {:>9}",
-        "group", "maps", "lamp", "gloss", "GU", "dispersion", "peak", "relative", "lost side"
+        "{title}: {:<8} {:>5} {:>10} {:>9} {:>8} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "group",
+        "maps",
+        "lamp",
+        "gloss",
+        "GU",
+        "dispersion",
+        "(MC part)",
+        "peak",
+        "relative",
+        "lost side"
     );
     let indent = " ".repeat(title.len() + 2);
     for row in rows {
         println!(
-            "{indent}{:<8} {:>5} {:>10} {:>9.5} {:>8.1} {:>10.3} {:>9.5} {:>9} {:>9.4}",
+            "{indent}{:<8} {:>5} {:>10} {:>9.5} {:>8.1} {:>10.3} {:>10.3} {:>9.5} {:>9} {:>9.4}",
             row.label,
             row.count,
             format_length(row.lamp_radius_m),
             row.gloss_mean,
             row.gloss_units_mean,
             row.gloss_dispersion,
+            row.monte_carlo_dispersion,
             row.peak_mean,
             row.relative_peak
                 .map(|r| format!("{r:.3}"))

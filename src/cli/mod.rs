@@ -79,12 +79,28 @@ pub struct ConvertArgs {
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, None | Some(Command::App(_))) {
+        end_quietly_when_the_output_closes();
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("gonio: error: {error:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// A sub-command whose output is piped into a program that stops reading (`| head`) ends as Unix
+/// tools do, killed by SIGPIPE, instead of panicking on the failed write (Rust ignores SIGPIPE and
+/// `println!` panics on the broken pipe). Not for the app: its sockets (X11, Wayland, D-Bus) must
+/// see broken pipes as errors.
+fn end_quietly_when_the_output_closes() {
+    #[cfg(unix)]
+    // SAFETY: `signal` only changes this process's disposition of SIGPIPE back to the default; it is
+    // called on the main thread before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

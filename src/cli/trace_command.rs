@@ -115,6 +115,8 @@ pub struct TraceReport {
     pub bounce_histogram: Vec<u64>,
     /// Angular gloss I(theta) at the aperture.
     pub gloss: f64,
+    /// Monte-Carlo standard error of `gloss`.
+    pub gloss_standard_error: f64,
     pub gloss_units: f64,
     pub gloss_standard: String,
     /// Fraction collected by the disk receptor at the specular position (when one is given).
@@ -211,6 +213,7 @@ fn report(
         bounce_fractions: result.bounce_fractions.clone(),
         bounce_histogram: result.bounce_histogram.clone(),
         gloss: result.gloss,
+        gloss_standard_error: result.gloss_standard_error,
         gloss_units: gu,
         gloss_standard: standard,
         receptor: result.receptor,
@@ -276,8 +279,8 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
         report.rays
     );
     println!(
-        "  gloss I(theta) {:.5}  = {:.1} GU ({})",
-        report.gloss, report.gloss_units, report.gloss_standard
+        "  gloss I(theta) {:.5} ± {:.5}  = {:.1} GU ({})",
+        report.gloss, report.gloss_standard_error, report.gloss_units, report.gloss_standard
     );
     if let Some(r) = report.receptor {
         println!("  disk receptor   {r:.5}");

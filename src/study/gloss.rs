@@ -56,6 +56,8 @@ pub struct MapGloss {
     /// Angular gloss I(θ): the fraction of the incident energy inside the receptor cone around the
     /// specular direction.
     pub gloss: f64,
+    /// Its Monte-Carlo standard error (see [`crate::trace::TraceResult::gloss_standard_error`]).
+    pub gloss_standard_error: f64,
     /// The same in gloss units of the standard for θ (TAPPI T480 at 75°, ISO 2813 at 20/60/85°).
     pub gloss_units: f64,
     /// Maximum of the indicatrix and the viewing angle where it is reached.
@@ -82,6 +84,9 @@ pub struct GlossRow {
     pub gloss_std: f64,
     /// gloss_std / gloss_mean: the paper's Table 3.
     pub gloss_dispersion: f64,
+    /// The Monte-Carlo part of that spread: the maps' mean standard error of the gloss over
+    /// gloss_mean. A dispersion well above it comes from the surfaces, not from the ray count.
+    pub monte_carlo_dispersion: f64,
     pub gloss_units_mean: f64,
     pub gloss_standard: String,
     pub peak_mean: f64,
@@ -235,6 +240,7 @@ pub fn gloss_study_loading<'a>(
             traced.push(MapGloss {
                 index,
                 gloss: result.gloss,
+                gloss_standard_error: result.gloss_standard_error,
                 gloss_units: gloss_units_at(result.gloss, theta_deg).0,
                 peak,
                 peak_angle_deg,
@@ -247,6 +253,7 @@ pub fn gloss_study_loading<'a>(
         let (gloss_mean, gloss_std) = mean_std(traced.iter().map(|m| m.gloss));
         let (peak_mean, peak_std) = mean_std(traced.iter().map(|m| m.peak));
         let (lost_side_mean, _) = mean_std(traced.iter().map(|m| m.lost_side));
+        let (standard_error_mean, _) = mean_std(traced.iter().map(|m| m.gloss_standard_error));
         let (gloss_units_mean, gloss_standard) = gloss_units_at(gloss_mean, theta_deg);
         rows.push(GlossRow {
             label: group.label,
@@ -258,6 +265,7 @@ pub fn gloss_study_loading<'a>(
             gloss_mean,
             gloss_std,
             gloss_dispersion: ratio(gloss_std, gloss_mean),
+            monte_carlo_dispersion: ratio(standard_error_mean, gloss_mean),
             gloss_units_mean,
             gloss_standard,
             peak_mean,

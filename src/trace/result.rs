@@ -58,6 +58,11 @@ pub struct TraceResult {
     pub disk_indicatrix: Option<Vec<f64>>,
     /// Angular gloss I(theta): the fraction scattered into theta +- aperture.
     pub gloss: f64,
+    /// Monte-Carlo standard error of `gloss`: sqrt((mean of w² - gloss²) / (N - 1)) over the N lamp
+    /// rays, w the weight a ray brings into the gloss cone (0 for most). Exact for independent lamp
+    /// points (random sampling); the Fibonacci lattice and stratified jitter spread the points more
+    /// evenly, so their real error is at most this.
+    pub gloss_standard_error: f64,
     /// Fraction collected by the disk receptor at its position (when set).
     pub receptor: Option<f64>,
     pub hemisphere: Option<HemisphereMap>,

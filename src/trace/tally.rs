@@ -27,6 +27,8 @@ pub(crate) struct Tally {
     pub single_indicatrix: Vec<f64>,
     pub disk_indicatrix: Vec<f64>,
     pub gloss: f64,
+    /// Sum of the squared weights of the rays in the gloss cone (for the gloss's standard error).
+    pub gloss_squares: f64,
     pub disk_signal: f64,
     pub hemisphere: Vec<f64>,
     /// Weighted moments of the exit lobe: sum w, sum w dt, sum w dt^2, sum w psi, sum w psi^2.
@@ -81,6 +83,7 @@ impl Tally {
         }
         if e.dot(geometry.specular) >= geometry.cos_aperture {
             self.gloss += weight;
+            self.gloss_squares += weight * weight;
         }
         if let Some(disk) = &geometry.disk {
             if geometry.disk_hit(disk, geometry.disk_position, point, e) {
@@ -130,6 +133,7 @@ impl Tally {
         self.roulette_killed += other.roulette_killed;
         self.bounce_weighted += other.bounce_weighted;
         self.gloss += other.gloss;
+        self.gloss_squares += other.gloss_squares;
         self.disk_signal += other.disk_signal;
         add(&mut self.escaped_by_bounces, &other.escaped_by_bounces);
         for (a, b) in self

@@ -419,6 +419,12 @@ impl TraceResult {
             single_scatter_indicatrix: scale(&tally.single_indicatrix),
             disk_indicatrix: disk.then(|| scale(&tally.disk_indicatrix)),
             gloss: tally.gloss / n + lambert(geometry.theta),
+            gloss_standard_error: if tally.rays > 1 {
+                let mean = tally.gloss / n;
+                ((tally.gloss_squares / n - mean * mean).max(0.0) / (n - 1.0)).sqrt()
+            } else {
+                f64::NAN
+            },
             receptor: disk.then(|| tally.disk_signal / n),
             hemisphere,
             lobe,

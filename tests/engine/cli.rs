@@ -149,6 +149,7 @@ fn trace_json_has_the_documented_fields() {
         "mean_bounces",
         "bounce_fractions",
         "gloss",
+        "gloss_standard_error",
         "gloss_units",
         "gloss_standard",
         "receptor",
@@ -163,6 +164,8 @@ fn trace_json_has_the_documented_fields() {
     assert_eq!(v["indicatrix"].as_array().unwrap().len(), 179);
     assert!(v["gloss_standard"].as_str().unwrap().contains("TAPPI"));
     let gloss = v["gloss"].as_f64().unwrap();
+    let standard_error = v["gloss_standard_error"].as_f64().unwrap();
+    assert!(standard_error > 0.0 && standard_error < 0.1 * gloss, "{standard_error} of {gloss}");
     let gu = v["gloss_units"].as_f64().unwrap();
     // GU = 100 x signal / R_Fresnel(75 deg, 1.540).
     let reference = gonio::optics::fresnel_unpolarised(f64::to_radians(75.0).cos(), 1.540);
@@ -376,4 +379,23 @@ fn an_error_says_why_once() {
     let mut unique = words.clone();
     unique.dedup();
     assert_eq!(words, unique, "a part of the message repeats: {err}");
+}
+
+#[test]
+fn output_into_a_closed_pipe_ends_without_a_panic() {
+    use std::process::Stdio;
+    let sample = data("al3d/al3d-1.al3d");
+    for args in [["model", sample.as_str()], ["stats", sample.as_str()]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gonio"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run gonio");
+        // The reader goes away before gonio has written anything (as `| head -0` would).
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
 }

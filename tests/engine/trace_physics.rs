@@ -530,6 +530,40 @@ fn error_falls_as_inverse_square_root_of_rays() {
     assert!(ratio > 2.7 && ratio < 5.8, "error ratio {ratio}");
 }
 
+/// The reported Monte-Carlo standard error of the gloss is the spread seen over independent runs
+/// (random lamp points, so the runs are independent samples), with Russian roulette at work.
+#[test]
+fn the_gloss_standard_error_is_the_spread_over_independent_runs() {
+    let (field, _) = gaussian_for_alpha(0.3, 17);
+    let runs: Vec<(f64, f64)> = (0..24)
+        .map(|seed| {
+            let mut c = config(60.0, 4000, EdgeMode::Periodic);
+            c.lamp.sampling = LampSampling::Random;
+            c.lamp.radius = 25e-6;
+            c.seed = seed;
+            c.roulette_threshold = 0.05;
+            c.receptor.hemisphere = None;
+            let result = trace(&field, &c).unwrap();
+            (result.gloss, result.gloss_standard_error)
+        })
+        .collect();
+    let n = runs.len() as f64;
+    let mean = runs.iter().map(|r| r.0).sum::<f64>() / n;
+    let spread = (runs.iter().map(|r| (r.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let reported = runs.iter().map(|r| r.1).sum::<f64>() / n;
+    // A 24-sample standard deviation scatters by about 15 %: 3 sigma either way.
+    let ratio = spread / reported;
+    assert!(
+        ratio > 0.55 && ratio < 1.45,
+        "spread {spread}, reported {reported}"
+    );
+    // And it is not trivially small: a sizeable part of this small gloss at 4000 rays.
+    assert!(
+        reported > 0.02 * mean && reported < 0.5 * mean,
+        "{reported} of {mean}"
+    );
+}
+
 #[test]
 fn same_seed_same_result_whatever_the_threads() {
     let (field, _) = gaussian_for_alpha(0.5, 19);
