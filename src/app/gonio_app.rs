@@ -320,8 +320,16 @@ impl GonioApp {
         id
     }
 
-    /// Adds a synthetic surface to the scene.
-    pub fn add_synthetic(&mut self, source: SurfaceSource) -> u64 {
+    /// Adds a synthetic surface. Another map of a grade and objective already listed gets the next
+    /// free seed, so that adding a grade again gives a new sample of it (for the gloss dispersion
+    /// over maps) rather than the same map twice.
+    pub fn add_synthetic(&mut self, mut source: SurfaceSource) -> u64 {
+        while self.surfaces.iter().any(|s| s.entry.source == source) {
+            match &mut source {
+                SurfaceSource::Synthetic { seed, .. } => *seed = seed.wrapping_add(1),
+                SurfaceSource::File(_) => break,
+            }
+        }
         let colour = self.scene.next_colour();
         let id = self.add_surface_entry(SurfaceEntry::new(source, colour));
         self.selected = Some(id);

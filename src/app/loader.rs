@@ -337,7 +337,7 @@ mod tests {
         assert_eq!(fractions[0], 0.0);
         assert!(fractions.windows(2).all(|w| w[1] > w[0]));
         assert!(fractions[4] < 1.0);
-        assert_eq!(seen[1].text(), "C x50 (synthetic): levelling (2/5)");
+        assert_eq!(seen[1].text(), "C x50 (synthetic, seed 3): levelling (2/5)");
         assert!(loaded.spectra.is_ok() && loaded.field.is_some() && loaded.mesh.is_some());
         assert_eq!(loaded.field.unwrap().edges(), EdgeMode::Clip);
     }

@@ -4,10 +4,12 @@
 //! threads: the UI thread never loads files or traces), [`controls`], [`plots`], [`surface_panel`],
 //! [`view3d`] (wgpu mesh in an egui paint callback), [`screenshot`] (`--screenshot`), [`export`]
 //! (atomic writes), [`file_jobs`] (the file thread: scene files read, exports written), [`dialogs`]
-//! (file dialogs on their own thread), [`notifications`].
+//! (file dialogs on their own thread), [`dispersion`] (the gloss's spread over maps of one objective),
+//! [`notifications`].
 
 pub mod controls;
 pub mod dialogs;
+pub mod dispersion;
 pub mod export;
 pub mod file_jobs;
 mod gonio_app;

@@ -474,6 +474,7 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                         ui.end_row();
                     }
                 });
+            super::dispersion::dispersion_ui(ui, visible);
         });
 }
 

@@ -54,13 +54,19 @@ impl SurfaceSource {
             SurfaceSource::Synthetic {
                 grade,
                 magnification,
+                seed,
                 ..
             } => {
                 let objective = MAGNIFICATIONS
                     .get(*magnification)
                     .map(|m| m.label)
                     .unwrap_or("x?");
-                format!("{} {objective} (synthetic)", grade.name())
+                // Further maps of a grade (seed 2, 3...) are named by their seed.
+                if *seed == 1 {
+                    format!("{} {objective} (synthetic)", grade.name())
+                } else {
+                    format!("{} {objective} (synthetic, seed {seed})", grade.name())
+                }
             }
             SurfaceSource::File(path) => path
                 .file_name()

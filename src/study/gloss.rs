@@ -250,10 +250,15 @@ pub fn gloss_study_loading<'a>(
             done += 1;
             on_map(done, infos.len());
         }
-        let (gloss_mean, gloss_std) = mean_std(traced.iter().map(|m| m.gloss));
+        let spread = gloss_dispersion(
+            &traced
+                .iter()
+                .map(|m| (m.gloss, m.gloss_standard_error))
+                .collect::<Vec<_>>(),
+        );
+        let (gloss_mean, gloss_std) = (spread.mean, spread.std);
         let (peak_mean, peak_std) = mean_std(traced.iter().map(|m| m.peak));
         let (lost_side_mean, _) = mean_std(traced.iter().map(|m| m.lost_side));
-        let (standard_error_mean, _) = mean_std(traced.iter().map(|m| m.gloss_standard_error));
         let (gloss_units_mean, gloss_standard) = gloss_units_at(gloss_mean, theta_deg);
         rows.push(GlossRow {
             label: group.label,
@@ -264,8 +269,8 @@ pub fn gloss_study_loading<'a>(
             lamp_radius_rule,
             gloss_mean,
             gloss_std,
-            gloss_dispersion: ratio(gloss_std, gloss_mean),
-            monte_carlo_dispersion: ratio(standard_error_mean, gloss_mean),
+            gloss_dispersion: spread.dispersion,
+            monte_carlo_dispersion: spread.monte_carlo_dispersion,
             gloss_units_mean,
             gloss_standard,
             peak_mean,
@@ -277,6 +282,33 @@ pub fn gloss_study_loading<'a>(
         });
     }
     Ok(rows)
+}
+
+/// Mean, spread and dispersion of the gloss of several maps of one grade and objective.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GlossDispersion {
+    pub count: usize,
+    pub mean: f64,
+    /// Sample standard deviation (0 for one map).
+    pub std: f64,
+    /// std / mean (the paper's Table 3).
+    pub dispersion: f64,
+    /// The maps' mean Monte-Carlo standard error over the mean: the part of the dispersion the
+    /// ray count alone would give.
+    pub monte_carlo_dispersion: f64,
+}
+
+/// The dispersion of `(gloss, standard error)` pairs, one per map.
+pub fn gloss_dispersion(values: &[(f64, f64)]) -> GlossDispersion {
+    let (mean, std) = mean_std(values.iter().map(|v| v.0));
+    let (standard_error, _) = mean_std(values.iter().map(|v| v.1));
+    GlossDispersion {
+        count: values.len(),
+        mean,
+        std,
+        dispersion: ratio(std, mean),
+        monte_carlo_dispersion: ratio(standard_error, mean),
+    }
 }
 
 fn ratio(numerator: f64, denominator: f64) -> f64 {

@@ -300,7 +300,7 @@ fn a_loading_surface_shows_its_stage_in_a_progress_bar() {
         magnification: 3,
         nx: 512,
         ny: 512,
-        seed: 2,
+        seed: 1,
     });
     let slot_of = |app: &GonioApp| {
         app.surfaces()
@@ -334,4 +334,47 @@ fn a_loading_surface_shows_its_stage_in_a_progress_bar() {
     settle(&mut harness);
     let (progress, loaded) = slot_of(harness.state());
     assert!(progress.is_none() && loaded);
+}
+
+#[test]
+fn several_maps_of_one_objective_show_the_dispersion_of_their_gloss() {
+    use gonio::app::dispersion::{dispersion_lines, DISPERSION_HEADING};
+    use gonio::surface::synthesis::PaperGrade;
+    let mut harness = harness();
+    assert_eq!(harness.query_all_by_label(DISPERSION_HEADING).count(), 0);
+    // Adding the grade again gives new samples of it (the next free seeds), not the same map.
+    for _ in 0..2 {
+        harness.state_mut().add_synthetic(SurfaceSource::Synthetic {
+            grade: PaperGrade::JetPlus,
+            magnification: 3,
+            nx: 128,
+            ny: 128,
+            seed: 1,
+        });
+    }
+    settle(&mut harness);
+    assert!(
+        harness
+            .query_all_by_label("JET+ x50 (synthetic, seed 3)")
+            .count()
+            >= 1
+    );
+    harness.get_by_label(DISPERSION_HEADING);
+    harness.get_by_label("x50 · 3 surfaces");
+
+    let slots: Vec<_> = harness.state().surfaces().iter().collect();
+    let lines = dispersion_lines(&slots);
+    assert_eq!(lines.len(), 1);
+    let spread = lines[0].spread;
+    let gloss: Vec<f64> = slots
+        .iter()
+        .map(|s| s.result.as_ref().unwrap().gloss)
+        .collect();
+    let mean = gloss.iter().sum::<f64>() / 3.0;
+    let std = (gloss.iter().map(|g| (g - mean).powi(2)).sum::<f64>() / 2.0).sqrt();
+    assert_eq!(spread.count, 3);
+    assert!((spread.mean - mean).abs() < 1e-15 && (spread.std - std).abs() < 1e-15);
+    assert!(spread.std > 0.0, "three different maps");
+    assert!(spread.monte_carlo_dispersion > 0.0);
+    harness.get_by_label(&format!("gloss {:.4} ± {:.4}", mean, std));
 }

@@ -165,7 +165,10 @@ fn trace_json_has_the_documented_fields() {
     assert!(v["gloss_standard"].as_str().unwrap().contains("TAPPI"));
     let gloss = v["gloss"].as_f64().unwrap();
     let standard_error = v["gloss_standard_error"].as_f64().unwrap();
-    assert!(standard_error > 0.0 && standard_error < 0.1 * gloss, "{standard_error} of {gloss}");
+    assert!(
+        standard_error > 0.0 && standard_error < 0.1 * gloss,
+        "{standard_error} of {gloss}"
+    );
     let gu = v["gloss_units"].as_f64().unwrap();
     // GU = 100 x signal / R_Fresnel(75 deg, 1.540).
     let reference = gonio::optics::fresnel_unpolarised(f64::to_radians(75.0).cos(), 1.540);
