@@ -158,11 +158,14 @@ fn lamp_radius_for(
 }
 
 /// The maximum of an indicatrix and where it is reached: the middle of the run of viewing angles
-/// that share it (a narrow lobe fills every cone within the aperture equally).
+/// that share it (a narrow lobe fills every cone within the aperture equally); NaN (null in JSON)
+/// when nothing came back.
 fn peak_of(values: &[f64], angles_deg: &[f64]) -> (f64, f64) {
     let peak = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let Some(first) = values.iter().position(|&v| v == peak) else {
-        return (peak, f64::NAN);
+    let first = match values.iter().position(|&v| v == peak) {
+        // No light came back at all: there is no peak to place.
+        Some(first) if peak > 0.0 => first,
+        _ => return (peak.max(0.0), f64::NAN),
     };
     let run = values[first..].iter().take_while(|&&v| v == peak).count();
     let angle = |k: usize| angles_deg.get(k).copied().unwrap_or(f64::NAN);
@@ -441,6 +444,26 @@ mod tests {
         relative_to_reference(&mut rows, &copy);
         let relative = rows[0].relative_peak.unwrap();
         assert!(relative > 0.0 && relative < 0.5, "{relative}");
+    }
+
+    #[test]
+    fn the_peak_sits_in_the_middle_of_its_plateau_and_is_absent_without_light() {
+        let angles = [70.0, 71.0, 72.0, 73.0, 74.0];
+        assert_eq!(peak_of(&[0.1, 0.3, 0.3, 0.3, 0.2], &angles), (0.3, 72.0));
+        assert_eq!(peak_of(&[0.1, 0.2, 0.4, 0.3, 0.2], &angles), (0.4, 72.0));
+        let (peak, angle) = peak_of(&[0.0; 5], &angles);
+        assert_eq!(peak, 0.0);
+        assert!(angle.is_nan());
+        // The spot of the paper's x50 lamp at 75 deg is 193 x 50 µm: it fits 205 x 164 µm along x,
+        // not when the plane of incidence turns to y.
+        assert!(spot_fits(25e-6, 75f64.to_radians(), 0.0, 205e-6, 164e-6));
+        assert!(!spot_fits(
+            25e-6,
+            75f64.to_radians(),
+            90f64.to_radians(),
+            205e-6,
+            164e-6
+        ));
     }
 
     #[test]

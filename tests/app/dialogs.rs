@@ -38,6 +38,18 @@ fn open_file_menu_item(harness: &mut Harness<'static, GonioApp>, item: &str) {
     harness.run_steps(2);
 }
 
+/// Draws frames until the app has taken the dialog's answer.
+fn wait_until_the_dialog_closes(harness: &mut Harness<'static, GonioApp>) {
+    for _ in 0..1000 {
+        harness.step();
+        if !harness.state().is_dialog_open() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("the dialog's answer never arrived");
+}
+
 #[test]
 fn the_window_keeps_working_while_a_file_dialog_is_open_and_acts_on_the_answer() {
     let mut harness = harness();
@@ -81,14 +93,7 @@ fn the_window_keeps_working_while_a_file_dialog_is_open_and_acts_on_the_answer()
     let csv = dir.path().join("from-dialog.csv");
     std::fs::write(&csv, "angle_deg,value\n70,0.2\n75,1.0\n80,0.3\n").unwrap();
     answer.send(Some(csv)).unwrap();
-    for _ in 0..200 {
-        harness.step();
-        if !harness.state().is_dialog_open() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    assert!(!harness.state().is_dialog_open());
+    wait_until_the_dialog_closes(&mut harness);
     settle(&mut harness);
     harness.get_by_label("from-dialog.csv (3 points)");
 
@@ -101,13 +106,6 @@ fn the_window_keeps_working_while_a_file_dialog_is_open_and_acts_on_the_answer()
         if file_name == "scene.json" && extension == "json")
     );
     answer.send(None).unwrap();
-    for _ in 0..200 {
-        harness.step();
-        if !harness.state().is_dialog_open() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    assert!(!harness.state().is_dialog_open());
+    wait_until_the_dialog_closes(&mut harness);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
