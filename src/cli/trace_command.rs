@@ -145,7 +145,7 @@ pub fn config_from_args(
     let radius = args
         .lamp_radius_um
         .map(|r| r * um)
-        .unwrap_or_else(|| width_m.min(height_m) / 3.0 * args.theta.to_radians().cos().max(0.05));
+        .unwrap_or_else(|| Lamp::radius_fitting(width_m, height_m, args.theta.to_radians()));
     Ok(TraceConfig {
         lamp: Lamp {
             theta: args.theta.to_radians(),

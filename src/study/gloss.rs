@@ -9,7 +9,7 @@ use super::magnification::MAGNIFICATIONS;
 use super::multiscale::{group_maps, mean_std, MapInfo, StudyError};
 use crate::optics::gloss_units_at;
 use crate::surface::HeightMap;
-use crate::trace::{trace, Heightfield, TraceConfig};
+use crate::trace::{trace, Heightfield, Lamp, TraceConfig};
 use serde::Serialize;
 use std::borrow::Cow;
 
@@ -115,34 +115,29 @@ fn paper_objective(
     }
 }
 
-/// Whether the spot of a lamp of `radius` (an ellipse with semi-axes r / cos θ along the plane of
-/// incidence at azimuth φ and r across it) lies inside a field of `field_x` x `field_y` centred on
-/// it.
-fn spot_fits(radius: f64, theta: f64, phi: f64, field_x: f64, field_y: f64) -> bool {
-    let along = radius / theta.cos().max(1e-12);
-    let (sin_phi, cos_phi) = phi.sin_cos();
-    let half_x = (along * along * cos_phi * cos_phi + radius * radius * sin_phi * sin_phi).sqrt();
-    let half_y = (along * along * sin_phi * sin_phi + radius * radius * cos_phi * cos_phi).sqrt();
-    half_x <= field_x / 2.0 && half_y <= field_y / 2.0
-}
-
-/// The lamp radius for a group whose smallest fields are `field_x` x `field_y` (metres), and the
-/// rule that gave it.
+/// The lamp radius for a group whose smallest fields are `field_x` x `field_y` (metres), traced
+/// with `lamp` (its radius aside), and the rule that gave it.
 fn lamp_radius_for(
     rule: LampRadius,
     objective: Option<&super::Magnification>,
     (field_x, field_y): (f64, f64),
-    (theta, phi): (f64, f64),
+    lamp: &Lamp,
 ) -> (f64, String) {
     let fitted = (
-        field_x.min(field_y) / 3.0 * theta.cos().max(0.05),
+        Lamp::radius_fitting(field_x, field_y, lamp.theta),
         "fitted to the field".to_string(),
     );
     match rule {
         LampRadius::Fixed(radius) => (radius, "given".into()),
         LampRadius::Fitted => fitted,
         LampRadius::Paper => match objective {
-            Some(m) if spot_fits(m.lamp_radius_m, theta, phi, field_x, field_y) => {
+            Some(m)
+                if Lamp {
+                    radius: m.lamp_radius_m,
+                    ..*lamp
+                }
+                .spot_fits(field_x, field_y) =>
+            {
                 (m.lamp_radius_m, format!("the paper's for {}", m.label))
             }
             Some(m) => (
@@ -206,8 +201,7 @@ pub fn gloss_study_loading<'a>(
             )));
         }
     }
-    let theta = options.config.lamp.theta;
-    let theta_deg = theta.to_degrees();
+    let theta_deg = options.config.lamp.theta.to_degrees();
     let mut done = 0;
     let mut rows = Vec::new();
     for group in group_maps(infos) {
@@ -222,12 +216,8 @@ pub fn gloss_study_loading<'a>(
         };
         let field = (smallest(|m| m.field_m().0), smallest(|m| m.field_m().1));
         let objective = paper_objective(group.magnification, spacing_m);
-        let (lamp_radius_m, lamp_radius_rule) = lamp_radius_for(
-            options.lamp_radius,
-            objective,
-            field,
-            (theta, options.config.lamp.phi),
-        );
+        let (lamp_radius_m, lamp_radius_rule) =
+            lamp_radius_for(options.lamp_radius, objective, field, &options.config.lamp);
         let mut config = options.config.clone();
         config.lamp.radius = lamp_radius_m;
         let mut traced = Vec::with_capacity(members.len());
@@ -454,16 +444,6 @@ mod tests {
         let (peak, angle) = peak_of(&[0.0; 5], &angles);
         assert_eq!(peak, 0.0);
         assert!(angle.is_nan());
-        // The spot of the paper's x50 lamp at 75 deg is 193 x 50 µm: it fits 205 x 164 µm along x,
-        // not when the plane of incidence turns to y.
-        assert!(spot_fits(25e-6, 75f64.to_radians(), 0.0, 205e-6, 164e-6));
-        assert!(!spot_fits(
-            25e-6,
-            75f64.to_radians(),
-            90f64.to_radians(),
-            205e-6,
-            164e-6
-        ));
     }
 
     #[test]

@@ -90,6 +90,24 @@ impl Lamp {
         (self.radius, self.radius / self.theta.cos().max(1e-12))
     }
 
+    /// Whether the spot (the ellipse of [`Lamp::spot_semi_axes`], its long axis along the plane of
+    /// incidence at azimuth φ) lies inside a field of `field_x` x `field_y` metres centred on it.
+    pub fn spot_fits(&self, field_x: f64, field_y: f64) -> bool {
+        let (across, along) = self.spot_semi_axes();
+        let (sin_phi, cos_phi) = self.phi.sin_cos();
+        let half_x =
+            (along * along * cos_phi * cos_phi + across * across * sin_phi * sin_phi).sqrt();
+        let half_y =
+            (along * along * sin_phi * sin_phi + across * across * cos_phi * cos_phi).sqrt();
+        half_x <= field_x / 2.0 && half_y <= field_y / 2.0
+    }
+
+    /// A lamp radius whose spot fits a field of `field_x` x `field_y` metres at polar angle `theta`:
+    /// a third of the smaller side times cos θ (cos θ floored at 0.05 near grazing incidence).
+    pub fn radius_fitting(field_x: f64, field_y: f64, theta: f64) -> f64 {
+        field_x.min(field_y) / 3.0 * theta.cos().max(0.05)
+    }
+
     /// Ray `k` of `count` (origin relative to c, unit direction). `rng` is used for jitter and spread only.
     pub fn ray<R: Rng>(&self, k: usize, count: usize, rng: &mut R) -> (DVec3, DVec3) {
         self.ray_in_frame(&self.frame(), k, count, rng)
@@ -225,6 +243,28 @@ mod tests {
         }
         assert!(max_angle <= 2f64.to_radians() + 1e-12);
         assert!(max_angle > 1.9f64.to_radians());
+    }
+
+    #[test]
+    fn the_spot_fits_a_field_when_its_turned_ellipse_does() {
+        // The paper's x50 lamp at 75 deg lights 193 x 50 µm: it fits 205 x 164 µm along x, not
+        // when the plane of incidence turns to y.
+        let lamp = Lamp {
+            theta: 75f64.to_radians(),
+            radius: 25e-6,
+            ..Lamp::default()
+        };
+        assert!(lamp.spot_fits(205e-6, 164e-6));
+        let turned = Lamp {
+            phi: 90f64.to_radians(),
+            ..lamp
+        };
+        assert!(!turned.spot_fits(205e-6, 164e-6));
+        let fitted = Lamp {
+            radius: Lamp::radius_fitting(205e-6, 164e-6, lamp.theta),
+            ..turned
+        };
+        assert!(fitted.spot_fits(205e-6, 164e-6));
     }
 
     #[test]
