@@ -16,6 +16,45 @@ const HEIGHT_MAP_EXTENSIONS: [&str; 12] = [
     "al3d", "x3p", "sur", "sdf", "gwy", "txt", "asc", "csv", "xyz", "png", "tif", "tiff",
 ];
 
+/// A "save as" entry of the File menu.
+struct SaveDialog {
+    label: &'static str,
+    purpose: DialogPurpose,
+    title: &'static str,
+    file_name: &'static str,
+}
+
+/// Also asked from the plot toolbar.
+const EXPORT_PLOT_PNG: SaveDialog = SaveDialog {
+    label: "Export plot as PNG…",
+    purpose: DialogPurpose::ExportPlotPng,
+    title: "Export the indicatrix plot",
+    file_name: "indicatrix.png",
+};
+
+/// The File menu's save entries, in menu order.
+const SAVE_DIALOGS: [SaveDialog; 4] = [
+    SaveDialog {
+        label: "Save scene…",
+        purpose: DialogPurpose::SaveScene,
+        title: "Save the scene",
+        file_name: "scene.json",
+    },
+    SaveDialog {
+        label: "Export indicatrix CSV…",
+        purpose: DialogPurpose::ExportIndicatrixCsv,
+        title: "Export the indicatrix",
+        file_name: "indicatrix.csv",
+    },
+    EXPORT_PLOT_PNG,
+    SaveDialog {
+        label: "Save screenshot…",
+        purpose: DialogPurpose::SaveScreenshot,
+        title: "Save a screenshot",
+        file_name: "gonio.png",
+    },
+];
+
 impl GonioApp {
     fn menu_ui(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
@@ -83,35 +122,12 @@ impl GonioApp {
                         &["json"],
                     ));
                 }
-                let saves = [
-                    (
-                        "Save scene…",
-                        DialogPurpose::SaveScene,
-                        "Save the scene",
-                        "scene.json",
-                    ),
-                    (
-                        "Export indicatrix CSV…",
-                        DialogPurpose::ExportIndicatrixCsv,
-                        "Export the indicatrix",
-                        "indicatrix.csv",
-                    ),
-                    (
-                        "Export plot as PNG…",
-                        DialogPurpose::ExportPlotPng,
-                        "Export the indicatrix plot",
-                        "indicatrix.png",
-                    ),
-                    (
-                        "Save screenshot…",
-                        DialogPurpose::SaveScreenshot,
-                        "Save a screenshot",
-                        "gonio.png",
-                    ),
-                ];
-                for (label, purpose, title, file_name) in saves {
-                    if ui.add_enabled(free, egui::Button::new(label)).clicked() {
-                        self.ask_save(purpose, title, file_name);
+                for save in &SAVE_DIALOGS {
+                    if ui
+                        .add_enabled(free, egui::Button::new(save.label))
+                        .clicked()
+                    {
+                        self.ask_save(save);
                     }
                 }
             });
@@ -137,18 +153,19 @@ impl GonioApp {
         });
     }
 
-    /// Asks where to save a file named like `file_name` (its extension is the filter).
-    fn ask_save(&mut self, purpose: DialogPurpose, title: &str, file_name: &str) {
-        let extension = file_name.rsplit('.').next().unwrap_or_default();
-        self.ask(save_request(purpose, title, file_name, extension));
+    /// Asks where to save a file named like `save.file_name` (its extension is the filter).
+    fn ask_save(&mut self, save: &SaveDialog) {
+        let extension = save.file_name.rsplit('.').next().unwrap_or_default();
+        self.ask(save_request(
+            save.purpose,
+            save.title,
+            save.file_name,
+            extension,
+        ));
     }
 
     fn ask_export_plot_png(&mut self) {
-        self.ask_save(
-            DialogPurpose::ExportPlotPng,
-            "Export the indicatrix plot",
-            "indicatrix.png",
-        );
+        self.ask_save(&EXPORT_PLOT_PNG);
     }
 
     fn handle_dropped_files(&mut self, ctx: &egui::Context) {
