@@ -65,14 +65,43 @@ enum CellOutcome {
 }
 
 /// Why a ray may legitimately be under the surface when it reaches a cell.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Below {
     No,
     Hole,
     Side,
 }
 
-#[derive(Clone, Copy, PartialEq)]
+/// A traversal in progress (see [`Heightfield::begin_walk`] and [`Heightfield::walk_step`]): the
+/// ray in grid space, moved into the stored tile in periodic mode, and the pyramid node it is in.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Walk {
+    /// Physical unit direction.
+    direction: DVec3,
+    /// Grid-space origin, minus `shift`.
+    origin: DVec3,
+    /// Whole map periods the ray was moved by (periodic edges; zero for clip).
+    shift: DVec3,
+    /// Grid-space direction and the inverses of its x and y components.
+    grid: (f64, f64, f64),
+    inverse: (f64, f64),
+    /// Where the ray is (the start of the current node) and where it leaves the slab or footprint.
+    t: f64,
+    t_hi: f64,
+    face: ExitFace,
+    level: usize,
+    ix: i64,
+    iy: i64,
+    /// Index step (+1 or -1) along x and y, and 1 or 0: the node border crossed along each axis.
+    step: (i64, i64),
+    border: (i64, i64),
+    below: Below,
+    exclude: Option<FacetId>,
+    /// Node visits left before a skimming ray is given up.
+    steps_left: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum ExitFace {
     Top,
     Bottom,
@@ -108,10 +137,31 @@ impl Heightfield {
         }
     }
 
-    /// The traversal, compiled once per edge mode. In periodic mode the ray is moved by whole map
-    /// periods so that it always runs over the stored tile (`shift` remembers by how much).
+    /// The traversal, compiled once per edge mode: [`Heightfield::begin_walk`], then
+    /// [`Heightfield::walk_step`] until it ends.
     #[inline(always)]
     fn traverse<const PERIODIC: bool>(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
+        let mut walk = match self.begin_walk::<PERIODIC>(ray, exclude) {
+            Ok(walk) => walk,
+            Err(end) => return end,
+        };
+        loop {
+            if let Some(end) = self.walk_step::<PERIODIC>(&mut walk) {
+                return end;
+            }
+        }
+    }
+
+    /// Sets up the traversal of one ray segment: its interval inside the slab (and the footprint for
+    /// clip edges) and the pyramid node it starts in, or how it ends at once (it misses the map's
+    /// box). In periodic mode the ray is moved by whole map periods so that it always runs over the
+    /// stored tile (the walk's `shift` remembers by how much).
+    #[inline(always)]
+    pub(crate) fn begin_walk<const PERIODIC: bool>(
+        &self,
+        ray: &GridRay,
+        exclude: Option<FacetId>,
+    ) -> Result<Walk, Traversal> {
         let d = ray.direction;
         // Grid-space direction; -0 becomes +0 so that a zero component never produces a NaN below.
         let gx = d.x * self.inv_dx + 0.0;
@@ -137,11 +187,11 @@ impl Heightfield {
                 face = exit_face;
             }
         } else if o.z < self.slab_min || o.z > self.slab_max {
-            return if o.z > self.slab_max {
+            return Err(if o.z > self.slab_max {
                 Traversal::Escaped
             } else {
                 Traversal::ThroughHole
-            };
+            });
         }
         if !PERIODIC {
             for (origin, inv, extent) in [
@@ -150,7 +200,7 @@ impl Heightfield {
             ] {
                 if inv.is_infinite() {
                     if origin < 0.0 || origin > extent {
-                        return classify(ExitFace::Side, gz);
+                        return Err(classify(ExitFace::Side, gz));
                     }
                     continue;
                 }
@@ -172,14 +222,14 @@ impl Heightfield {
             Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
         ) {
             // Misses the box entirely: it passes beside or above the map.
-            return classify(
+            return Err(classify(
                 if gz > 0.0 {
                     ExitFace::Top
                 } else {
                     ExitFace::Side
                 },
                 gz,
-            );
+            ));
         }
 
         let top = self.levels.len() - 1;
@@ -190,7 +240,7 @@ impl Heightfield {
         // bit length of extent / 8: the path crosses a handful of them, and the levels above would
         // only be descended through).
         let mut shift = DVec3::ZERO;
-        let (mut level, mut ix, mut iy) = match exclude {
+        let (level, ix, iy) = match exclude {
             Some(facet) => {
                 let (cx, cy) = (facet.cell_x as i64, facet.cell_y as i64);
                 if PERIODIC {
@@ -222,120 +272,152 @@ impl Heightfield {
         o.x -= shift.x;
         o.y -= shift.y;
 
-        // Per-ray constants of the loop: the node border the ray leaves through is (i + 1) << level
-        // along an axis it moves up (or does not move) along, i << level along an axis it moves down.
+        // The node border the ray leaves through is (i + 1) << level along an axis it moves up (or
+        // does not move) along, i << level along an axis it moves down.
         let (step_x, border_x) = if gx >= 0.0 { (1i64, 1i64) } else { (-1, 0) };
         let (step_y, border_y) = if gy >= 0.0 { (1i64, 1i64) } else { (-1, 0) };
-        let downwards = gz < 0.0;
-        let mut t = t_lo;
-        // Below the surface is only possible after falling into a hole, or when a lamp ray comes in
-        // through the side of the map's block (it meets the sample's edge, not its top surface).
-        let mut below = if entered_side { Below::Side } else { Below::No };
-        let max_steps = 64 * (self.cells_x + self.cells_y) + 4096;
-        for _ in 0..max_steps {
-            let node = self.levels[level];
-            let (mut edge_x, mut edge_y) = ((ix + border_x) << level, (iy + border_y) << level);
-            if PERIODIC {
-                // The last block of a level may be narrower than 2^level cells.
-                edge_x = edge_x.min(cells_x);
-                edge_y = edge_y.min(cells_y);
-            }
-            let tx = (edge_x as f64 - o.x) * inv_gx;
-            let ty = (edge_y as f64 - o.y) * inv_gy;
-            let t_node_exit = if tx < ty { tx } else { ty };
-            let t_end = if t_node_exit < t_hi {
-                t_node_exit
+        Ok(Walk {
+            direction: d,
+            origin: o,
+            shift,
+            grid: (gx, gy, gz),
+            inverse: (inv_gx, inv_gy),
+            t: t_lo,
+            t_hi,
+            face,
+            level,
+            ix,
+            iy,
+            step: (step_x, step_y),
+            border: (border_x, border_y),
+            // Below the surface is only possible after falling into a hole, or when a lamp ray comes
+            // in through the side of the map's block (it meets the sample's edge, not its top).
+            below: if entered_side { Below::Side } else { Below::No },
+            exclude,
+            steps_left: 64 * (self.cells_x + self.cells_y) as u64 + 4096,
+        })
+    }
+
+    /// One node of a traversal: skips it when the ray passes over its block, descends into the child
+    /// holding the ray, or tests the facets of a cell; then moves to the next node. Returns how the
+    /// ray ended, or None while it goes on.
+    #[inline(always)]
+    pub(crate) fn walk_step<const PERIODIC: bool>(&self, walk: &mut Walk) -> Option<Traversal> {
+        let (gx, gy, gz) = walk.grid;
+        let (inv_gx, inv_gy) = walk.inverse;
+        let (cells_x, cells_y) = (self.cells_x as i64, self.cells_y as i64);
+        if walk.steps_left == 0 {
+            // A ray skimming the surface for an absurd distance (periodic maps): decide by its
+            // direction.
+            return Some(classify(ExitFace::Side, gz));
+        }
+        walk.steps_left -= 1;
+        let (level, ix, iy) = (walk.level, walk.ix, walk.iy);
+        let o = walk.origin;
+        let node = self.levels[level];
+        let (mut edge_x, mut edge_y) =
+            ((ix + walk.border.0) << level, (iy + walk.border.1) << level);
+        if PERIODIC {
+            // The last block of a level may be narrower than 2^level cells.
+            edge_x = edge_x.min(cells_x);
+            edge_y = edge_y.min(cells_y);
+        }
+        let tx = (edge_x as f64 - o.x) * inv_gx;
+        let ty = (edge_y as f64 - o.y) * inv_gy;
+        let t_node_exit = if tx < ty { tx } else { ty };
+        let t_end = if t_node_exit < walk.t_hi {
+            t_node_exit
+        } else {
+            walk.t_hi
+        };
+        let t = walk.t;
+        // ix, iy lie in 0..=width, 0..=height (checked when they move), so the index is stored.
+        let block_max = self.pyramid[node.index(ix as usize, iy as usize)] as f64;
+        let z_low = o.z + gz * if gz < 0.0 { t_end } else { t };
+        let clear = z_low > block_max;
+        if clear {
+            walk.below = Below::No;
+        } else if level > 0 {
+            // Descend into the child that holds the ray at t: the second child starts at cell
+            // (2 i + 1) << (level - 1), and floor(c) >= m exactly when c >= m for an integer m.
+            let level = level - 1;
+            let (second_x, second_y) = (2 * ix + 1, 2 * iy + 1);
+            let child = self.levels[level];
+            let (px, py) = (o.x + gx * t, o.y + gy * t);
+            let beyond_x = PERIODIC && second_x >= child.width as i64;
+            let beyond_y = PERIODIC && second_y >= child.height as i64;
+            walk.ix = if !beyond_x && px >= (second_x << level) as f64 {
+                second_x
             } else {
-                t_hi
+                second_x - 1
             };
-            // ix, iy lie in 0..=width, 0..=height (checked when they move), so the index is stored.
-            let block_max = self.pyramid[node.index(ix as usize, iy as usize)] as f64;
-            let z_low = o.z + gz * if downwards { t_end } else { t };
-            let clear = z_low > block_max;
-            if clear {
-                below = Below::No;
-            } else if level > 0 {
-                // Descend into the child that holds the ray at t: the second child starts at cell
-                // (2 i + 1) << (level - 1), and floor(c) >= m exactly when c >= m for an integer m.
-                level -= 1;
-                let (second_x, second_y) = (2 * ix + 1, 2 * iy + 1);
-                let child = self.levels[level];
-                let (px, py) = (o.x + gx * t, o.y + gy * t);
-                let beyond_x = PERIODIC && second_x >= child.width as i64;
-                let beyond_y = PERIODIC && second_y >= child.height as i64;
-                ix = if !beyond_x && px >= (second_x << level) as f64 {
-                    second_x
-                } else {
-                    second_x - 1
-                };
-                iy = if !beyond_y && py >= (second_y << level) as f64 {
-                    second_y
-                } else {
-                    second_y - 1
-                };
-                continue;
+            walk.iy = if !beyond_y && py >= (second_y << level) as f64 {
+                second_y
             } else {
-                match self.cell_test(
-                    ray.direction,
-                    o,
-                    (gx, gy, gz),
-                    (ix, iy),
-                    t,
-                    t_end,
-                    exclude,
-                    below,
-                ) {
-                    CellOutcome::Hit(mut hit) => {
-                        hit.point += shift;
-                        return Traversal::Hit(hit);
-                    }
-                    CellOutcome::Below => {
-                        return if below == Below::Side {
-                            Traversal::LostSide
-                        } else {
-                            Traversal::ThroughHole
-                        }
-                    }
-                    CellOutcome::Hole => below = Below::Hole,
-                    CellOutcome::Miss => below = Below::No,
+                second_y - 1
+            };
+            walk.level = level;
+            return None;
+        } else {
+            match self.cell_test(
+                walk.direction,
+                o,
+                walk.grid,
+                (ix, iy),
+                t,
+                t_end,
+                walk.exclude,
+                walk.below,
+            ) {
+                CellOutcome::Hit(mut hit) => {
+                    hit.point += walk.shift;
+                    return Some(Traversal::Hit(hit));
                 }
-            }
-            if t_end >= t_hi {
-                return classify(face, gz);
-            }
-            t = t_node_exit;
-            let crossed_parent = if tx <= ty {
-                step_node::<PERIODIC>(
-                    &mut ix,
-                    step_x,
-                    node.width,
-                    self.cells_x,
-                    &mut o.x,
-                    &mut shift.x,
-                )
-            } else {
-                step_node::<PERIODIC>(
-                    &mut iy,
-                    step_y,
-                    node.height,
-                    self.cells_y,
-                    &mut o.y,
-                    &mut shift.y,
-                )
-            };
-            let Some(crossed_parent) = crossed_parent else {
-                return classify(ExitFace::Side, gz);
-            };
-            // Climb only after a block the ray passed over: next to the surface, the parent would be
-            // descended into again at once.
-            if crossed_parent && clear && level < top {
-                level += 1;
-                ix >>= 1;
-                iy >>= 1;
+                CellOutcome::Below => {
+                    return Some(if walk.below == Below::Side {
+                        Traversal::LostSide
+                    } else {
+                        Traversal::ThroughHole
+                    })
+                }
+                CellOutcome::Hole => walk.below = Below::Hole,
+                CellOutcome::Miss => walk.below = Below::No,
             }
         }
-        // A ray skimming the surface for an absurd distance (periodic maps): decide by its direction.
-        classify(ExitFace::Side, gz)
+        if t_end >= walk.t_hi {
+            return Some(classify(walk.face, gz));
+        }
+        walk.t = t_node_exit;
+        let crossed_parent = if tx <= ty {
+            step_node::<PERIODIC>(
+                &mut walk.ix,
+                walk.step.0,
+                node.width,
+                self.cells_x,
+                &mut walk.origin.x,
+                &mut walk.shift.x,
+            )
+        } else {
+            step_node::<PERIODIC>(
+                &mut walk.iy,
+                walk.step.1,
+                node.height,
+                self.cells_y,
+                &mut walk.origin.y,
+                &mut walk.shift.y,
+            )
+        };
+        let Some(crossed_parent) = crossed_parent else {
+            return Some(classify(ExitFace::Side, gz));
+        };
+        // Climb only after a block the ray passed over: next to the surface, the parent would be
+        // descended into again at once.
+        if crossed_parent && clear && level < self.levels.len() - 1 {
+            walk.level = level + 1;
+            walk.ix >>= 1;
+            walk.iy >>= 1;
+        }
+        None
     }
 
     /// The facets of cell (ci, cj) against the ray piece [ta, tb]; `o` and `g` are the ray's

@@ -174,24 +174,59 @@ fn trace_chunk_body(
     let mut tally = Tally::new(geometry, config.max_bounces);
     let first = chunk * CHUNK_RAYS;
     let last = (first + CHUNK_RAYS).min(config.rays);
-    let frame = config.lamp.frame();
-    // The Fibonacci lattice angle k * GOLDEN_ANGLE, stepped by a rotation (no sin/cos per ray).
-    let (step_sin, step_cos) = GOLDEN_ANGLE.sin_cos();
-    let (mut sin_k, mut cos_k) = (first as f64 * GOLDEN_ANGLE).sin_cos();
-    for k in first..last {
-        let (origin, direction) =
-            config
-                .lamp
-                .ray_at_angle(&frame, k, config.rays, Some((cos_k, sin_k)), &mut rng);
+    let mut feed = LampFeed::new(config, first, last);
+    while let Some((origin, direction)) = feed.next_ray(&mut rng) {
         trace_ray(
             field, config, geometry, origin, direction, &mut rng, &mut tally, None,
         );
-        (sin_k, cos_k) = (
+    }
+    tally
+}
+
+/// The chunk's lamp rays in order.
+struct LampFeed<'a> {
+    lamp: &'a super::lamp::Lamp,
+    frame: super::lamp::LampFrame,
+    rays: usize,
+    next: usize,
+    last: usize,
+    /// (sin, cos) of the Fibonacci lattice angle `next * GOLDEN_ANGLE`, stepped by a rotation (no
+    /// sine and cosine per ray).
+    lattice: (f64, f64),
+    step: (f64, f64),
+}
+
+impl<'a> LampFeed<'a> {
+    fn new(config: &'a TraceConfig, first: usize, last: usize) -> Self {
+        LampFeed {
+            lamp: &config.lamp,
+            frame: config.lamp.frame(),
+            rays: config.rays,
+            next: first,
+            last,
+            lattice: (first as f64 * GOLDEN_ANGLE).sin_cos(),
+            step: GOLDEN_ANGLE.sin_cos(),
+        }
+    }
+
+    /// The next lamp ray (physical origin, unit direction), if the chunk has one left.
+    #[inline(always)]
+    fn next_ray(&mut self, rng: &mut Pcg64) -> Option<(DVec3, DVec3)> {
+        if self.next >= self.last {
+            return None;
+        }
+        let (sin_k, cos_k) = self.lattice;
+        let ray =
+            self.lamp
+                .ray_at_angle(&self.frame, self.next, self.rays, Some((cos_k, sin_k)), rng);
+        let (step_sin, step_cos) = self.step;
+        self.lattice = (
             sin_k * step_cos + cos_k * step_sin,
             cos_k * step_cos - sin_k * step_sin,
         );
+        self.next += 1;
+        Some(ray)
     }
-    tally
 }
 
 /// How one ray's path ended.
@@ -209,44 +244,77 @@ pub enum PathEnd {
     Extinguished,
 }
 
-/// Follows one lamp ray (physical origin, unit direction) through its reflections, adding it to `tally`. When `path` is given, the
-/// physical positions of the lamp point and of every hit are appended to it.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub(crate) fn trace_ray(
-    field: &Heightfield,
-    config: &TraceConfig,
-    geometry: &ReceptorGeometry,
-    origin: DVec3,
-    mut direction: DVec3,
-    rng: &mut Pcg64,
-    tally: &mut Tally,
-    mut path: Option<&mut Vec<DVec3>>,
-) -> PathEnd {
-    tally.rays += 1;
-    if let Some(points) = path.as_deref_mut() {
-        points.push(origin);
+/// One lamp ray on its way through its reflections: what the bounce loop carries from one straight
+/// segment to the next.
+#[derive(Clone, Copy)]
+pub(crate) struct LightPath {
+    direction: DVec3,
+    field_vector: Option<Field>,
+    weight: f64,
+    bounces: u32,
+    last_point: DVec3,
+}
+
+/// What follows a segment of a light path.
+pub(crate) enum Next {
+    /// Another straight segment (the ray, and the facet it leaves).
+    Segment(GridRay, FacetId),
+    /// The path ended (already added to the tally).
+    End(PathEnd),
+}
+
+impl LightPath {
+    /// A lamp ray (physical origin, unit direction), counted in `tally`; returns it with its first
+    /// segment in grid space.
+    #[inline(always)]
+    pub(crate) fn start(
+        field: &Heightfield,
+        config: &TraceConfig,
+        origin: DVec3,
+        direction: DVec3,
+        tally: &mut Tally,
+    ) -> (Self, GridRay) {
+        tally.rays += 1;
+        let path = LightPath {
+            direction,
+            field_vector: Field::incident(direction, config.polarisation),
+            weight: 1.0,
+            bounces: 0,
+            last_point: DVec3::ZERO,
+        };
+        let ray = GridRay {
+            origin: field.to_grid(origin),
+            direction,
+        };
+        (path, ray)
     }
-    let mut end = PathEnd::LostSide;
-    let mut ray = GridRay {
-        origin: field.to_grid(origin),
-        direction,
-    };
-    let mut field_vector = Field::incident(direction, config.polarisation);
-    let mut weight = 1.0f64;
-    let mut bounces = 0u32;
-    let mut exclude: Option<FacetId> = None;
-    let mut last_point = DVec3::ZERO;
-    loop {
-        match field.intersect(&ray, exclude) {
+
+    /// Applies how the current segment ended: at a hit, the mirror direction (Snell's first law),
+    /// the Fresnel weight (Eq. 1), the bounce limit and Russian roulette, and the next segment;
+    /// otherwise the ray's end, added to `tally`. When `points` is given, the physical position of a
+    /// hit is appended to it.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn advance(
+        &mut self,
+        traversal: Traversal,
+        field: &Heightfield,
+        config: &TraceConfig,
+        geometry: &ReceptorGeometry,
+        rng: &mut Pcg64,
+        tally: &mut Tally,
+        points: Option<&mut Vec<DVec3>>,
+    ) -> Next {
+        let end = match traversal {
             Traversal::Hit(hit) => {
-                bounces += 1;
-                if let Some(points) = path.as_deref_mut() {
+                self.bounces += 1;
+                if let Some(points) = points {
                     points.push(field.to_physical(hit.point));
                 }
+                let direction = self.direction;
                 let cos_i = -direction.dot(hit.normal);
                 let outgoing = reflect(direction, hit.normal);
-                let new_weight = match (&mut field_vector, config.polarisation) {
+                let new_weight = match (&mut self.field_vector, config.polarisation) {
                     (Some(f), Polarisation::S | Polarisation::P) => {
                         *f = f.reflected(
                             direction,
@@ -257,79 +325,123 @@ pub(crate) fn trace_ray(
                         f.intensity()
                     }
                     _ => {
-                        weight
+                        self.weight
                             * config
                                 .material
                                 .reflectance(cos_i, Polarisation::Unpolarised)
                     }
                 };
-                let entering = (weight - new_weight).max(0.0);
+                let entering = (self.weight - new_weight).max(0.0);
                 tally.diffuse += entering * config.diffuse_albedo;
                 tally.absorbed += entering * (1.0 - config.diffuse_albedo);
-                weight = new_weight;
-                direction = outgoing;
-                last_point = hit.point;
-                ray = GridRay {
-                    origin: hit.point,
-                    direction,
-                };
-                exclude = Some(hit.facet);
-                if bounces >= config.max_bounces {
-                    tally.trapped += weight;
-                    end = PathEnd::Trapped;
-                    break;
-                }
-                if weight < config.roulette_threshold {
-                    // Survive with probability weight / threshold, carrying the threshold weight.
-                    let survive = weight / config.roulette_threshold;
-                    if weight <= 0.0 || rng.random::<f64>() >= survive {
-                        tally.roulette_killed += 1;
-                        end = PathEnd::Extinguished;
-                        break;
-                    }
-                    let boost = config.roulette_threshold / weight;
-                    if let Some(f) = &mut field_vector {
-                        f.scale(boost.sqrt());
-                    }
-                    weight = config.roulette_threshold;
+                self.weight = new_weight;
+                self.direction = outgoing;
+                self.last_point = hit.point;
+                if self.bounces >= config.max_bounces {
+                    tally.trapped += self.weight;
+                    PathEnd::Trapped
+                } else if self.weight < config.roulette_threshold
+                    && !self.survives_roulette(config, rng)
+                {
+                    tally.roulette_killed += 1;
+                    PathEnd::Extinguished
+                } else {
+                    let ray = GridRay {
+                        origin: hit.point,
+                        direction: outgoing,
+                    };
+                    return Next::Segment(ray, hit.facet);
                 }
             }
             Traversal::Escaped => {
-                if bounces == 0 {
+                if self.bounces == 0 {
                     // Passed beside the map without touching it.
                     tally.missed += 1;
-                    tally.lost_side += weight;
+                    tally.lost_side += self.weight;
+                    PathEnd::LostSide
                 } else {
                     // Only a disk receptor needs to know where the ray left the surface.
                     let point = if geometry.disk.is_some() {
-                        field.to_physical(last_point)
+                        field.to_physical(self.last_point)
                     } else {
                         DVec3::ZERO
                     };
-                    tally.escape(geometry, direction, point, weight, bounces);
-                    end = PathEnd::Escaped(direction);
+                    tally.escape(geometry, self.direction, point, self.weight, self.bounces);
+                    PathEnd::Escaped(self.direction)
                 }
-                break;
             }
             Traversal::LostSide => {
-                if bounces == 0 {
+                if self.bounces == 0 {
                     tally.missed += 1;
                 }
-                tally.lost_side += weight;
-                break;
+                tally.lost_side += self.weight;
+                PathEnd::LostSide
             }
             Traversal::ThroughHole => {
-                tally.through_holes += weight;
-                end = PathEnd::ThroughHole;
-                break;
+                tally.through_holes += self.weight;
+                PathEnd::ThroughHole
             }
-        }
+        };
+        let b = (self.bounces as usize).min(tally.bounce_histogram.len() - 1);
+        tally.bounce_histogram[b] += 1;
+        Next::End(end)
     }
-    let b = (bounces as usize).min(tally.bounce_histogram.len() - 1);
-    tally.bounce_histogram[b] += 1;
-    end
+
+    /// Russian roulette for a weight under the threshold: the ray survives with probability
+    /// weight / threshold and then carries the threshold weight, so the estimate stays unbiased.
+    fn survives_roulette(&mut self, config: &TraceConfig, rng: &mut Pcg64) -> bool {
+        let survive = self.weight / config.roulette_threshold;
+        if self.weight <= 0.0 || rng.random::<f64>() >= survive {
+            return false;
+        }
+        let boost = config.roulette_threshold / self.weight;
+        if let Some(f) = &mut self.field_vector {
+            f.scale(boost.sqrt());
+        }
+        self.weight = config.roulette_threshold;
+        true
+    }
 }
 
+/// Follows one lamp ray (physical origin, unit direction) through its reflections, adding it to
+/// `tally`. When `path` is given, the physical positions of the lamp point and of every hit are
+/// appended to it.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn trace_ray(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    origin: DVec3,
+    direction: DVec3,
+    rng: &mut Pcg64,
+    tally: &mut Tally,
+    mut path: Option<&mut Vec<DVec3>>,
+) -> PathEnd {
+    if let Some(points) = path.as_deref_mut() {
+        points.push(origin);
+    }
+    let (mut light, mut ray) = LightPath::start(field, config, origin, direction, tally);
+    let mut exclude = None;
+    loop {
+        let traversal = field.intersect(&ray, exclude);
+        match light.advance(
+            traversal,
+            field,
+            config,
+            geometry,
+            rng,
+            tally,
+            path.as_deref_mut(),
+        ) {
+            Next::Segment(next, facet) => {
+                ray = next;
+                exclude = Some(facet);
+            }
+            Next::End(end) => return end,
+        }
+    }
+}
 impl TraceResult {
     fn from_tally(
         tally: &Tally,
