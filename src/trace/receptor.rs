@@ -227,17 +227,31 @@ impl ReceptorGeometry {
         (super::fast_math::atan2(eh, e.z), eh, e.dot(self.across))
     }
 
-    /// Indices of the viewing angles whose cone contains an exit direction of in-plane angle `t_e`,
-    /// in-plane component `e_h` (along `in_plane`) and vertical component `e_z`: the candidates within
-    /// one aperture of t_e, each tested exactly (e . V(t) >= cos a) with tabulated sin t and cos t.
+    /// The viewing angles whose cone may contain an exit direction of in-plane angle `t_e`: those
+    /// within one aperture of it (each still to be tested with [`ReceptorGeometry::in_cone`]).
     #[inline]
-    pub fn cone_indices(&self, t_e: f64, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
+    pub fn cone_candidates(&self, t_e: f64) -> std::ops::Range<usize> {
         let n = self.view_angles.len();
         let lo = fast_ceil((t_e - self.aperture - self.view_min) / self.view_step).max(0) as usize;
         let hi = fast_floor((t_e + self.aperture - self.view_min) / self.view_step);
         let hi = if hi < 0 { 0 } else { (hi as usize + 1).min(n) };
-        (lo.min(hi)..hi)
-            .filter(move |&k| e_h * self.view_sin[k] + e_z * self.view_cos[k] >= self.cos_aperture)
+        lo.min(hi)..hi
+    }
+
+    /// Whether the cone of the viewing angle t (given by its tabulated sin t and cos t) contains an
+    /// exit direction of in-plane component `e_h` (along `in_plane`) and vertical component `e_z`:
+    /// e . V(t) >= cos a.
+    #[inline(always)]
+    pub fn in_cone(&self, (sin_t, cos_t): (f64, f64), e_h: f64, e_z: f64) -> bool {
+        e_h * sin_t + e_z * cos_t >= self.cos_aperture
+    }
+
+    /// Indices of the viewing angles whose cone contains an exit direction (see
+    /// [`ReceptorGeometry::cone_candidates`] and [`ReceptorGeometry::in_cone`]).
+    #[cfg(test)]
+    pub fn cone_indices(&self, t_e: f64, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
+        self.cone_candidates(t_e)
+            .filter(move |&k| self.in_cone((self.view_sin[k], self.view_cos[k]), e_h, e_z))
     }
 
     /// Whether the exit line from `point` (physical, relative to c) along `e` crosses the disk at angle t.

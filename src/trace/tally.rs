@@ -75,11 +75,19 @@ impl Tally {
         self.bounce_weighted += weight * bounces as f64;
         let (t_e, e_h, across) = geometry.decompose(e);
         let single = bounces == 1;
-        for k in geometry.cone_indices(t_e, e_h, e.z) {
-            self.indicatrix[k] += weight;
-            if single {
-                self.single_indicatrix[k] += weight;
-            }
+        // Every candidate cone gets its weight or zero (adding +0 changes no value), so that no
+        // branch depends on the exit direction.
+        let candidates = geometry.cone_candidates(t_e);
+        let single_weight = if single { weight } else { 0.0 };
+        let cones = self.indicatrix[candidates.clone()]
+            .iter_mut()
+            .zip(&mut self.single_indicatrix[candidates.clone()])
+            .zip(&geometry.view_sin[candidates.clone()])
+            .zip(&geometry.view_cos[candidates]);
+        for (((all, single_only), &sin_t), &cos_t) in cones {
+            let inside = geometry.in_cone((sin_t, cos_t), e_h, e.z);
+            *all += if inside { weight } else { 0.0 };
+            *single_only += if inside { single_weight } else { 0.0 };
         }
         if e.dot(geometry.specular) >= geometry.cos_aperture {
             self.gloss += weight;
