@@ -75,26 +75,63 @@ struct GlossReport {
     reference: Vec<GlossRow>,
 }
 
-/// The maps' grids, read once to group them (the heights are read again when each is traced).
-fn infos(args: &GlossArgs, files: &[PathBuf]) -> anyhow::Result<Vec<MapInfo>> {
-    files
-        .iter()
-        .map(|f| Ok(MapInfo::of(&args.input.load(f)?)))
-        .collect()
+/// Height data the study keeps in memory between grouping the maps and tracing them; maps beyond it
+/// are read a second time when they are traced, so that a study of hundreds of maps still runs.
+const KEPT_MAPS_BUDGET_BYTES: usize = 512 << 20;
+
+/// The maps of a study, each read (and levelled) once to learn its grid; as many as fit in the
+/// budget are kept for tracing, the others are read again when their turn comes.
+struct MapStore<F> {
+    read: F,
+    kept: Vec<Option<HeightMap>>,
+}
+
+impl<F: FnMut(usize) -> anyhow::Result<HeightMap>> MapStore<F> {
+    /// Reads maps `0..count` with `read`, keeping up to `budget_bytes` of height data.
+    fn open(
+        count: usize,
+        budget_bytes: usize,
+        mut read: F,
+    ) -> anyhow::Result<(Self, Vec<MapInfo>)> {
+        let (mut kept, mut infos, mut used) = (Vec::with_capacity(count), Vec::new(), 0usize);
+        for k in 0..count {
+            let map = read(k)?;
+            infos.push(MapInfo::of(&map));
+            let bytes = map.heights().len() * std::mem::size_of::<f64>();
+            if used + bytes <= budget_bytes {
+                used += bytes;
+                kept.push(Some(map));
+            } else {
+                kept.push(None);
+            }
+        }
+        Ok((MapStore { read, kept }, infos))
+    }
+
+    /// Map `k` for tracing (handed over: the store does not keep it).
+    fn take(&mut self, k: usize) -> Result<Cow<'static, HeightMap>, StudyError> {
+        match self.kept.get_mut(k).and_then(Option::take) {
+            Some(map) => Ok(Cow::Owned(map)),
+            None => (self.read)(k)
+                .map(Cow::Owned)
+                .map_err(|e| StudyError::Input(format!("{e:#}"))),
+        }
+    }
 }
 
 /// Loads and levels one map for tracing.
-fn load(args: &GlossArgs, file: &Path) -> Result<Cow<'static, HeightMap>, StudyError> {
-    args.input
-        .load(file)
-        .and_then(|map| Ok(map.apply_levelling(args.level.into())?))
-        .map(Cow::Owned)
-        .map_err(|e| StudyError::Input(format!("{e:#}")))
+fn load(args: &GlossArgs, file: &Path) -> anyhow::Result<HeightMap> {
+    Ok(args.input.load(file)?.apply_levelling(args.level.into())?)
 }
 
 pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
-    let maps = infos(args, &args.files)?;
-    let reference_maps = infos(args, &args.reference)?;
+    let budget = KEPT_MAPS_BUDGET_BYTES;
+    let (mut store, maps) =
+        MapStore::open(args.files.len(), budget, |k| load(args, &args.files[k]))?;
+    let (mut reference_store, reference_maps) =
+        MapStore::open(args.reference.len(), budget, |k| {
+            load(args, &args.reference[k])
+        })?;
     let options = GlossStudyOptions {
         config: TraceConfig {
             lamp: Lamp {
@@ -128,14 +165,13 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
             }
         }
     };
-    let mut objectives =
-        gloss_study_loading(&maps, |k| load(args, &args.files[k]), &options, progress(0))?;
+    let mut objectives = gloss_study_loading(&maps, |k| store.take(k), &options, progress(0))?;
     let reference = if reference_maps.is_empty() {
         Vec::new()
     } else {
         gloss_study_loading(
             &reference_maps,
-            |k| load(args, &args.reference[k]),
+            |k| reference_store.take(k),
             &options,
             progress(maps.len()),
         )?
@@ -199,5 +235,70 @@ fn print_table(title: &str, rows: &[GlossRow]) {
     }
     for row in rows {
         println!("{indent}{}: lamp {}", row.label, row.lamp_radius_rule);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    fn map(k: usize) -> HeightMap {
+        HeightMap::new(4, 3, 1e-6, 1e-6, vec![k as f64; 12]).unwrap()
+    }
+
+    /// Maps within the budget are read once and handed over as read; the others are read again
+    /// when traced; a second take of a kept map reads it again instead of failing.
+    #[test]
+    fn the_store_reads_each_kept_map_once() {
+        let reads = Cell::new(0);
+        let read = |k: usize| {
+            reads.set(reads.get() + 1);
+            Ok(map(k))
+        };
+        // Room for two of the three maps (12 heights of 8 bytes each).
+        let (mut store, infos) = MapStore::open(3, 2 * 96, read).unwrap();
+        assert_eq!(infos.len(), 3);
+        assert_eq!((infos[2].nx, infos[2].ny), (4, 3));
+        assert_eq!(reads.get(), 3);
+        for k in 0..3 {
+            assert_eq!(store.take(k).unwrap().heights()[0], k as f64);
+        }
+        assert_eq!(
+            reads.get(),
+            4,
+            "only the map beyond the budget is read again"
+        );
+        assert_eq!(store.take(0).unwrap().heights()[0], 0.0);
+        assert_eq!(reads.get(), 5);
+
+        let reads_without_budget = Cell::new(0);
+        let (mut store, _) = MapStore::open(3, 0, |k| {
+            reads_without_budget.set(reads_without_budget.get() + 1);
+            Ok(map(k))
+        })
+        .unwrap();
+        for k in 0..3 {
+            store.take(k).unwrap();
+        }
+        assert_eq!(reads_without_budget.get(), 6);
+    }
+
+    /// A file that cannot be read again at tracing time is a study error naming the cause.
+    #[test]
+    fn a_failed_second_read_is_an_input_error() {
+        let mut first = true;
+        let (mut store, _) = MapStore::open(1, 0, |_| {
+            if std::mem::take(&mut first) {
+                Ok(map(0))
+            } else {
+                anyhow::bail!("the file went away")
+            }
+        })
+        .unwrap();
+        match store.take(0) {
+            Err(StudyError::Input(message)) => assert!(message.contains("went away"), "{message}"),
+            other => panic!("{other:?}"),
+        }
     }
 }
