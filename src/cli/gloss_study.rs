@@ -1,14 +1,13 @@
 //! `gonio gloss FILE... [--reference FILE]...`: the virtual gloss per objective, with its dispersion
 //! over the maps (paper Section 4C, Tables 2 and 3).
 
+use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, InputOptions, LevelArg};
-use crate::optics::{ComplexIndex, Material};
 use crate::study::gloss::{
     gloss_study_loading, relative_to_reference, GlossRow, GlossStudyOptions, LampRadius,
 };
 use crate::study::{MapInfo, StudyError};
 use crate::surface::{format_length, HeightMap};
-use crate::trace::{Lamp, Receptor, TraceConfig};
 use serde::Serialize;
 use std::borrow::Cow;
 use std::io::IsTerminal;
@@ -23,15 +22,8 @@ pub struct GlossArgs {
     /// indicatrix maximum is also given relative to the reference's at the same objective.
     #[arg(long, value_name = "FILE")]
     pub reference: Vec<PathBuf>,
-    /// Lamp polar angle from the normal, degrees (TAPPI: 75).
-    #[arg(long, default_value_t = 75.0)]
-    pub theta: f64,
-    /// Lamp azimuth, degrees.
-    #[arg(long, default_value_t = 0.0)]
-    pub phi: f64,
-    /// Lamp rays per map (the paper: 50 000).
-    #[arg(long, default_value_t = 50_000)]
-    pub rays: usize,
+    #[command(flatten)]
+    pub goniometer: GoniometerArgs,
     /// One lamp radius for every map, µm (default: the paper's radius for each objective where the
     /// spot fits the map, else a third of the map's smaller side times cos θ).
     #[arg(long, conflicts_with = "fit_lamp")]
@@ -39,21 +31,6 @@ pub struct GlossArgs {
     /// Fit the lamp to each group's field (a third of the smaller side times cos θ).
     #[arg(long)]
     pub fit_lamp: bool,
-    /// Half-angle of the angular receptor's cone, degrees.
-    #[arg(long, default_value_t = 2.0)]
-    pub aperture_deg: f64,
-    /// Refractive index n.
-    #[arg(long, default_value_t = 1.5)]
-    pub n: f64,
-    /// Extinction coefficient k.
-    #[arg(long, default_value_t = 0.0)]
-    pub k: f64,
-    /// Bounce limit.
-    #[arg(long, default_value_t = 100)]
-    pub max_bounces: u32,
-    /// Seed of the random choices.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
     /// Levelling before tracing.
     #[arg(long, value_enum, default_value_t = LevelArg::Plane)]
     pub level: LevelArg,
@@ -133,22 +110,7 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
             load(args, &args.reference[k])
         })?;
     let options = GlossStudyOptions {
-        config: TraceConfig {
-            lamp: Lamp {
-                theta: args.theta.to_radians(),
-                phi: args.phi.to_radians(),
-                ..Lamp::default()
-            },
-            receptor: Receptor {
-                aperture: args.aperture_deg.to_radians(),
-                ..Receptor::default()
-            },
-            rays: args.rays,
-            material: Material::from_index(ComplexIndex::new(args.n, args.k))?,
-            max_bounces: args.max_bounces,
-            seed: args.seed,
-            ..TraceConfig::default()
-        },
+        config: args.goniometer.config(args.goniometer.material()?),
         lamp_radius: match (args.lamp_radius_um, args.fit_lamp) {
             (Some(radius), _) => LampRadius::Fixed(radius * 1e-6),
             (None, true) => LampRadius::Fitted,
@@ -184,8 +146,8 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
     }
     let names = |files: &[PathBuf]| files.iter().map(|f| f.display().to_string()).collect();
     let report = GlossReport {
-        theta_deg: args.theta,
-        rays_per_map: args.rays,
+        theta_deg: args.goniometer.theta,
+        rays_per_map: args.goniometer.rays,
         files: names(&args.files),
         objectives,
         reference_files: names(&args.reference),

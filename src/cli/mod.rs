@@ -5,6 +5,7 @@
 
 mod bench;
 mod gloss_study;
+mod goniometer_args;
 mod input;
 mod model;
 mod scales;

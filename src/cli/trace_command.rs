@@ -1,10 +1,10 @@
 //! `gonio trace FILE`: the virtual goniometer on a height map.
 
+use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, InputOptions, LevelArg};
-use crate::optics::{gloss_units_at, ComplexIndex, Material, Polarisation};
+use crate::optics::{gloss_units_at, Material, Polarisation};
 use crate::trace::{
-    trace, DiskReceptor, EdgeMode, Heightfield, Lamp, LampSampling, Receptor, TraceConfig,
-    TraceResult,
+    trace, DiskReceptor, EdgeMode, Heightfield, Lamp, LampSampling, TraceConfig, TraceResult,
 };
 use serde::Serialize;
 use std::path::PathBuf;
@@ -27,15 +27,8 @@ pub enum PolarisationArg {
 pub struct TraceArgs {
     /// Height map file.
     pub file: PathBuf,
-    /// Lamp polar angle from the normal, degrees (TAPPI: 75).
-    #[arg(long, default_value_t = 75.0)]
-    pub theta: f64,
-    /// Lamp azimuth, degrees.
-    #[arg(long, default_value_t = 0.0)]
-    pub phi: f64,
-    /// Number of lamp rays (the paper: 50 000).
-    #[arg(long, default_value_t = 50_000)]
-    pub rays: usize,
+    #[command(flatten)]
+    pub goniometer: GoniometerArgs,
     /// Lamp disk radius, µm (default: a third of the map's smaller side, so the spot fits).
     #[arg(long)]
     pub lamp_radius_um: Option<f64>,
@@ -45,21 +38,12 @@ pub struct TraceArgs {
     /// Half-angle of the lamp's angular spread, degrees (0: collimated).
     #[arg(long, default_value_t = 0.0)]
     pub lamp_spread_deg: f64,
-    /// Half-angle of the angular receptor's cone, degrees.
-    #[arg(long, default_value_t = 2.0)]
-    pub aperture_deg: f64,
     /// Disk receptor radius, µm (enables the paper's virtual receptor).
     #[arg(long)]
     pub receptor_radius_um: Option<f64>,
     /// Disk receptor distance, µm.
     #[arg(long, default_value_t = 1000.0)]
     pub receptor_distance_um: f64,
-    /// Refractive index n.
-    #[arg(long, default_value_t = 1.5)]
-    pub n: f64,
-    /// Extinction coefficient k.
-    #[arg(long, default_value_t = 0.0)]
-    pub k: f64,
     /// Polarisation of the incident light.
     #[arg(long, value_enum, default_value_t = PolarisationArg::Unpolarised)]
     pub polarisation: PolarisationArg,
@@ -72,12 +56,6 @@ pub struct TraceArgs {
     /// Map edges: clip (the paper) or periodic.
     #[arg(long, value_enum, default_value_t = EdgeArg::Clip)]
     pub edges: EdgeArg,
-    /// Bounce limit.
-    #[arg(long, default_value_t = 100)]
-    pub max_bounces: u32,
-    /// Seed of the random choices.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
     /// Stratified jitter of the lamp points (instead of the deterministic lattice).
     #[arg(long)]
     pub jitter: bool,
@@ -137,54 +115,41 @@ pub fn config_from_args(
     height_m: f64,
 ) -> anyhow::Result<TraceConfig> {
     let um = 1e-6;
+    let goniometer = &args.goniometer;
     let material = if args.mirror {
         Material::perfect_mirror()
     } else {
-        Material::from_index(ComplexIndex::new(args.n, args.k))?
+        goniometer.material()?
     };
-    let radius = args
+    let mut config = goniometer.config(material);
+    config.lamp.radius = args
         .lamp_radius_um
         .map(|r| r * um)
-        .unwrap_or_else(|| Lamp::radius_fitting(width_m, height_m, args.theta.to_radians()));
-    Ok(TraceConfig {
-        lamp: Lamp {
-            theta: args.theta.to_radians(),
-            phi: args.phi.to_radians(),
-            radius,
-            distance: args.lamp_distance_um * um,
-            spread: args.lamp_spread_deg.to_radians(),
-            sampling: if args.jitter {
-                LampSampling::Jittered
-            } else {
-                LampSampling::Fibonacci
-            },
-        },
-        receptor: Receptor {
-            aperture: args.aperture_deg.to_radians(),
-            disk: args.receptor_radius_um.map(|r| DiskReceptor {
-                radius: r * um,
-                distance: args.receptor_distance_um * um,
-                position: None,
-            }),
-            hemisphere: None,
-            ..Receptor::default()
-        },
-        rays: args.rays,
-        material,
-        polarisation: match args.polarisation {
-            PolarisationArg::Unpolarised => Polarisation::Unpolarised,
-            PolarisationArg::S => Polarisation::S,
-            PolarisationArg::P => Polarisation::P,
-        },
-        diffuse_albedo: args.diffuse_albedo,
-        edges: match args.edges {
-            EdgeArg::Clip => EdgeMode::Clip,
-            EdgeArg::Periodic => EdgeMode::Periodic,
-        },
-        max_bounces: args.max_bounces,
-        seed: args.seed,
-        ..TraceConfig::default()
-    })
+        .unwrap_or_else(|| Lamp::radius_fitting(width_m, height_m, config.lamp.theta));
+    config.lamp.distance = args.lamp_distance_um * um;
+    config.lamp.spread = args.lamp_spread_deg.to_radians();
+    config.lamp.sampling = if args.jitter {
+        LampSampling::Jittered
+    } else {
+        LampSampling::Fibonacci
+    };
+    config.receptor.disk = args.receptor_radius_um.map(|r| DiskReceptor {
+        radius: r * um,
+        distance: args.receptor_distance_um * um,
+        position: None,
+    });
+    config.receptor.hemisphere = None;
+    config.polarisation = match args.polarisation {
+        PolarisationArg::Unpolarised => Polarisation::Unpolarised,
+        PolarisationArg::S => Polarisation::S,
+        PolarisationArg::P => Polarisation::P,
+    };
+    config.diffuse_albedo = args.diffuse_albedo;
+    config.edges = match args.edges {
+        EdgeArg::Clip => EdgeMode::Clip,
+        EdgeArg::Periodic => EdgeMode::Periodic,
+    };
+    Ok(config)
 }
 
 fn report(
