@@ -50,6 +50,8 @@ pub struct PlotsOutput {
 }
 
 /// Label of the polar toggle (the tests find it by this name).
+/// Heading of the table of where the lamp's energy went.
+pub const ENERGY_HEADING: &str = "energy accounting";
 pub const POLAR_LABEL: &str = "Polar";
 /// Label of the "to a reference surface" normalisation (the tests click it).
 pub const REFERENCE_LABEL: &str = "To reference";
@@ -394,12 +396,12 @@ fn progress_ui(ui: &mut Ui, result: &TraceResult, show_timings: bool) {
     ui.add(
         egui::ProgressBar::new(fraction)
             .text(text)
-            .desired_width(260.0),
+            .desired_width(200.0),
     );
 }
 
 fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timings: bool) {
-    egui::ScrollArea::vertical()
+    egui::ScrollArea::both()
         .id_salt("readouts")
         .show(ui, |ui| {
             for slot in visible {
@@ -424,8 +426,10 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                     ui.strong("gloss I(θ)")
                         .on_hover_text("Fraction of the incident energy in the receptor cone around the specular direction, and in gloss units: 100 x signal / R_Fresnel(θ) of the standard's black glass (Eq. 1).");
                     ui.strong("disk receptor");
-                    ui.strong("energy accounting")
-                        .on_hover_text("Where the lamp's energy went: reflected upwards (R), lost through the map's sides, trapped at the bounce limit, fallen through masked points, and absorbed (transmitted into the paper: 1 - R at each hit). They add up to 1.");
+                    ui.strong("R · side").on_hover_text(
+                        "Reflectance (energy reflected upwards) and the share lost through the \
+                         map's sides; the whole accounting is in the table below.",
+                    );
                     ui.end_row();
                     for slot in visible {
                         ui.colored_label(colour(slot.entry.colour), slot.label());
@@ -459,22 +463,63 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                                     None => ui.label("off"),
                                 };
                                 ui.label(format!(
-                                    "R {:.4} · side {:.4} · trapped {:.4} · holes {:.4} · absorbed {:.4} · Σ {:.4} · {:.2} bounces",
-                                    result.reflectance,
-                                    result.lost_side,
-                                    result.trapped,
-                                    result.through_holes,
-                                    result.absorbed,
-                                    result.energy_total(),
-                                    result.mean_bounces
+                                    "{:.4} · {:.4}",
+                                    result.reflectance, result.lost_side
                                 ))
                                 .on_hover_text(bounce_text(result));
+
                             }
                         }
                         ui.end_row();
                     }
                 });
             super::dispersion::dispersion_ui(ui, visible);
+            energy_ui(ui, visible);
+        });
+}
+
+/// Where the lamp's energy went, one row per traced surface, one column per destination.
+fn energy_ui(ui: &mut Ui, visible: &[&SurfaceSlot]) {
+    let traced: Vec<(&SurfaceSlot, &TraceResult)> = visible
+        .iter()
+        .filter(|slot| slot.trace_error.is_none())
+        .filter_map(|slot| slot.result.as_ref().map(|result| (*slot, result)))
+        .collect();
+    if traced.is_empty() {
+        return;
+    }
+    ui.add_space(4.0);
+    ui.strong(ENERGY_HEADING).on_hover_text(
+        "Where the lamp's energy went: reflected upwards (R), absorbed (transmitted into the \
+         paper: 1 - R at each hit), lost through the map's sides, trapped at the bounce limit, \
+         fallen through masked points. They add up to 1 (Σ).",
+    );
+    egui::Grid::new("energy-grid")
+        .striped(true)
+        .num_columns(8)
+        .show(ui, |ui| {
+            for header in [
+                "surface", "R", "absorbed", "side", "trapped", "holes", "Σ", "bounces",
+            ] {
+                ui.strong(header);
+            }
+            ui.end_row();
+            for (slot, result) in traced {
+                ui.colored_label(colour(slot.entry.colour), slot.label());
+                for value in [
+                    result.reflectance,
+                    result.absorbed,
+                    result.lost_side,
+                    result.trapped,
+                    result.through_holes,
+                    result.energy_total(),
+                ] {
+                    ui.label(format!("{value:.4}"));
+                }
+                ui.label(format!("{:.2}", result.mean_bounces))
+                    .on_hover_text(bounce_text(result));
+                ui.end_row();
+            }
         });
 }
 

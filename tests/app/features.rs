@@ -8,7 +8,7 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use gonio::app::loader::{LoadProgress, LoadStage};
 use gonio::app::normalise::PeakInputs;
-use gonio::app::plots::{POLAR_LABEL, REFERENCE_LABEL};
+use gonio::app::plots::{ENERGY_HEADING, POLAR_LABEL, REFERENCE_LABEL};
 use gonio::app::state::{Normalisation, SurfaceSource};
 use gonio::app::surface_panel::{load_progress_ui, ACF_HEADING, PSD_HEADING};
 use gonio::app::view3d::{HEMISPHERE_LABEL, RAY_PATHS_LABEL};
@@ -377,4 +377,31 @@ fn several_maps_of_one_objective_show_the_dispersion_of_their_gloss() {
     assert!(spread.std > 0.0, "three different maps");
     assert!(spread.monte_carlo_dispersion > 0.0);
     harness.get_by_label(&format!("gloss {:.4} ± {:.4}", mean, std));
+}
+
+/// The energy accounting is a table with one column per destination: its figures are the trace's
+/// and they add up to 1.
+#[test]
+fn the_energy_table_shows_where_the_light_went() {
+    let mut harness = harness();
+    harness.get_by_label(ENERGY_HEADING);
+    for header in ["R", "absorbed", "side", "trapped", "holes", "Σ", "bounces"] {
+        harness.get_by_label(header);
+    }
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    assert!(result.complete);
+    assert!((result.energy_total() - 1.0).abs() < 1e-9);
+    harness.get_by_label("1.0000");
+    for value in [result.reflectance, result.absorbed, result.lost_side] {
+        assert!(
+            harness.query_all_by_label(&format!("{value:.4}")).count() >= 1,
+            "{value:.4} is not shown"
+        );
+    }
+    harness.get_by_label(&format!("{:.2}", result.mean_bounces));
+    // The readouts row keeps the headline pair.
+    harness.get_by_label(&format!(
+        "{:.4} · {:.4}",
+        result.reflectance, result.lost_side
+    ));
 }
