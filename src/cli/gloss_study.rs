@@ -74,7 +74,7 @@ impl<F: FnMut(usize) -> anyhow::Result<HeightMap>> MapStore<F> {
         for k in 0..count {
             let map = read(k)?;
             infos.push(MapInfo::of(&map));
-            let bytes = map.heights().len() * std::mem::size_of::<f64>();
+            let bytes = std::mem::size_of_val(map.heights());
             if used + bytes <= budget_bytes {
                 used += bytes;
                 kept.push(Some(map));

@@ -383,7 +383,7 @@ fn several_maps_of_one_objective_show_the_dispersion_of_their_gloss() {
 /// and they add up to 1.
 #[test]
 fn the_energy_table_shows_where_the_light_went() {
-    let mut harness = harness();
+    let harness = harness();
     harness.get_by_label(ENERGY_HEADING);
     for header in ["R", "absorbed", "side", "trapped", "holes", "Σ", "bounces"] {
         harness.get_by_label(header);
