@@ -135,6 +135,10 @@ pub struct GonioApp {
     pub(crate) plot_rect: Option<egui::Rect>,
     /// The lamp handle's centre and radius on screen last frame (points), for hit-testing.
     pub(crate) lamp_handle: Option<(egui::Pos2, f32)>,
+    /// The 3D view's overlay vertices and what they show (rebuilt only when that changes).
+    pub(crate) overlay_cache: Option<super::view3d::OverlayCache>,
+    /// How many times they were built.
+    pub(crate) overlay_builds: u64,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
     pub(crate) dragging_lamp: bool,
 }
@@ -236,6 +240,8 @@ impl GonioApp {
             plot_rect: None,
             lamp_handle: None,
             dragging_lamp: false,
+            overlay_cache: None,
+            overlay_builds: 0,
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();

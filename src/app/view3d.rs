@@ -426,6 +426,8 @@ struct Resources {
     mesh: Option<GpuMesh>,
     lines: Option<(wgpu::Buffer, u32)>,
     triangles: Option<(wgpu::Buffer, u32)>,
+    /// [`OverlayCache::version`] of the vertices in `lines` and `triangles`.
+    overlay_version: Option<u64>,
 }
 
 struct Offscreen {
@@ -639,6 +641,7 @@ impl View3d {
                 mesh: None,
                 lines: None,
                 triangles: None,
+                overlay_version: None,
             });
         View3d
     }
@@ -648,11 +651,61 @@ impl View3d {
 struct ViewCallback {
     mesh: Arc<MeshData>,
     uniforms: [u8; UNIFORM_BYTES as usize],
-    lines: Vec<u8>,
-    line_count: u32,
-    triangles: Vec<u8>,
-    triangle_count: u32,
+    overlay_version: u64,
+    lines: Arc<OverlayVertices>,
+    triangles: Arc<OverlayVertices>,
     size_px: [u32; 2],
+}
+
+/// Vertices of one overlay primitive list, as uploaded.
+pub(crate) struct OverlayVertices {
+    bytes: Vec<u8>,
+    count: u32,
+}
+
+impl OverlayVertices {
+    fn new(vertices: &[LineVertex]) -> Arc<Self> {
+        Arc::new(OverlayVertices {
+            bytes: line_bytes(vertices),
+            count: vertices.len() as u32,
+        })
+    }
+}
+
+/// What the overlay shows: the set-up, the map's mesh and its exaggeration, and the selected surface's
+/// ray paths and exit dome when they are on. The shared data is compared by identity (the key holds
+/// it, so an address is never reused while it is compared).
+#[derive(Clone)]
+struct OverlayKey {
+    scene: Scene,
+    mesh: Arc<MeshData>,
+    exaggeration: f64,
+    paths: Option<Arc<Vec<RayPath>>>,
+    /// (surface id, trace generation, rays so far) of the dome's trace.
+    hemisphere: Option<(u64, u64, u64)>,
+}
+
+impl PartialEq for OverlayKey {
+    fn eq(&self, other: &Self) -> bool {
+        self.scene == other.scene
+            && Arc::ptr_eq(&self.mesh, &other.mesh)
+            && self.exaggeration.to_bits() == other.exaggeration.to_bits()
+            && match (&self.paths, &other.paths) {
+                (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+                (None, None) => true,
+                _ => false,
+            }
+            && self.hemisphere == other.hemisphere
+    }
+}
+
+/// The overlay's vertices, rebuilt only when what they show changes (not on every frame).
+pub(crate) struct OverlayCache {
+    key: OverlayKey,
+    /// Number of builds so far; the renderer uploads new vertex buffers only when it changes.
+    version: u64,
+    lines: Arc<OverlayVertices>,
+    triangles: Arc<OverlayVertices>,
 }
 
 impl Resources {
@@ -763,8 +816,12 @@ impl CallbackTrait for ViewCallback {
                 (buffer, count)
             })
         };
-        resources.lines = overlay("gonio 3D lines", &self.lines, self.line_count);
-        resources.triangles = overlay("gonio 3D dome", &self.triangles, self.triangle_count);
+        if resources.overlay_version != Some(self.overlay_version) {
+            resources.lines = overlay("gonio 3D lines", &self.lines.bytes, self.lines.count);
+            resources.triangles =
+                overlay("gonio 3D dome", &self.triangles.bytes, self.triangles.count);
+            resources.overlay_version = Some(self.overlay_version);
+        }
         let (Some(offscreen), Some(mesh)) = (&resources.offscreen, &resources.mesh) else {
             return Vec::new();
         };
@@ -983,31 +1040,61 @@ impl super::gonio_app::GonioApp {
         }
     }
 
-    /// The ray paths and the exit dome of the selected surface, when asked for.
-    fn overlay_extras(
-        &self,
-        mesh: &MeshData,
-        exaggeration: f64,
-    ) -> (Vec<LineVertex>, Vec<LineVertex>) {
+    /// What the overlay of `mesh` shows now (see [`OverlayKey`]).
+    fn overlay_key(&self, mesh: &Arc<MeshData>, exaggeration: f64) -> OverlayKey {
         let slot = self
             .selected
             .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
             .or_else(|| self.surfaces.first());
-        let mut lines = Vec::new();
-        let mut triangles = Vec::new();
-        if let Some(slot) = slot {
-            if self.view.show_ray_paths {
-                if let Some(paths) = &slot.paths {
-                    lines = path_lines(paths, mesh, exaggeration);
-                }
-            }
-            if self.view.show_hemisphere {
-                if let Some(map) = slot.result.as_ref().and_then(|r| r.hemisphere.as_ref()) {
-                    triangles = hemisphere_triangles(map);
-                }
-            }
+        let paths = slot
+            .filter(|_| self.view.show_ray_paths)
+            .and_then(|slot| slot.paths.clone());
+        let hemisphere = slot.filter(|_| self.view.show_hemisphere).and_then(|slot| {
+            let result = slot.result.as_ref()?;
+            result.hemisphere.as_ref()?;
+            Some((slot.id, slot.result_generation, result.rays))
+        });
+        OverlayKey {
+            scene: self.scene.clone(),
+            mesh: mesh.clone(),
+            exaggeration,
+            paths,
+            hemisphere,
         }
-        (lines, triangles)
+    }
+
+    /// The overlay's vertices for `key`: the cached ones while it is unchanged, else built anew
+    /// (lamp, beam, receptor and outline lines, the ray paths, the exit dome).
+    fn overlay_vertices(&mut self, key: OverlayKey) -> &OverlayCache {
+        if self.overlay_cache.as_ref().is_some_and(|c| c.key != key) {
+            self.overlay_cache = None;
+        }
+        let (surfaces, builds) = (&self.surfaces, &mut self.overlay_builds);
+        self.overlay_cache.get_or_insert_with(|| {
+            let mut lines = overlay_lines(&key.scene, &key.mesh);
+            if let Some(paths) = &key.paths {
+                lines.extend(path_lines(paths, &key.mesh, key.exaggeration));
+            }
+            let triangles = key
+                .hemisphere
+                .and_then(|(id, _, _)| surfaces.iter().find(|s| s.id == id))
+                .and_then(|slot| slot.result.as_ref())
+                .and_then(|result| result.hemisphere.as_ref())
+                .map(hemisphere_triangles)
+                .unwrap_or_default();
+            *builds += 1;
+            OverlayCache {
+                key,
+                version: *builds,
+                lines: OverlayVertices::new(&lines),
+                triangles: OverlayVertices::new(&triangles),
+            }
+        })
+    }
+
+    /// How many times the 3D view's overlay vertices were built (they are cached between changes).
+    pub fn overlay_builds(&self) -> u64 {
+        self.overlay_builds
     }
 
     /// The 3D view of the selected surface, `height` points tall.
@@ -1056,9 +1143,13 @@ impl super::gonio_app::GonioApp {
                     * self.scene.lamp_phi_deg.to_radians().sin() as f32,
                 self.scene.lamp_theta_deg.to_radians().cos().max(0.3) as f32,
             );
-            let mut lines = overlay_lines(&self.scene, &mesh);
-            let (path_segments, triangles) = self.overlay_extras(&mesh, exaggeration as f64);
-            lines.extend(path_segments);
+            let key = self.overlay_key(&mesh, exaggeration as f64);
+            let overlay = self.overlay_vertices(key);
+            let (overlay_version, lines, triangles) = (
+                overlay.version,
+                overlay.lines.clone(),
+                overlay.triangles.clone(),
+            );
             let callback = ViewCallback {
                 uniforms: uniform_bytes(
                     self.camera
@@ -1066,10 +1157,9 @@ impl super::gonio_app::GonioApp {
                     light,
                     exaggeration,
                 ),
-                line_count: lines.len() as u32,
-                lines: line_bytes(&lines),
-                triangle_count: triangles.len() as u32,
-                triangles: line_bytes(&triangles),
+                overlay_version,
+                lines,
+                triangles,
                 mesh: mesh.clone(),
                 size_px,
             };

@@ -102,3 +102,47 @@ fn main_view_snapshot() {
     assert!((image.height() as f32 - size.y).abs() <= 1.0, "{size:?}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }
+
+/// The 3D view's overlay (lamp, beam, receptor lines, ray paths, exit dome) is built once per change
+/// of what it shows, not on every frame: redrawing an unchanged scene reuses it; moving the lamp or
+/// turning the ray paths on rebuilds it. (Needs the wgpu renderer: without one there is no 3D view.)
+#[test]
+fn the_3d_overlay_is_rebuilt_only_when_what_it_shows_changes() {
+    use crate::common::settle;
+    use eframe::egui::accesskit::Role;
+    use egui_kittest::kittest::Queryable;
+    use gonio::app::controls::LAMP_POLAR_LABEL;
+    use gonio::app::view3d::RAY_PATHS_LABEL;
+    let Some(renderer) = renderer_or_skip() else {
+        return;
+    };
+    let mut harness = Harness::builder()
+        .with_size([1400.0, 900.0])
+        .renderer(renderer)
+        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
+    settle(&mut harness);
+    let builds = harness.state().overlay_builds();
+    assert!(builds >= 1, "the 3D view drew its overlay");
+    harness.run_steps(5);
+    assert_eq!(harness.state().overlay_builds(), builds, "nothing changed");
+
+    harness
+        .get_by_role_and_label(Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(60.0);
+    harness.run_steps(2);
+    assert!(
+        harness.state().overlay_builds() > builds,
+        "the lamp moved: the overlay follows"
+    );
+    settle(&mut harness);
+    let settled = harness.state().overlay_builds();
+    harness.run_steps(5);
+    assert_eq!(harness.state().overlay_builds(), settled);
+
+    harness.get_by_label(RAY_PATHS_LABEL).click();
+    settle(&mut harness);
+    assert!(
+        harness.state().overlay_builds() > settled,
+        "ray paths added"
+    );
+}
