@@ -24,15 +24,22 @@ fn renderer_or_skip() -> Option<WgpuTestRenderer> {
     renderer
 }
 
+/// The test app (1400 x 900) drawn by wgpu, or None (skipped) without an adapter.
+fn wgpu_harness() -> Option<Harness<'static, GonioApp>> {
+    let renderer = renderer_or_skip()?;
+    Some(
+        Harness::builder()
+            .with_size([1400.0, 900.0])
+            .renderer(renderer)
+            .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene())),
+    )
+}
+
 #[test]
 fn main_view_snapshot() {
-    let Some(renderer) = renderer_or_skip() else {
+    let Some(mut harness) = wgpu_harness() else {
         return;
     };
-    let mut harness = Harness::builder()
-        .with_size([1400.0, 900.0])
-        .renderer(renderer)
-        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
     harness.step();
     assert!(harness
         .state_mut()
@@ -113,13 +120,9 @@ fn the_3d_overlay_is_rebuilt_only_when_what_it_shows_changes() {
     use egui_kittest::kittest::Queryable;
     use gonio::app::controls::LAMP_POLAR_LABEL;
     use gonio::app::view3d::RAY_PATHS_LABEL;
-    let Some(renderer) = renderer_or_skip() else {
+    let Some(mut harness) = wgpu_harness() else {
         return;
     };
-    let mut harness = Harness::builder()
-        .with_size([1400.0, 900.0])
-        .renderer(renderer)
-        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
     settle(&mut harness);
     let builds = harness.state().overlay_builds();
     assert!(builds >= 1, "the 3D view drew its overlay");
