@@ -49,9 +49,9 @@ pub struct PlotsOutput {
     pub export_png: bool,
 }
 
-/// Label of the polar toggle (the tests find it by this name).
 /// Heading of the table of where the lamp's energy went.
 pub const ENERGY_HEADING: &str = "energy accounting";
+/// Label of the polar toggle (the tests find it by this name).
 pub const POLAR_LABEL: &str = "Polar";
 /// Label of the "to a reference surface" normalisation (the tests click it).
 pub const REFERENCE_LABEL: &str = "To reference";
@@ -467,7 +467,6 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                                     result.reflectance, result.lost_side
                                 ))
                                 .on_hover_text(bounce_text(result));
-
                             }
                         }
                         ui.end_row();
