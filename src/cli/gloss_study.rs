@@ -61,6 +61,8 @@ const KEPT_MAPS_BUDGET_BYTES: usize = 512 << 20;
 struct MapStore<F> {
     read: F,
     kept: Vec<Option<HeightMap>>,
+    /// Bytes of height data kept.
+    kept_bytes: usize,
 }
 
 impl<F: FnMut(usize) -> anyhow::Result<HeightMap>> MapStore<F> {
@@ -82,7 +84,12 @@ impl<F: FnMut(usize) -> anyhow::Result<HeightMap>> MapStore<F> {
                 kept.push(None);
             }
         }
-        Ok((MapStore { read, kept }, infos))
+        let store = MapStore {
+            read,
+            kept,
+            kept_bytes: used,
+        };
+        Ok((store, infos))
     }
 
     /// Map `k` for tracing (handed over: the store does not keep it).
@@ -102,13 +109,14 @@ fn load(args: &GlossArgs, file: &Path) -> anyhow::Result<HeightMap> {
 }
 
 pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
-    let budget = KEPT_MAPS_BUDGET_BYTES;
-    let (mut store, maps) =
-        MapStore::open(args.files.len(), budget, |k| load(args, &args.files[k]))?;
-    let (mut reference_store, reference_maps) =
-        MapStore::open(args.reference.len(), budget, |k| {
-            load(args, &args.reference[k])
-        })?;
+    // One budget for both sets: the reference maps get what the maps left.
+    let (mut store, maps) = MapStore::open(args.files.len(), KEPT_MAPS_BUDGET_BYTES, |k| {
+        load(args, &args.files[k])
+    })?;
+    let left = KEPT_MAPS_BUDGET_BYTES - store.kept_bytes;
+    let (mut reference_store, reference_maps) = MapStore::open(args.reference.len(), left, |k| {
+        load(args, &args.reference[k])
+    })?;
     let options = GlossStudyOptions {
         config: args.goniometer.config(args.goniometer.material()?),
         lamp_radius: match (args.lamp_radius_um, args.fit_lamp) {
@@ -223,6 +231,7 @@ mod tests {
         assert_eq!(infos.len(), 3);
         assert_eq!((infos[2].nx, infos[2].ny), (4, 3));
         assert_eq!(reads.get(), 3);
+        assert_eq!(store.kept_bytes, 2 * 96);
         for k in 0..3 {
             assert_eq!(store.take(k).unwrap().heights()[0], k as f64);
         }
