@@ -17,7 +17,7 @@
 
 use super::mesh::MeshData;
 use super::state::Scene;
-use crate::trace::{HemisphereMap, PathEnd, RayPath};
+use crate::trace::{HemisphereMap, Lamp, PathEnd, RayPath, Receptor};
 use eframe::egui;
 use eframe::egui_wgpu::{
     self, wgpu, CallbackResources, CallbackTrait, RenderState, ScreenDescriptor,
@@ -211,14 +211,25 @@ fn circle(centre: DVec3, a: DVec3, b: DVec3, radius_a: f64, radius_b: f64, n: us
         .collect()
 }
 
+/// What of the set-up the overlay draws: the lamp and the receptor (None when the scene's trace
+/// set-up is invalid: then only the mesh is drawn).
+type OverlaySetUp = Option<(Lamp, Receptor)>;
+
+fn overlay_set_up(scene: &Scene) -> OverlaySetUp {
+    scene
+        .trace_config()
+        .ok()
+        .map(|config| (config.lamp, config.receptor))
+}
+
 /// The overlay: lamp disk, beam, spot, specular direction and cone, disk receptor, map outline.
-fn overlay_lines(scene: &Scene, mesh: &MeshData) -> Vec<LineVertex> {
+fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineVertex> {
     let mut lines = Vec::new();
     let unit = mesh.metres_per_unit;
-    let Ok(config) = scene.trace_config() else {
+    let Some((lamp, receptor)) = set_up else {
         return lines;
     };
-    let lamp = config.lamp;
+    let lamp = *lamp;
     let towards_lamp = lamp.towards_lamp();
     let (axis_in_plane, axis_across) = lamp.disk_axes();
     let lamp_colour = [1.0, 0.85, 0.2, 1.0];
@@ -250,7 +261,7 @@ fn overlay_lines(scene: &Scene, mesh: &MeshData) -> Vec<LineVertex> {
     let specular_colour = [0.3, 0.9, 1.0, 1.0];
     let cone_colour = [0.3, 0.9, 1.0, 0.45];
     push_segment(&mut lines, DVec3::ZERO, specular * 2.5, specular_colour);
-    let aperture = config.receptor.aperture;
+    let aperture = receptor.aperture;
     let (spec_a, spec_b) = {
         let a = specular.cross(DVec3::Z).normalize_or(DVec3::X);
         (a, specular.cross(a).normalize_or(DVec3::Y))
@@ -268,7 +279,7 @@ fn overlay_lines(scene: &Scene, mesh: &MeshData) -> Vec<LineVertex> {
     for point in rim.iter().step_by(8) {
         push_segment(&mut lines, DVec3::ZERO, *point, cone_colour);
     }
-    if let Some(disk) = config.receptor.disk {
+    if let Some(disk) = receptor.disk {
         let receptor_centre = specular * (disk.distance / unit).min(MAX_DISPLAY_DISTANCE);
         let receptor = circle(
             receptor_centre,
@@ -672,12 +683,12 @@ impl OverlayVertices {
     }
 }
 
-/// What the overlay shows: the set-up, the map's mesh and its exaggeration, and the selected surface's
-/// ray paths and exit dome when they are on. The shared data is compared by identity (the key holds
-/// it, so an address is never reused while it is compared).
+/// What the overlay shows: the lamp and receptor, the map's mesh and its exaggeration, and the
+/// selected surface's ray paths and exit dome when they are on. The shared data is compared by
+/// identity (the key holds it, so an address is never reused while it is compared).
 #[derive(Clone)]
 struct OverlayKey {
-    scene: Scene,
+    set_up: OverlaySetUp,
     mesh: Arc<MeshData>,
     exaggeration: f64,
     paths: Option<Arc<Vec<RayPath>>>,
@@ -687,7 +698,7 @@ struct OverlayKey {
 
 impl PartialEq for OverlayKey {
     fn eq(&self, other: &Self) -> bool {
-        self.scene == other.scene
+        self.set_up == other.set_up
             && Arc::ptr_eq(&self.mesh, &other.mesh)
             && self.exaggeration.to_bits() == other.exaggeration.to_bits()
             && match (&self.paths, &other.paths) {
@@ -1055,7 +1066,7 @@ impl super::gonio_app::GonioApp {
             Some((slot.id, slot.result_generation, result.rays))
         });
         OverlayKey {
-            scene: self.scene.clone(),
+            set_up: overlay_set_up(&self.scene),
             mesh: mesh.clone(),
             exaggeration,
             paths,
@@ -1071,7 +1082,7 @@ impl super::gonio_app::GonioApp {
         }
         let (surfaces, builds) = (&self.surfaces, &mut self.overlay_builds);
         self.overlay_cache.get_or_insert_with(|| {
-            let mut lines = overlay_lines(&key.scene, &key.mesh);
+            let mut lines = overlay_lines(&key.set_up, &key.mesh);
             if let Some(paths) = &key.paths {
                 lines.extend(path_lines(paths, &key.mesh, key.exaggeration));
             }
@@ -1381,7 +1392,7 @@ mod tests {
     #[test]
     fn overlay_has_lamp_spot_and_receptor() {
         let mesh = super::super::mesh::build_mesh(1, 4, 4, 1e-5, 1e-5, &[0.0; 16]).unwrap();
-        let lines = overlay_lines(&Scene::default(), &mesh);
+        let lines = overlay_lines(&overlay_set_up(&Scene::default()), &mesh);
         assert!(lines.len() > 200 && lines.len().is_multiple_of(2));
         // The specular segment ends along S = (-sin 75, 0, cos 75).
         let s = (-(75f64.to_radians().sin()), 75f64.to_radians().cos());
