@@ -44,6 +44,9 @@ pub(crate) struct SurfaceHit {
     pub facet: FacetId,
 }
 
+/// Paths through the slab that cross at most this many cells are walked cell by cell.
+const SHORT_WALK_CELLS: f64 = 32.0;
+
 /// How a traversal ended.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Traversal {
@@ -97,6 +100,9 @@ pub(crate) struct Walk {
     border: (i64, i64),
     below: Below,
     exclude: Option<FacetId>,
+    /// The path through the slab crosses at most [`SHORT_WALK_CELLS`] cells: it is walked cell by
+    /// cell at level 0 (see [`Heightfield::walk_step`]).
+    short: bool,
     /// Node visits left before a skimming ray is given up.
     steps_left: u64,
 }
@@ -141,12 +147,19 @@ impl Heightfield {
     /// [`Heightfield::walk_step`] until it ends.
     #[inline(always)]
     fn traverse<const PERIODIC: bool>(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
-        let mut walk = match self.begin_walk::<PERIODIC>(ray, exclude) {
+        let mut walk = match self.begin_walk::<PERIODIC>(ray, exclude, None) {
             Ok(walk) => walk,
             Err(end) => return end,
         };
+        if walk.short {
+            loop {
+                if let Some(end) = self.walk_step::<PERIODIC, true>(&mut walk) {
+                    return end;
+                }
+            }
+        }
         loop {
-            if let Some(end) = self.walk_step::<PERIODIC>(&mut walk) {
+            if let Some(end) = self.walk_step::<PERIODIC, false>(&mut walk) {
                 return end;
             }
         }
@@ -155,12 +168,14 @@ impl Heightfield {
     /// Sets up the traversal of one ray segment: its interval inside the slab (and the footprint for
     /// clip edges) and the pyramid node it starts in, or how it ends at once (it misses the map's
     /// box). In periodic mode the ray is moved by whole map periods so that it always runs over the
-    /// stored tile (the walk's `shift` remembers by how much).
+    /// stored tile (the walk's `shift` remembers by how much). `cells` chooses the walk cell by cell
+    /// (true) or through the hierarchy (false); None chooses by the length of the path.
     #[inline(always)]
     pub(crate) fn begin_walk<const PERIODIC: bool>(
         &self,
         ray: &GridRay,
         exclude: Option<FacetId>,
+        cells: Option<bool>,
     ) -> Result<Walk, Traversal> {
         let d = ray.direction;
         // Grid-space direction; -0 becomes +0 so that a zero component never produces a NaN below.
@@ -234,6 +249,10 @@ impl Heightfield {
 
         let top = self.levels.len() - 1;
         let (cells_x, cells_y) = (self.cells_x as i64, self.cells_y as i64);
+        // Cells the ray's path through the slab crosses at most (one per unit of |gx| + |gy|, plus
+        // the first): few enough, and a walk cell by cell costs less than climbing the pyramid.
+        let short =
+            cells.unwrap_or_else(|| (gx.abs() + gy.abs()) * (t_hi - t_lo) <= SHORT_WALK_CELLS);
         // Where the traversal starts: a ray leaving the surface in the cell of the facet it left (the
         // blocks above would be descended through at once; it climbs as it crosses block borders); a
         // lamp ray at the level whose blocks are about an eighth of its path through the slab (the
@@ -254,7 +273,9 @@ impl Heightfield {
             }
             None => {
                 let extent = gx.abs().max(gy.abs()) * (t_hi - t_lo);
-                let level = if extent.is_finite() && extent < 1e15 {
+                let level = if short {
+                    0
+                } else if extent.is_finite() && extent < 1e15 {
                     (64 - ((extent as u64) >> 3).leading_zeros() as usize).min(top)
                 } else {
                     top
@@ -294,6 +315,7 @@ impl Heightfield {
             // in through the side of the map's block (it meets the sample's edge, not its top).
             below: if entered_side { Below::Side } else { Below::No },
             exclude,
+            short,
             steps_left: 64 * (self.cells_x + self.cells_y) as u64 + 4096,
         })
     }
@@ -302,7 +324,18 @@ impl Heightfield {
     /// holding the ray, or tests the facets of a cell; then moves to the next node. Returns how the
     /// ray ended, or None while it goes on.
     #[inline(always)]
-    pub(crate) fn walk_step<const PERIODIC: bool>(&self, walk: &mut Walk) -> Option<Traversal> {
+    ///
+    /// `CELLS` walks a short path cell by cell: the walk stays at level 0 (it neither climbs nor
+    /// descends). It tests the same cells with the same ray intervals as the hierarchical walk: a
+    /// block is only passed over there where each of its cells would be here (its maximum bounds
+    /// theirs, and the ray's lowest point over the block is at most its lowest over any of them),
+    /// and node borders are cell borders, crossed at a parameter computed by the same expression;
+    /// so both end alike, to the last bit. Where the path crosses few cells, climbing and
+    /// descending saves no visits and each visit costs more.
+    pub(crate) fn walk_step<const PERIODIC: bool, const CELLS: bool>(
+        &self,
+        walk: &mut Walk,
+    ) -> Option<Traversal> {
         let (gx, gy, gz) = walk.grid;
         let (inv_gx, inv_gy) = walk.inverse;
         let (cells_x, cells_y) = (self.cells_x as i64, self.cells_y as i64);
@@ -312,7 +345,7 @@ impl Heightfield {
             return Some(classify(ExitFace::Side, gz));
         }
         walk.steps_left -= 1;
-        let (level, ix, iy) = (walk.level, walk.ix, walk.iy);
+        let (level, ix, iy) = (if CELLS { 0 } else { walk.level }, walk.ix, walk.iy);
         let o = walk.origin;
         let node = self.levels[level];
         let (mut edge_x, mut edge_y) =
@@ -337,15 +370,18 @@ impl Heightfield {
         let clear = z_low > block_max;
         if clear {
             walk.below = Below::No;
-        } else if level > 0 {
+        } else if !CELLS && level > 0 {
             // Descend into the child that holds the ray at t: the second child starts at cell
             // (2 i + 1) << (level - 1), and floor(c) >= m exactly when c >= m for an integer m.
             let level = level - 1;
             let (second_x, second_y) = (2 * ix + 1, 2 * iy + 1);
             let child = self.levels[level];
             let (px, py) = (o.x + gx * t, o.y + gy * t);
-            let beyond_x = PERIODIC && second_x >= child.width as i64;
-            let beyond_y = PERIODIC && second_y >= child.height as i64;
+            // Never into the padding past the last block: the ray is over the footprint (where it
+            // is a hair beyond the border by rounding, it stays in the last block, as the start
+            // cell of a walk is clamped to the footprint).
+            let beyond_x = second_x >= child.width as i64;
+            let beyond_y = second_y >= child.height as i64;
             walk.ix = if !beyond_x && px >= (second_x << level) as f64 {
                 second_x
             } else {
@@ -412,7 +448,7 @@ impl Heightfield {
         };
         // Climb only after a block the ray passed over: next to the surface, the parent would be
         // descended into again at once.
-        if crossed_parent && clear && level < self.levels.len() - 1 {
+        if !CELLS && crossed_parent && clear && level < self.levels.len() - 1 {
             walk.level = level + 1;
             walk.ix >>= 1;
             walk.iy >>= 1;
@@ -611,6 +647,175 @@ mod tests {
         best
     }
 
+    /// One straight segment traced to its end by the walk cell by cell (`cells`) or the
+    /// hierarchical one, whatever the length of its path.
+    fn forced_walk(
+        field: &Heightfield,
+        ray: &GridRay,
+        exclude: Option<FacetId>,
+        cells: bool,
+    ) -> Traversal {
+        fn run<const PERIODIC: bool>(
+            field: &Heightfield,
+            ray: &GridRay,
+            exclude: Option<FacetId>,
+            cells: bool,
+        ) -> Traversal {
+            let mut walk = match field.begin_walk::<PERIODIC>(ray, exclude, Some(cells)) {
+                Ok(walk) => walk,
+                Err(end) => return end,
+            };
+            loop {
+                let end = if cells {
+                    field.walk_step::<PERIODIC, true>(&mut walk)
+                } else {
+                    field.walk_step::<PERIODIC, false>(&mut walk)
+                };
+                if let Some(end) = end {
+                    return end;
+                }
+            }
+        }
+        match field.edges {
+            EdgeMode::Clip => run::<false>(field, ray, exclude, cells),
+            EdgeMode::Periodic => run::<true>(field, ray, exclude, cells),
+        }
+    }
+
+    /// The walk cell by cell ends exactly like the hierarchical one (the same hit point, normal
+    /// and facet to the last bit, or the same way out), on maps large enough for several pyramid
+    /// levels, for lamp rays from steep to grazing and the rays they reflect into.
+    #[test]
+    fn the_walk_cell_by_cell_ends_like_the_hierarchical_walk() {
+        let mut rng = Pcg64::seed_from_u64(11);
+        let (mut segments, mut hits, mut long) = (0, 0, 0);
+        for map_index in 0..24 {
+            let edges = if map_index % 2 == 0 {
+                EdgeMode::Clip
+            } else {
+                EdgeMode::Periodic
+            };
+            let (nx, ny) = (rng.random_range(20..70usize), rng.random_range(20..50usize));
+            let amplitude = rng.random_range(0.05..4.0);
+            let heights: Vec<f64> = (0..nx * ny)
+                .map(|i| {
+                    // A masked point now and then.
+                    if i % 97 == 13 && map_index % 3 == 0 {
+                        f64::NAN
+                    } else {
+                        rng.random_range(-amplitude..amplitude)
+                    }
+                })
+                .collect();
+            let map = HeightMap::new(nx, ny, 1.0, 0.8, heights).unwrap();
+            let field = Heightfield::new(&map, edges).unwrap();
+            assert!(field.levels.len() >= 5);
+            for _ in 0..200 {
+                let target = DVec3::new(
+                    rng.random_range(0.0..field.cells_x as f64),
+                    rng.random_range(0.0..field.cells_y as f64),
+                    0.0,
+                );
+                // From 2 to 89.5 deg off the normal.
+                let polar: f64 = rng.random_range(2f64.to_radians()..89.5f64.to_radians());
+                let azimuth: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                let direction = DVec3::new(
+                    polar.sin() * azimuth.cos(),
+                    polar.sin() * azimuth.sin(),
+                    -polar.cos(),
+                );
+                let g = DVec3::new(direction.x / field.dx, direction.y / field.dy, direction.z);
+                let lift = (field.slab_max + 0.1 - target.z) / -direction.z;
+                let mut ray = GridRay {
+                    origin: target - g * lift,
+                    direction,
+                };
+                let mut exclude = None;
+                for _ in 0..4 {
+                    let by_cells = forced_walk(&field, &ray, exclude, true);
+                    let hierarchical = forced_walk(&field, &ray, exclude, false);
+                    assert_eq!(
+                        format!("{by_cells:?}"),
+                        format!("{hierarchical:?}"),
+                        "{edges:?} map {map_index}: {ray:?}"
+                    );
+                    segments += 1;
+                    // Cells crossed by the path through the whole slab.
+                    let (gx, gy) = (ray.direction.x / field.dx, ray.direction.y / field.dy);
+                    let path = (field.slab_max - field.slab_min) / ray.direction.z.abs();
+                    if (gx.abs() + gy.abs()) * path > SHORT_WALK_CELLS {
+                        long += 1;
+                    }
+                    let Traversal::Hit(hit) = by_cells else {
+                        break;
+                    };
+                    hits += 1;
+                    ray = GridRay {
+                        origin: hit.point,
+                        direction: super::super::reflection::reflect(ray.direction, hit.normal),
+                    };
+                    exclude = Some(hit.facet);
+                }
+            }
+        }
+        eprintln!("{segments} segments, {hits} hits, {long} long paths");
+        assert!(
+            segments > 6000 && hits > 2000 && long > 1000,
+            "{segments} segments, {hits} hits, {long} long paths"
+        );
+    }
+
+    /// A lamp ray that comes in through a side of the map's box below the map's edge meets the
+    /// sample's edge, not its top: it is lost through the side, on each of the four sides and
+    /// wherever rounding puts its entry point (a hair inside or outside the border).
+    #[test]
+    fn a_ray_entering_below_the_edge_is_lost_through_the_side() {
+        let mut rng = Pcg64::seed_from_u64(5);
+        let (nx, ny) = (48, 40);
+        let mut lost = 0;
+        // The map rises towards the side the rays come in from (dx = 0.7, dy = 1.1 in grid
+        // units), so they enter the box below its highest edge.
+        for (side_x, side_y) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+            let map = HeightMap::from_fn(nx, ny, 0.7, 1.1, |x, y| {
+                0.05 * (side_x * x + side_y * y) + 0.001 * (x * 1.7 + y * 2.3).sin()
+            })
+            .unwrap();
+            for cells in [true, false] {
+                let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+                for _ in 0..500 {
+                    // Aim at a point inside the map near the side, coming from beyond it, downwards.
+                    let depth = rng.random_range(0.05..0.95);
+                    let along = rng.random_range(0.1..0.9);
+                    let (cx, cy) = (field.cells_x as f64, field.cells_y as f64);
+                    let entry = match (side_x as i32, side_y as i32) {
+                        (1, _) => DVec3::new(cx, along * cy, 0.0),
+                        (-1, _) => DVec3::new(0.0, along * cy, 0.0),
+                        (_, 1) => DVec3::new(along * cx, cy, 0.0),
+                        _ => DVec3::new(along * cx, 0.0, 0.0),
+                    };
+                    let edge_height = field.z_max;
+                    let entry_z = field.z_min + depth * (edge_height - field.z_min);
+                    let horizontal = DVec3::new(-side_x * field.dx, -side_y * field.dy, 0.0)
+                        + DVec3::new(side_y * field.dx, side_x * field.dy, 0.0)
+                            * rng.random_range(-0.3..0.3);
+                    let direction = (horizontal.normalize() - DVec3::Z * 0.2).normalize();
+                    let g = DVec3::new(direction.x / field.dx, direction.y / field.dy, direction.z);
+                    let ray = GridRay {
+                        origin: DVec3::new(entry.x, entry.y, entry_z) - g * 3.0,
+                        direction,
+                    };
+                    let end = forced_walk(&field, &ray, None, cells);
+                    assert!(
+                        matches!(end, Traversal::LostSide),
+                        "side ({side_x}, {side_y}), cells {cells}: {end:?} for {ray:?}"
+                    );
+                    lost += 1;
+                }
+            }
+        }
+        assert_eq!(lost, 4000);
+    }
+
     fn random_field(rng: &mut Pcg64, edges: EdgeMode) -> Heightfield {
         let (nx, ny) = (rng.random_range(2..14usize), rng.random_range(2..11usize));
         let amplitude = rng.random_range(0.05..0.4);
@@ -659,9 +864,11 @@ mod tests {
                 };
                 let mut exclude = None;
                 // Follow up to three reflections, checking every segment.
-                for _ in 0..3 {
+                for step in 0..3 {
                     let expected = brute_force(&field, &ray, exclude, tiles);
-                    match (field.intersect(&ray, exclude), expected) {
+                    // The walk cell by cell and the hierarchical one, in turn.
+                    let found = forced_walk(&field, &ray, exclude, (map_index / 2 + step) % 2 == 0);
+                    match (found, expected) {
                         (Traversal::Hit(hit), Some((_, point, facet))) => {
                             assert!(
                                 (hit.point - point).length() < 1e-9,
