@@ -128,10 +128,11 @@ fn next_batch_chunks(last_chunks: usize, last_s: f64, target_s: f64) -> usize {
     wanted.clamp(threads, (last_chunks * 4).max(threads))
 }
 
-/// Traces one chunk. On x86-64 CPUs with AVX2, BMI2 and FMA (x86-64-v3) the same code is compiled a
-/// second time for them and chosen at run time: three-operand instructions and shifts by a register
-/// shorten the traversal. Results are bit-identical either way (Rust never fuses a multiply and an
-/// add on its own, and every other instruction rounds the same).
+/// Traces one chunk. On x86-64 CPUs the same code is compiled twice more and chosen at run time: for
+/// x86-64-v3 (AVX2, BMI2, FMA: three-operand instructions and shifts by a register shorten the
+/// traversal) and for x86-64-v4 (AVX-512: 32 vector registers instead of 16, so the walk's state
+/// spills less). Results are bit-identical either way (Rust never fuses a multiply and an add on its
+/// own, and every other instruction rounds the same).
 fn trace_chunk(
     field: &Heightfield,
     config: &TraceConfig,
@@ -139,22 +140,56 @@ fn trace_chunk(
     chunk: usize,
 ) -> Tally {
     #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2")
+    match x86_64_level() {
+        // SAFETY: the CPU has every feature the function is compiled for (checked by the level).
+        4 => return unsafe { trace_chunk_x86_64_v4(field, config, geometry, chunk) },
+        // SAFETY: as above.
+        3 => return unsafe { trace_chunk_x86_64_v3(field, config, geometry, chunk) },
+        _ => {}
+    }
+    trace_chunk_body(field, config, geometry, chunk)
+}
+
+/// The x86-64 micro-architecture level whose compilation of the chunk loop this CPU runs: 4 when it
+/// has every feature [`trace_chunk_x86_64_v4`] is compiled for, 3 for [`trace_chunk_x86_64_v3`],
+/// otherwise 1 (the baseline).
+#[cfg(target_arch = "x86_64")]
+fn x86_64_level() -> u8 {
+    let v3 = std::is_x86_feature_detected!("avx2")
         && std::is_x86_feature_detected!("bmi1")
         && std::is_x86_feature_detected!("bmi2")
         && std::is_x86_feature_detected!("fma")
-        && std::is_x86_feature_detected!("lzcnt")
-    {
-        // SAFETY: the CPU has every feature the function is compiled for (checked just above).
-        return unsafe { trace_chunk_x86_64_v3(field, config, geometry, chunk) };
+        && std::is_x86_feature_detected!("lzcnt");
+    let v4 = v3
+        && std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx512vl")
+        && std::is_x86_feature_detected!("avx512dq")
+        && std::is_x86_feature_detected!("avx512bw");
+    if v4 {
+        4
+    } else if v3 {
+        3
+    } else {
+        1
     }
-    trace_chunk_body(field, config, geometry, chunk)
 }
 
 /// [`trace_chunk_body`] compiled for x86-64-v3.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,bmi1,bmi2,fma,lzcnt")]
 fn trace_chunk_x86_64_v3(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    chunk: usize,
+) -> Tally {
+    trace_chunk_body(field, config, geometry, chunk)
+}
+
+/// [`trace_chunk_body`] compiled for x86-64-v4.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,bmi1,bmi2,fma,lzcnt")]
+fn trace_chunk_x86_64_v4(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
@@ -558,9 +593,10 @@ mod tests {
     use crate::surface::synthesis::{gaussian, GaussianSpec};
     use crate::trace::{EdgeMode, Lamp, Polarisation};
 
-    /// The run-time choice of instruction set (x86-64-v3 where the CPU has it) changes no bit of
-    /// any tally: compared with the baseline compilation, chunk by chunk, for both edge modes, with
-    /// polarisation, a disk receptor and Russian roulette at work.
+    /// The instruction set changes no bit of any tally: the x86-64-v3 and v4 compilations (each
+    /// where the CPU has it) and the run-time choice, compared with the baseline compilation chunk
+    /// by chunk, for both edge modes, with polarisation, a disk receptor and Russian roulette at
+    /// work.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         let map = gaussian(&GaussianSpec {
@@ -596,14 +632,33 @@ mod tests {
             };
             let geometry = checked_geometry(&field, &config).unwrap();
             for chunk in 0..3 {
-                let dispatched = trace_chunk(&field, &config, &geometry, chunk);
                 let baseline = trace_chunk_body(&field, &config, &geometry, chunk);
-                assert_eq!(
-                    format!("{dispatched:?}"),
-                    format!("{baseline:?}"),
-                    "{edges:?} chunk {chunk}"
-                );
-                assert!(dispatched.escaped > 0.0 && dispatched.disk_signal > 0.0);
+                assert!(baseline.escaped > 0.0 && baseline.disk_signal > 0.0);
+                let mut compiled =
+                    vec![("dispatched", trace_chunk(&field, &config, &geometry, chunk))];
+                #[cfg(target_arch = "x86_64")]
+                {
+                    let level = x86_64_level();
+                    if level >= 3 {
+                        // SAFETY: the CPU has the features (level 3 or more).
+                        let v3 =
+                            unsafe { trace_chunk_x86_64_v3(&field, &config, &geometry, chunk) };
+                        compiled.push(("x86-64-v3", v3));
+                    }
+                    if level >= 4 {
+                        // SAFETY: the CPU has the features (level 4).
+                        let v4 =
+                            unsafe { trace_chunk_x86_64_v4(&field, &config, &geometry, chunk) };
+                        compiled.push(("x86-64-v4", v4));
+                    }
+                }
+                for (name, tally) in compiled {
+                    assert_eq!(
+                        format!("{tally:?}"),
+                        format!("{baseline:?}"),
+                        "{name}, {edges:?} chunk {chunk}"
+                    );
+                }
             }
         }
     }
