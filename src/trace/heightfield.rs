@@ -10,6 +10,7 @@
 //! rounded up to f32. A ray is skipped over a whole block when its lowest point over the block's span is
 //! above the block's maximum, so a ray only visits cells near the surface.
 
+use super::intersect::THIN_SLAB_CELLS;
 use crate::surface::HeightMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -63,6 +64,9 @@ pub struct Heightfield {
     pub(crate) levels: Vec<Level>,
     /// Number of cells that touch a masked point.
     pub(crate) hole_cells: usize,
+    /// The slab is at most [`THIN_SLAB_CELLS`] cell widths thick: short paths are walked cell by
+    /// cell.
+    pub(crate) thin_slab: bool,
 }
 
 /// One level of the maximum mipmap inside [`Heightfield::pyramid`]: `width x height` blocks stored
@@ -221,6 +225,7 @@ impl Heightfield {
             }
         }
         let slab_pad = 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy());
+        let (slab_min, slab_max) = (z_min - slab_pad, z_max + slab_pad);
         Ok(Self {
             cells_x,
             cells_y,
@@ -235,12 +240,13 @@ impl Heightfield {
             mean_height,
             z_min,
             z_max,
-            slab_min: z_min - slab_pad,
-            slab_max: z_max + slab_pad,
+            slab_min,
+            slab_max,
             edges,
             pyramid,
             levels,
             hole_cells,
+            thin_slab: slab_max - slab_min <= THIN_SLAB_CELLS * map.dx().min(map.dy()),
         })
     }
 

@@ -44,8 +44,16 @@ pub(crate) struct SurfaceHit {
     pub facet: FacetId,
 }
 
-/// Paths through the slab that cross at most this many cells are walked cell by cell.
+/// Paths through the slab that cross at most this many cells are walked cell by cell, on maps whose
+/// slab is thin (see [`THIN_SLAB_CELLS`]).
 const SHORT_WALK_CELLS: f64 = 32.0;
+
+/// A slab at most this many cell widths thick is thin: over a short path the ray's height changes
+/// little against the surface's, so the pyramid's blocks are seldom passed over and climbing and
+/// descending costs more than it saves (the paper's glossy grade at x50: about 4 cells). Over a
+/// thick slab (a rough grade: about 95) a short path is a steep ray, which climbs out of the
+/// surface's blocks at once: the hierarchy is cheaper there.
+pub(crate) const THIN_SLAB_CELLS: f64 = 16.0;
 
 /// How a traversal ended.
 #[derive(Debug, Clone, Copy)]
@@ -100,8 +108,8 @@ pub(crate) struct Walk {
     border: (i64, i64),
     below: Below,
     exclude: Option<FacetId>,
-    /// The path through the slab crosses at most [`SHORT_WALK_CELLS`] cells: it is walked cell by
-    /// cell at level 0 (see [`Heightfield::walk_step`]).
+    /// The path through a thin slab crosses at most [`SHORT_WALK_CELLS`] cells: it is walked cell
+    /// by cell at level 0 (see [`Heightfield::walk_step`]).
     short: bool,
     /// Node visits left before a skimming ray is given up.
     steps_left: u64,
@@ -250,9 +258,11 @@ impl Heightfield {
         let top = self.levels.len() - 1;
         let (cells_x, cells_y) = (self.cells_x as i64, self.cells_y as i64);
         // Cells the ray's path through the slab crosses at most (one per unit of |gx| + |gy|, plus
-        // the first): few enough, and a walk cell by cell costs less than climbing the pyramid.
-        let short =
-            cells.unwrap_or_else(|| (gx.abs() + gy.abs()) * (t_hi - t_lo) <= SHORT_WALK_CELLS);
+        // the first): few enough over a thin slab, and a walk cell by cell costs less than
+        // climbing the pyramid.
+        let short = cells.unwrap_or_else(|| {
+            self.thin_slab && (gx.abs() + gy.abs()) * (t_hi - t_lo) <= SHORT_WALK_CELLS
+        });
         // Where the traversal starts: a ray leaving the surface in the cell of the facet it left (the
         // blocks above would be descended through at once; it climbs as it crosses block borders); a
         // lamp ray at the level whose blocks are about an eighth of its path through the slab (the
