@@ -139,6 +139,8 @@ pub struct GonioApp {
     pub(crate) overlay_cache: Option<super::view3d::OverlayCache>,
     /// How many times they were built.
     pub(crate) overlay_builds: u64,
+    /// 3D passes drawn (shared with the render callbacks, which count them).
+    pub(crate) view3d_renders: Arc<std::sync::atomic::AtomicU64>,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
     pub(crate) dragging_lamp: bool,
 }
@@ -242,6 +244,7 @@ impl GonioApp {
             dragging_lamp: false,
             overlay_cache: None,
             overlay_builds: 0,
+            view3d_renders: Arc::default(),
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();

@@ -23,6 +23,7 @@ use eframe::egui_wgpu::{
     self, wgpu, CallbackResources, CallbackTrait, RenderState, ScreenDescriptor,
 };
 use glam::{DVec3, Mat4, Vec3, Vec4};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
@@ -439,6 +440,18 @@ struct Resources {
     triangles: Option<(wgpu::Buffer, u32)>,
     /// [`OverlayCache::version`] of the vertices in `lines` and `triangles`.
     overlay_version: Option<u64>,
+    /// What the offscreen texture shows now: while a frame asks for the same, the 3D pass is not
+    /// drawn again (the texture is only copied to the window).
+    rendered: Option<RenderKey>,
+}
+
+/// Everything the offscreen 3D pass draws from.
+#[derive(Clone, Copy, PartialEq)]
+struct RenderKey {
+    mesh_id: u64,
+    uniforms: [u8; UNIFORM_BYTES as usize],
+    overlay_version: u64,
+    size_px: [u32; 2],
 }
 
 struct Offscreen {
@@ -653,6 +666,7 @@ impl View3d {
                 lines: None,
                 triangles: None,
                 overlay_version: None,
+                rendered: None,
             });
         View3d
     }
@@ -666,6 +680,8 @@ struct ViewCallback {
     lines: Arc<OverlayVertices>,
     triangles: Arc<OverlayVertices>,
     size_px: [u32; 2],
+    /// Counts the 3D passes drawn (see [`GonioApp::view3d_renders`]).
+    renders: Arc<AtomicU64>,
 }
 
 /// Vertices of one overlay primitive list, as uploaded.
@@ -815,7 +831,6 @@ impl CallbackTrait for ViewCallback {
         }
         resources.ensure_offscreen(device, self.size_px);
         resources.ensure_mesh(device, &self.mesh);
-        queue.write_buffer(&resources.uniforms, 0, &self.uniforms);
         // The overlay vertices (ray paths, exit dome), or None when there is nothing to draw.
         let overlay = |label: &str, contents: &[u8], count: u32| {
             (count > 0).then(|| {
@@ -833,9 +848,22 @@ impl CallbackTrait for ViewCallback {
                 overlay("gonio 3D dome", &self.triangles.bytes, self.triangles.count);
             resources.overlay_version = Some(self.overlay_version);
         }
+        let key = RenderKey {
+            mesh_id: self.mesh.id,
+            uniforms: self.uniforms,
+            overlay_version: self.overlay_version,
+            size_px: self.size_px,
+        };
+        if resources.rendered == Some(key) {
+            // The texture already shows this frame (egui repaints for the panels too).
+            return Vec::new();
+        }
         let (Some(offscreen), Some(mesh)) = (&resources.offscreen, &resources.mesh) else {
             return Vec::new();
         };
+        queue.write_buffer(&resources.uniforms, 0, &self.uniforms);
+        resources.rendered = Some(key);
+        self.renders.fetch_add(1, Ordering::Relaxed);
         let mut pass = egui_encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("gonio 3D"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -1108,6 +1136,12 @@ impl super::gonio_app::GonioApp {
         self.overlay_builds
     }
 
+    /// How many times the 3D view's offscreen pass was drawn: only when the mesh, camera, light,
+    /// exaggeration, overlay or size changed, not on every frame egui paints.
+    pub fn view3d_renders(&self) -> u64 {
+        self.view3d_renders.load(Ordering::Relaxed)
+    }
+
     /// The 3D view of the selected surface, `height` points tall.
     pub(crate) fn view3d_ui(&mut self, ui: &mut egui::Ui, height: f32) {
         let size = egui::vec2(ui.available_width(), height);
@@ -1173,6 +1207,7 @@ impl super::gonio_app::GonioApp {
                 triangles,
                 mesh: mesh.clone(),
                 size_px,
+                renders: Arc::clone(&self.view3d_renders),
             };
             painter.add(egui_wgpu::Callback::new_paint_callback(rect, callback));
         } else {

@@ -149,3 +149,45 @@ fn the_3d_overlay_is_rebuilt_only_when_what_it_shows_changes() {
         "ray paths added"
     );
 }
+
+/// The 3D view's offscreen pass is drawn again only when what it shows changes: frames that egui
+/// paints for the panels copy the last image (which still shows the view), and moving the lamp
+/// draws a new one.
+#[test]
+fn the_3d_pass_is_drawn_again_only_when_the_view_changes() {
+    use crate::common::settle;
+    use eframe::egui::accesskit::Role;
+    use egui_kittest::kittest::Queryable;
+    use gonio::app::controls::LAMP_POLAR_LABEL;
+    let Some(mut harness) = wgpu_harness() else {
+        return;
+    };
+    settle(&mut harness);
+    let first = harness.render().expect("the first frame renders");
+    let drawn = harness.state().view3d_renders();
+    assert!(drawn >= 1, "the 3D view was drawn");
+    let mut last = first.clone();
+    for _ in 0..3 {
+        harness.run_steps(1);
+        last = harness.render().expect("a frame renders");
+    }
+    assert_eq!(harness.state().view3d_renders(), drawn, "nothing changed");
+    assert!(
+        first.as_raw() == last.as_raw(),
+        "the frames without a new pass show the same picture"
+    );
+
+    harness
+        .get_by_role_and_label(Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(45.0);
+    harness.run_steps(2);
+    let moved = harness.render().expect("a frame renders");
+    assert!(
+        harness.state().view3d_renders() > drawn,
+        "the lamp moved: the view is drawn again"
+    );
+    assert!(
+        first.as_raw() != moved.as_raw(),
+        "and it shows the new lamp"
+    );
+}
