@@ -3,6 +3,10 @@
 //! next frame (the dialog thread wakes the UI).
 
 use eframe::egui;
+use raw_window_handle::{
+    DisplayHandle, HandleError, HasDisplayHandle, HasWindowHandle, RawDisplayHandle,
+    RawWindowHandle, WindowHandle,
+};
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, TryRecvError};
 use std::sync::Arc;
@@ -40,13 +44,55 @@ pub struct DialogRequest {
     pub kind: DialogKind,
 }
 
-/// What shows a dialog and waits for the user's answer (None: cancelled). The app uses the
-/// system's dialog ([`system_dialog`]); tests script one.
-pub type DialogBackend = Arc<dyn Fn(&DialogRequest) -> Option<PathBuf> + Send + Sync>;
+/// What shows a dialog over the app's window (when known) and waits for the user's answer (None:
+/// cancelled). The app uses the system's dialog ([`system_dialog`]); tests script one.
+pub type DialogBackend =
+    Arc<dyn Fn(&DialogRequest, Option<&ParentWindow>) -> Option<PathBuf> + Send + Sync>;
 
-/// The system's file dialog (the XDG desktop portal on Linux), through rfd.
-pub fn system_dialog(request: &DialogRequest) -> Option<PathBuf> {
-    let dialog = rfd::AsyncFileDialog::new().set_title(&request.title);
+/// The app's window, as the system knows it: a dialog given it opens over the window and stays
+/// in front of it (the XDG portal centres it there).
+#[derive(Debug, Clone, Copy)]
+pub struct ParentWindow {
+    window: RawWindowHandle,
+    display: RawDisplayHandle,
+}
+
+// SAFETY: the handles name the app's main window and display, which live as long as the app; the
+// dialog thread only reads them when the dialog opens, right after the user asked for it (rfd's
+// own dialogs carry the same handles to their threads).
+unsafe impl Send for ParentWindow {}
+unsafe impl Sync for ParentWindow {}
+
+impl ParentWindow {
+    /// The window of `frame`, when the platform gives one (not in tests without a window).
+    pub fn of(frame: &eframe::Frame) -> Option<Self> {
+        Some(ParentWindow {
+            window: frame.window_handle().ok()?.as_raw(),
+            display: frame.display_handle().ok()?.as_raw(),
+        })
+    }
+}
+
+impl HasWindowHandle for ParentWindow {
+    fn window_handle(&self) -> Result<WindowHandle<'_>, HandleError> {
+        // SAFETY: the window outlives the dialog (see the Send impl above).
+        Ok(unsafe { WindowHandle::borrow_raw(self.window) })
+    }
+}
+
+impl HasDisplayHandle for ParentWindow {
+    fn display_handle(&self) -> Result<DisplayHandle<'_>, HandleError> {
+        // SAFETY: as above, for the display connection.
+        Ok(unsafe { DisplayHandle::borrow_raw(self.display) })
+    }
+}
+
+/// The system's file dialog (the XDG desktop portal on Linux), through rfd, over `parent`.
+pub fn system_dialog(request: &DialogRequest, parent: Option<&ParentWindow>) -> Option<PathBuf> {
+    let mut dialog = rfd::AsyncFileDialog::new().set_title(&request.title);
+    if let Some(parent) = parent {
+        dialog = dialog.set_parent(parent);
+    }
     let chosen = match &request.kind {
         DialogKind::Open { filters } => {
             let dialog = filters.iter().fold(dialog, |d, (name, extensions)| {
@@ -86,9 +132,14 @@ impl Dialogs {
         self.open.is_some()
     }
 
-    /// Shows a dialog on its own thread; `ctx` is woken when the user answers. Fails when a dialog
-    /// is already open or the thread cannot start.
-    pub fn show(&mut self, ctx: &egui::Context, request: DialogRequest) -> Result<(), String> {
+    /// Shows a dialog on its own thread, over `parent` when given; `ctx` is woken when the user
+    /// answers. Fails when a dialog is already open or the thread cannot start.
+    pub fn show(
+        &mut self,
+        ctx: &egui::Context,
+        request: DialogRequest,
+        parent: Option<ParentWindow>,
+    ) -> Result<(), String> {
         if self.open.is_some() {
             return Err("a file dialog is already open".into());
         }
@@ -99,7 +150,7 @@ impl Dialogs {
         std::thread::Builder::new()
             .name("file dialog".into())
             .spawn(move || {
-                let answer = backend(&request);
+                let answer = backend(&request, parent.as_ref());
                 // The app may have closed meanwhile: nobody to tell.
                 let _ = sender.send(answer);
                 ctx.request_repaint();
@@ -184,20 +235,36 @@ mod tests {
         let gate = Mutex::new(gate);
         let seen = Arc::new(Mutex::new(Vec::new()));
         let seen_by_backend = Arc::clone(&seen);
-        let backend: DialogBackend = Arc::new(move |request: &DialogRequest| {
-            seen_by_backend.lock().unwrap().push(request.clone());
+        let backend: DialogBackend = Arc::new(move |request: &DialogRequest, parent| {
+            let parent: Option<&ParentWindow> = parent;
+            // The X11 window id (a raw handle may not cross threads).
+            let window = parent.and_then(|p| match p.window {
+                RawWindowHandle::Xlib(handle) => Some(handle.window),
+                _ => None,
+            });
+            seen_by_backend
+                .lock()
+                .unwrap()
+                .push((request.clone(), window));
             gate.lock().unwrap().recv().unwrap_or(None)
         });
         let mut dialogs = Dialogs::new(backend);
         let ctx = egui::Context::default();
         let request = save_request(DialogPurpose::SaveScene, "Save", "scene.json", "json");
-        dialogs.show(&ctx, request.clone()).unwrap();
+        // An X11 window (the handle is only passed along here, never used).
+        let window = 0x2a0_0007;
+        let parent = ParentWindow {
+            window: RawWindowHandle::Xlib(raw_window_handle::XlibWindowHandle::new(window)),
+            display: RawDisplayHandle::Xlib(raw_window_handle::XlibDisplayHandle::new(None, 0)),
+        };
+        dialogs.show(&ctx, request.clone(), Some(parent)).unwrap();
         assert!(dialogs.is_open());
         assert!(dialogs.poll().is_none(), "answered before the user did");
         assert!(dialogs
             .show(
                 &ctx,
-                open_request(DialogPurpose::OpenScene, "Open", "scene", &["json"])
+                open_request(DialogPurpose::OpenScene, "Open", "scene", &["json"]),
+                None
             )
             .is_err());
         release.send(Some(PathBuf::from("/tmp/a.json"))).unwrap();
@@ -206,13 +273,15 @@ mod tests {
             Some((DialogPurpose::SaveScene, PathBuf::from("/tmp/a.json")))
         );
         assert!(!dialogs.is_open());
-        assert_eq!(seen.lock().unwrap().as_slice(), &[request]);
+        // The backend got the request and the window to open over.
+        assert_eq!(seen.lock().unwrap().as_slice(), &[(request, Some(window))]);
 
         // A cancelled dialog closes without an answer, and another may open.
         dialogs
             .show(
                 &ctx,
                 open_request(DialogPurpose::OpenScene, "Open", "scene", &["json"]),
+                None,
             )
             .unwrap();
         release.send(None).unwrap();

@@ -1,7 +1,9 @@
 //! The app's state machine: surfaces and curves being loaded, traces being run, and the small public
 //! API the egui_kittest tests drive it through. Drawing lives in `layout.rs` and the panels.
 
-use super::dialogs::{system_dialog, DialogBackend, DialogPurpose, DialogRequest, Dialogs};
+use super::dialogs::{
+    system_dialog, DialogBackend, DialogPurpose, DialogRequest, Dialogs, ParentWindow,
+};
 use super::file_jobs::{FileJob, FileJobs, FileOutcome};
 use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
 use super::measured::MeasuredCurve;
@@ -139,6 +141,8 @@ pub struct GonioApp {
     pub(crate) overlay_cache: Option<super::view3d::OverlayCache>,
     /// How many times they were built.
     pub(crate) overlay_builds: u64,
+    /// The app's window, for file dialogs to open over (None without a native window).
+    pub(crate) parent_window: Option<ParentWindow>,
     /// 3D passes drawn (shared with the render callbacks, which count them).
     pub(crate) view3d_renders: Arc<std::sync::atomic::AtomicU64>,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
@@ -244,6 +248,7 @@ impl GonioApp {
             dragging_lamp: false,
             overlay_cache: None,
             overlay_builds: 0,
+            parent_window: None,
             view3d_renders: Arc::default(),
         };
         app.scene.surfaces.clear();
@@ -614,7 +619,7 @@ impl GonioApp {
 
     /// Shows a file dialog on its own thread; the answer is handled by a later frame.
     pub(crate) fn ask(&mut self, request: DialogRequest) {
-        if let Err(e) = self.dialogs.show(&self.ctx, request) {
+        if let Err(e) = self.dialogs.show(&self.ctx, request, self.parent_window) {
             self.notifications.error(e, self.now);
         }
     }

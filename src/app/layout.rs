@@ -271,7 +271,8 @@ impl GonioApp {
 }
 
 impl eframe::App for GonioApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.parent_window = super::dialogs::ParentWindow::of(frame);
         self.frame_ui(ui);
     }
 

@@ -24,7 +24,7 @@ fn scripted_dialog() -> (
     let (answer, answers) = channel::<Option<PathBuf>>();
     let asked = Mutex::new(asked);
     let answers = Mutex::new(answers);
-    let backend: DialogBackend = Arc::new(move |request: &DialogRequest| {
+    let backend: DialogBackend = Arc::new(move |request: &DialogRequest, _parent| {
         let _ = asked.lock().unwrap().send(request.clone());
         answers.lock().unwrap().recv().ok().flatten()
     });
