@@ -210,7 +210,7 @@ impl GonioApp {
     ) -> Self {
         let mut notifications = Notifications::default();
         let repaint_ctx = ctx.clone();
-        let worker = TraceWorker::spawn(move || repaint_ctx.request_repaint())
+        let worker = TraceWorker::spawn(move |after| repaint_ctx.request_repaint_after(after))
             .map_err(|e| notifications.error(format!("cannot start the tracer thread: {e}"), 0.0))
             .ok();
         let repaint_ctx = ctx.clone();

@@ -20,6 +20,7 @@ use crate::trace::{
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 /// One surface to trace.
 #[derive(Debug, Clone)]
@@ -42,6 +43,9 @@ pub struct TraceRequest {
     pub generation: u64,
     pub jobs: Vec<TraceJob>,
 }
+
+/// How soon the UI draws a partial trace result: at most about ten frames a second while tracing.
+pub const PROGRESS_REPAINT: Duration = Duration::from_millis(100);
 
 /// What the worker reports.
 #[derive(Debug, Clone)]
@@ -248,8 +252,11 @@ fn run_request(
 }
 
 impl TraceWorker {
-    /// Starts the thread; `repaint` is called after each message.
-    pub fn spawn(repaint: impl Fn() + Send + Sync + 'static) -> std::io::Result<Self> {
+    /// Starts the thread; `repaint` is called after each message with how soon the UI should
+    /// draw it: at once, except a partial trace result ([`PROGRESS_REPAINT`], so that a trace's
+    /// batches do not each draw a frame: where the window is drawn in software, the frames would
+    /// take the CPU the trace needs).
+    pub fn spawn(repaint: impl Fn(Duration) + Send + Sync + 'static) -> std::io::Result<Self> {
         let (request_sender, request_receiver) = channel::<(TraceRequest, Arc<AtomicBool>)>();
         let (path_request_sender, path_request_receiver) = channel::<TraceRequest>();
         let (message_sender, message_receiver) = channel();
@@ -264,7 +271,7 @@ impl TraceWorker {
                 let mut cache = Vec::new();
                 let send = |message: WorkerMessage| {
                     let _ = paths_sender.send(message);
-                    paths_repaint();
+                    paths_repaint(Duration::ZERO);
                 };
                 while let Ok(mut newest) = path_request_receiver.recv() {
                     while let Ok(newer) = path_request_receiver.try_recv() {
@@ -281,9 +288,17 @@ impl TraceWorker {
                     if let WorkerMessage::Finished { generation } = &message {
                         finished_thread.fetch_max(*generation, Ordering::SeqCst);
                     }
+                    let partial = matches!(
+                        &message,
+                        WorkerMessage::Progress { result, .. } if !result.complete
+                    );
                     // The UI may have gone; the next recv ends the thread then.
                     let _ = message_sender.send(message);
-                    repaint();
+                    repaint(if partial {
+                        PROGRESS_REPAINT
+                    } else {
+                        Duration::ZERO
+                    });
                 };
                 while let Ok(mut newest) = request_receiver.recv() {
                     // Coalesce a burst: keep only the newest request.
@@ -331,7 +346,7 @@ impl TraceWorker {
     }
 
     /// Blocks for the next message up to `timeout`.
-    pub fn wait(&self, timeout: std::time::Duration) -> Option<WorkerMessage> {
+    pub fn wait(&self, timeout: Duration) -> Option<WorkerMessage> {
         self.messages.recv_timeout(timeout).ok()
     }
 
@@ -375,9 +390,61 @@ mod tests {
         }
     }
 
+    /// Partial results ask for a frame within [`PROGRESS_REPAINT`] (coalesced by egui), the last
+    /// result and the end of a request for one at once.
+    #[test]
+    fn partial_results_wake_the_ui_soon_and_the_last_at_once() {
+        let (wakes, woken) = channel::<Duration>();
+        let wakes = Mutex::new(wakes);
+        let worker = TraceWorker::spawn(move |after| {
+            let _ = wakes.lock().unwrap().send(after);
+        })
+        .unwrap();
+        let mut job = flat_job(3, 5 * 2048);
+        job.config.batch_seconds = 0.0; // one chunk per batch: five results
+        worker.submit(TraceRequest {
+            generation: 1,
+            jobs: vec![job],
+        });
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let mut messages = Vec::new();
+        while Instant::now() < deadline {
+            match worker.wait(Duration::from_millis(100)) {
+                Some(WorkerMessage::Finished { .. }) => {
+                    messages.push(("finished", false));
+                    break;
+                }
+                Some(WorkerMessage::Progress { result, .. }) => {
+                    messages.push(("progress", result.complete))
+                }
+                Some(_) => messages.push(("other", false)),
+                None => {}
+            }
+        }
+        // Each wake follows its message.
+        let delays: Vec<Duration> = (0..messages.len())
+            .map_while(|_| woken.recv_timeout(Duration::from_secs(10)).ok())
+            .collect();
+        assert_eq!(delays.len(), messages.len(), "one wake per message");
+        for ((kind, complete), delay) in messages.iter().zip(&delays) {
+            let expected = if *kind == "progress" && !complete {
+                PROGRESS_REPAINT
+            } else {
+                Duration::ZERO
+            };
+            assert_eq!(*delay, expected, "{kind} (complete: {complete})");
+        }
+        let partial = messages
+            .iter()
+            .filter(|m| **m == ("progress", false))
+            .count();
+        assert!(partial >= 3, "{messages:?}");
+        assert!(messages.contains(&("progress", true)) && messages.contains(&("finished", false)));
+    }
+
     #[test]
     fn bursts_coalesce_and_the_newest_generation_finishes() {
-        let worker = TraceWorker::spawn(|| {}).unwrap();
+        let worker = TraceWorker::spawn(|_| {}).unwrap();
         for generation in 1..=5 {
             worker.submit(TraceRequest {
                 generation,
@@ -416,7 +483,7 @@ mod tests {
 
     #[test]
     fn ray_paths_come_with_the_trace_and_a_flat_map_reflects_each_once() {
-        let worker = TraceWorker::spawn(|| {}).unwrap();
+        let worker = TraceWorker::spawn(|_| {}).unwrap();
         let mut job = flat_job(3, 4096);
         job.paths = 50;
         worker.submit(TraceRequest {
@@ -450,7 +517,7 @@ mod tests {
 
     #[test]
     fn a_ray_path_request_neither_cancels_nor_waits_for_the_trace() {
-        let worker = TraceWorker::spawn(|| {}).unwrap();
+        let worker = TraceWorker::spawn(|_| {}).unwrap();
         worker.submit(TraceRequest {
             generation: 1,
             jobs: vec![flat_job(4, 400_000)],
@@ -491,7 +558,7 @@ mod tests {
 
     #[test]
     fn the_apps_trace_config_reports_a_small_first_batch_then_batches_by_time() {
-        let worker = TraceWorker::spawn(|| {}).unwrap();
+        let worker = TraceWorker::spawn(|_| {}).unwrap();
         let mut job = flat_job(5, 60_000);
         let scene = crate::app::state::Scene {
             rays: 60_000,
