@@ -657,6 +657,17 @@ mod tests {
         best
     }
 
+    /// A lamp ray (downward unit `direction`) that starts above the slab and passes through the
+    /// grid-space point `target`.
+    fn lamp_ray_to(field: &Heightfield, target: DVec3, direction: DVec3) -> GridRay {
+        let g = DVec3::new(direction.x / field.dx, direction.y / field.dy, direction.z);
+        let lift = (field.slab_max + 0.1 - target.z) / -direction.z;
+        GridRay {
+            origin: target - g * lift,
+            direction,
+        }
+    }
+
     /// One straight segment traced to its end by the walk cell by cell (`cells`) or the
     /// hierarchical one, whatever the length of its path.
     fn forced_walk(
@@ -734,12 +745,7 @@ mod tests {
                     polar.sin() * azimuth.sin(),
                     -polar.cos(),
                 );
-                let g = DVec3::new(direction.x / field.dx, direction.y / field.dy, direction.z);
-                let lift = (field.slab_max + 0.1 - target.z) / -direction.z;
-                let mut ray = GridRay {
-                    origin: target - g * lift,
-                    direction,
-                };
+                let mut ray = lamp_ray_to(&field, target, direction);
                 let mut exclude = None;
                 for _ in 0..4 {
                     let by_cells = forced_walk(&field, &ray, exclude, true);
@@ -866,12 +872,7 @@ mod tests {
                     0.0,
                 );
                 let direction = random_direction(&mut rng, false);
-                let g = DVec3::new(direction.x / field.dx, direction.y / field.dy, direction.z);
-                let lift = (field.slab_max + 0.1 - target.z) / -direction.z;
-                let mut ray = GridRay {
-                    origin: target - g * lift,
-                    direction,
-                };
+                let mut ray = lamp_ray_to(&field, target, direction);
                 let mut exclude = None;
                 // Follow up to three reflections, checking every segment.
                 for step in 0..3 {
