@@ -438,10 +438,9 @@ struct Resources {
     mesh: Option<GpuMesh>,
     lines: Option<(wgpu::Buffer, u32)>,
     triangles: Option<(wgpu::Buffer, u32)>,
-    /// [`OverlayCache::version`] of the vertices in `lines` and `triangles`.
-    overlay_version: Option<u64>,
-    /// What the offscreen texture shows now: while a frame asks for the same, the 3D pass is not
-    /// drawn again (the texture is only copied to the window).
+    /// What the offscreen texture shows now (its overlay version is that of the vertices in
+    /// `lines` and `triangles`): while a frame asks for the same, the 3D pass is not drawn again
+    /// (the texture is only copied to the window).
     rendered: Option<RenderKey>,
 }
 
@@ -665,7 +664,6 @@ impl View3d {
                 mesh: None,
                 lines: None,
                 triangles: None,
-                overlay_version: None,
                 rendered: None,
             });
         View3d
@@ -831,6 +829,16 @@ impl CallbackTrait for ViewCallback {
         }
         resources.ensure_offscreen(device, self.size_px);
         resources.ensure_mesh(device, &self.mesh);
+        let key = RenderKey {
+            mesh_id: self.mesh.id,
+            uniforms: self.uniforms,
+            overlay_version: self.overlay_version,
+            size_px: self.size_px,
+        };
+        if resources.rendered == Some(key) {
+            // The texture already shows this frame (egui repaints for the panels too).
+            return Vec::new();
+        }
         // The overlay vertices (ray paths, exit dome), or None when there is nothing to draw.
         let overlay = |label: &str, contents: &[u8], count: u32| {
             (count > 0).then(|| {
@@ -842,21 +850,10 @@ impl CallbackTrait for ViewCallback {
                 (buffer, count)
             })
         };
-        if resources.overlay_version != Some(self.overlay_version) {
+        if resources.rendered.map(|drawn| drawn.overlay_version) != Some(self.overlay_version) {
             resources.lines = overlay("gonio 3D lines", &self.lines.bytes, self.lines.count);
             resources.triangles =
                 overlay("gonio 3D dome", &self.triangles.bytes, self.triangles.count);
-            resources.overlay_version = Some(self.overlay_version);
-        }
-        let key = RenderKey {
-            mesh_id: self.mesh.id,
-            uniforms: self.uniforms,
-            overlay_version: self.overlay_version,
-            size_px: self.size_px,
-        };
-        if resources.rendered == Some(key) {
-            // The texture already shows this frame (egui repaints for the panels too).
-            return Vec::new();
         }
         let (Some(offscreen), Some(mesh)) = (&resources.offscreen, &resources.mesh) else {
             return Vec::new();
