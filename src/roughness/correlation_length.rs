@@ -127,16 +127,19 @@ pub fn directional_correlation(map: &HeightMap) -> Result<DirectionalCorrelation
 /// [`DIRECTION_COUNT`] directions `θ = m π / DIRECTION_COUNT`.
 ///
 /// Along each direction the function is sampled every quarter of the finer spacing by bilinear
-/// interpolation of the lag grid, from lag 0 out to the edge of the lag field, and the first sample
-/// below 1/e is interpolated linearly against the one before it.
+/// interpolation of the lag grid, from lag 0 out to the edge of the lag field (more coarsely where
+/// that would take more than 64 samples per lag index of the field: spacings that differ by orders
+/// of magnitude), and the first sample below 1/e is interpolated linearly against the one before
+/// it.
 ///
 /// Errors: [`RoughnessError::NoDecay`] when the function decays to 1/e in no direction at all.
 pub fn directional_correlation_of(
     acf: &Autocorrelation,
 ) -> Result<DirectionalCorrelation, RoughnessError> {
     let (dx, dy) = (acf.dx(), acf.dy());
-    let step = 0.25 * dx.min(dy);
+    let finest_step = 0.25 * dx.min(dy);
     let (max_i, max_j) = (acf.max_lag_i() as f64, acf.max_lag_j() as f64);
+    let most_samples = 64.0 * (max_i + max_j) + 1024.0;
     let mut shortest: Option<(f64, f64)> = None;
     let mut longest: Option<(f64, f64)> = None;
     let mut all_decayed = true;
@@ -144,6 +147,11 @@ pub fn directional_correlation_of(
     for m in 0..DIRECTION_COUNT {
         let theta = m as f64 * PI / DIRECTION_COUNT as f64;
         let (c, s) = (theta.cos(), theta.sin());
+        // Distance to the edge of the lag field along this direction, reached in at most
+        // `most_samples` steps (a grid whose spacings differ by orders of magnitude would otherwise
+        // take billions).
+        let edge = (max_i * dx / c.abs()).min(max_j * dy / s.abs());
+        let step = finest_step.max(edge / most_samples);
         let mut previous = 1.0;
         let mut length = None;
         let mut reach = 0.0;
@@ -251,6 +259,31 @@ mod tests {
             correlation_length_x(&flat),
             Err(RoughnessError::ZeroVariance { .. })
         ));
+    }
+
+    /// Spacings a billion times apart (a corrupt or mistyped header) must not take billions of
+    /// samples per direction; the fine direction still gives its closed-form length.
+    #[test]
+    fn spacings_orders_of_magnitude_apart_are_sampled_in_bounded_steps() {
+        let (nx, ny, lambda_px, dy) = (6usize, 256usize, 32.0, 1e-6);
+        let dx = 1e9 * dy;
+        let map = HeightMap::new(nx, ny, dx, dy, {
+            (0..nx * ny)
+                .map(|k| 2e-6 * (2.0 * PI * (k / nx) as f64 / lambda_px).sin())
+                .collect()
+        })
+        .unwrap();
+        let started = std::time::Instant::now();
+        let dc = directional_correlation(&map).unwrap();
+        eprintln!("{:?} in {:?}", dc, started.elapsed());
+        let expected = lambda_px * dy * CORRELATION_THRESHOLD.acos() / (2.0 * PI);
+        assert!(
+            (dc.lc_min_m / expected - 1.0).abs() < 0.02,
+            "{dc:?} vs {expected}"
+        );
+        assert!((dc.direction_min_rad - PI / 2.0).abs() < 1e-12, "{dc:?}");
+        // Along x the columns never decorrelate: that direction reaches the edge of the field.
+        assert!(!dc.decays_in_every_direction);
     }
 
     #[test]
