@@ -8,6 +8,11 @@ use super::error::OpticsError;
 use super::fresnel::{complex_sp, real_sp, ComplexIndex};
 use serde::{Deserialize, Serialize};
 
+/// Largest refractive index n and extinction coefficient k a material may have. Real media stay far
+/// below it (metals in the infrared reach k of a few hundred); beyond about 1e154 the squared index
+/// overflows and the Fresnel formulas give NaN. An ideal reflector is [`Material::perfect_mirror`].
+pub const MAX_INDEX: f64 = 1e6;
+
 /// Polarisation state of the incident light.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -47,19 +52,19 @@ impl Material {
         }
     }
 
-    /// A non-absorbing dielectric of real index `n` (paper coatings ~1.5 to 1.6). Errors unless n is
-    /// finite and positive.
+    /// A non-absorbing dielectric of real index `n` (paper coatings ~1.5 to 1.6). Errors unless
+    /// 0 < n <= [`MAX_INDEX`].
     pub fn dielectric(n: f64) -> Result<Self, OpticsError> {
         Self::from_index(ComplexIndex::real(n))
     }
 
-    /// A medium of complex index n + i k (k >= 0). Errors unless n is finite and positive and k finite and
-    /// non-negative.
+    /// A medium of complex index n + i k (k >= 0). Errors unless 0 < n <= [`MAX_INDEX`] and
+    /// 0 <= k <= [`MAX_INDEX`].
     pub fn from_index(index: ComplexIndex) -> Result<Self, OpticsError> {
-        if !(index.n.is_finite() && index.n > 0.0) {
+        if !(index.n > 0.0 && index.n <= MAX_INDEX) {
             return Err(OpticsError::InvalidRefractiveIndex { n: index.n });
         }
-        if !(index.k.is_finite() && index.k >= 0.0) {
+        if !(index.k >= 0.0 && index.k <= MAX_INDEX) {
             return Err(OpticsError::InvalidExtinction { k: index.k });
         }
         Ok(Self {
@@ -163,6 +168,37 @@ mod tests {
         assert!(Material::dielectric(f64::NAN).is_err());
         assert!(Material::from_index(ComplexIndex::new(1.5, -0.1)).is_err());
         assert!(Material::from_index(ComplexIndex::new(1.5, f64::INFINITY)).is_err());
+        // Absurdly large indices (their squares overflow) are refused with a clear error.
+        for (n, k) in [
+            (1e300, 0.0),
+            (1.5, 1e300),
+            (2.0 * MAX_INDEX, 0.0),
+            (1.5, 2.0 * MAX_INDEX),
+        ] {
+            let error = Material::from_index(ComplexIndex::new(n, k)).unwrap_err();
+            assert!(error.to_string().contains("perfect mirror"), "{error}");
+        }
+    }
+
+    /// At the largest index allowed the reflectance is still the closed form, close to 1.
+    #[test]
+    fn the_largest_indices_reflect_almost_everything() -> Result<(), OpticsError> {
+        for (n, k) in [(MAX_INDEX, 0.0), (1.5, MAX_INDEX), (MAX_INDEX, MAX_INDEX)] {
+            let material = Material::from_index(ComplexIndex::new(n, k))?;
+            let normal = ((n - 1.0).powi(2) + k * k) / ((n + 1.0).powi(2) + k * k);
+            let r = material.reflectance(1.0, Polarisation::Unpolarised);
+            assert!((r - normal).abs() < 1e-12, "n {n} k {k}: {r} vs {normal}");
+            for cos in [0.9, 0.5, 0.1, 1e-3] {
+                for polarisation in [Polarisation::S, Polarisation::P, Polarisation::Unpolarised] {
+                    let r = material.reflectance(cos, polarisation);
+                    assert!(
+                        r.is_finite() && r > 0.99 && r <= 1.0,
+                        "n {n} k {k} cos {cos}: {r}"
+                    );
+                }
+            }
+        }
+        Ok(())
     }
 
     #[test]

@@ -30,7 +30,7 @@ pub use fresnel::{
     fresnel_complex, fresnel_p, fresnel_s, fresnel_unpolarised, ComplexIndex, FresnelReflectance,
 };
 pub use gloss_units::{gloss_units_at, GlossStandard};
-pub use material::{Material, Polarisation};
+pub use material::{Material, Polarisation, MAX_INDEX};
 pub use microfacet::{
     beckmann_distribution, microfacet_brdf, smith_g1, smith_g2_height_correlated, smith_lambda,
     smith_lambda_cos, Shadowing,
