@@ -6,9 +6,19 @@ pub enum SurfaceError {
     /// The grid has no points, or the number of heights does not match `nx * ny`.
     #[error("invalid grid: {0}")]
     InvalidGrid(String),
-    /// A spacing is zero, negative or not finite.
-    #[error("invalid spacing: dx = {dx} m, dy = {dy} m (both must be finite and positive)")]
+    /// A spacing is zero, negative, not finite or above [`MAX_LENGTH_M`](crate::surface::MAX_LENGTH_M).
+    #[error(
+        "invalid spacing: dx = {dx:?} m, dy = {dy:?} m (both must be positive and at most {max:e} m)",
+        max = crate::surface::MAX_LENGTH_M
+    )]
     InvalidSpacing { dx: f64, dy: f64 },
+    /// A height beyond ±[`MAX_LENGTH_M`](crate::surface::MAX_LENGTH_M): no surface topography has
+    /// it (a wrong unit, or a corrupt file).
+    #[error(
+        "height {height:?} m at point ({i}, {j}) is beyond ±{max:e} m: not a surface topography (a wrong unit, or a corrupt file?)",
+        max = crate::surface::MAX_LENGTH_M
+    )]
+    ImplausibleHeight { height: f64, i: usize, j: usize },
     /// A window does not lie inside the map.
     #[error("window {i0},{j0} of {width} x {height} points does not fit in a {nx} x {ny} map")]
     WindowOutside {

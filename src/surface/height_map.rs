@@ -1,5 +1,10 @@
 use super::SurfaceError;
 
+/// Largest spacing and largest |height| a map may have, metres. A kilometre is far beyond any
+/// surface topography (values past it come from a wrong unit or a corrupt file), and below it the
+/// sums of squares over any grid stay finite (levelling, Sq, the ACF): at 1e154 m they overflow.
+pub const MAX_LENGTH_M: f64 = 1e3;
+
 /// What is known about where a map came from. Everything is optional: formats carry different metadata.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Metadata {
@@ -55,12 +60,18 @@ impl HeightMap {
                 heights.len()
             )));
         }
-        if !(dx.is_finite() && dy.is_finite() && dx > 0.0 && dy > 0.0) {
+        if !(dx > 0.0 && dy > 0.0 && dx <= MAX_LENGTH_M && dy <= MAX_LENGTH_M) {
             return Err(SurfaceError::InvalidSpacing { dx, dy });
         }
-        for h in heights.iter_mut() {
+        for (k, h) in heights.iter_mut().enumerate() {
             if !h.is_finite() {
                 *h = f64::NAN;
+            } else if h.abs() > MAX_LENGTH_M {
+                return Err(SurfaceError::ImplausibleHeight {
+                    height: *h,
+                    i: k % nx,
+                    j: k / nx,
+                });
             }
         }
         Ok(Self {
@@ -216,6 +227,38 @@ mod tests {
         assert!(HeightMap::new(2, 2, 0.0, 1.0, vec![0.0; 4]).is_err());
         assert!(HeightMap::new(2, 2, 1.0, f64::NAN, vec![0.0; 4]).is_err());
         assert!(HeightMap::new(usize::MAX, 3, 1.0, 1.0, vec![]).is_err());
+    }
+
+    /// Spacings and heights no topography has (their squares would overflow the statistics) are
+    /// refused with an error that says where; up to a kilometre they are kept.
+    #[test]
+    fn rejects_implausible_lengths() {
+        assert!(matches!(
+            HeightMap::new(2, 2, 1e294, 1.0, vec![0.0; 4]),
+            Err(SurfaceError::InvalidSpacing { .. })
+        ));
+        assert!(HeightMap::new(2, 2, 1.0, 2.0 * MAX_LENGTH_M, vec![0.0; 4]).is_err());
+        let error =
+            HeightMap::new(3, 2, 1e-6, 1e-6, vec![0.0, 0.0, 0.0, 0.0, -1e294, 0.0]).unwrap_err();
+        assert_eq!(
+            error,
+            SurfaceError::ImplausibleHeight {
+                height: -1e294,
+                i: 1,
+                j: 1
+            }
+        );
+        assert!(error.to_string().contains("(1, 1)"), "{error}");
+        let kept = HeightMap::new(
+            2,
+            2,
+            MAX_LENGTH_M,
+            MAX_LENGTH_M,
+            vec![MAX_LENGTH_M, 0.0, f64::INFINITY, -MAX_LENGTH_M],
+        )
+        .unwrap();
+        // Infinite heights are masked points, as before.
+        assert_eq!(kept.mask(), vec![true, true, false, true]);
     }
 
     #[test]
