@@ -70,8 +70,14 @@ pub fn run(args: &ModelArgs) -> anyhow::Result<()> {
         "--theta must be in [0, 90) deg"
     );
     anyhow::ensure!(
-        args.wavelength_nm > 0.0 && args.wavelength_nm.is_finite(),
-        "--wavelength-nm must be positive"
+        (1.0..=1e6).contains(&args.wavelength_nm),
+        "--wavelength-nm must be between 1 and 1000000 (1 nm to 1 mm), got {:?}",
+        args.wavelength_nm
+    );
+    anyhow::ensure!(
+        args.aperture_deg > 0.0 && args.aperture_deg <= 45.0,
+        "--aperture-deg must be in (0, 45] deg (as for gonio trace), got {:?}",
+        args.aperture_deg
     );
     let wavelength = args.wavelength_nm * 1e-9;
     let material = Material::from_index(ComplexIndex::new(args.n, 0.0))?;

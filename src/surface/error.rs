@@ -6,9 +6,11 @@ pub enum SurfaceError {
     /// The grid has no points, or the number of heights does not match `nx * ny`.
     #[error("invalid grid: {0}")]
     InvalidGrid(String),
-    /// A spacing is zero, negative, not finite or above [`MAX_LENGTH_M`](crate::surface::MAX_LENGTH_M).
+    /// A spacing is not finite, below [`MIN_SPACING_M`](crate::surface::MIN_SPACING_M) or above
+    /// [`MAX_LENGTH_M`](crate::surface::MAX_LENGTH_M).
     #[error(
-        "invalid spacing: dx = {dx:?} m, dy = {dy:?} m (both must be positive and at most {max:e} m)",
+        "invalid spacing: dx = {dx:?} m, dy = {dy:?} m (both must be between {min:e} and {max:e} m)",
+        min = crate::surface::MIN_SPACING_M,
         max = crate::surface::MAX_LENGTH_M
     )]
     InvalidSpacing { dx: f64, dy: f64 },

@@ -5,6 +5,10 @@ use super::SurfaceError;
 /// sums of squares over any grid stay finite (levelling, Sq, the ACF): at 1e154 m they overflow.
 pub const MAX_LENGTH_M: f64 = 1e3;
 
+/// Smallest spacing a map may have, metres: a picometre, a hundredth of an atom (finer spacings
+/// come from a wrong unit; slopes over them would overflow).
+pub const MIN_SPACING_M: f64 = 1e-12;
+
 /// What is known about where a map came from. Everything is optional: formats carry different metadata.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Metadata {
@@ -60,7 +64,9 @@ impl HeightMap {
                 heights.len()
             )));
         }
-        if !(dx > 0.0 && dy > 0.0 && dx <= MAX_LENGTH_M && dy <= MAX_LENGTH_M) {
+        if !((MIN_SPACING_M..=MAX_LENGTH_M).contains(&dx)
+            && (MIN_SPACING_M..=MAX_LENGTH_M).contains(&dy))
+        {
             return Err(SurfaceError::InvalidSpacing { dx, dy });
         }
         for (k, h) in heights.iter_mut().enumerate() {
@@ -238,6 +244,8 @@ mod tests {
             Err(SurfaceError::InvalidSpacing { .. })
         ));
         assert!(HeightMap::new(2, 2, 1.0, 2.0 * MAX_LENGTH_M, vec![0.0; 4]).is_err());
+        assert!(HeightMap::new(2, 2, 1e-6, 1e-306, vec![0.0; 4]).is_err());
+        assert!(HeightMap::new(2, 2, MIN_SPACING_M, 1e-6, vec![0.0; 4]).is_ok());
         let error =
             HeightMap::new(3, 2, 1e-6, 1e-6, vec![0.0, 0.0, 0.0, 0.0, -1e294, 0.0]).unwrap_err();
         assert_eq!(

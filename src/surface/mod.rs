@@ -15,6 +15,6 @@ mod window;
 
 pub use error::SurfaceError;
 pub use fill::FillMethod;
-pub use height_map::{HeightMap, Metadata, MAX_LENGTH_M};
+pub use height_map::{HeightMap, Metadata, MAX_LENGTH_M, MIN_SPACING_M};
 pub use levelling::{Levelling, Plane};
 pub use units::{format_length, format_length_pair, LengthUnit};
