@@ -210,6 +210,42 @@ fn bad_input_gives_a_message_and_a_failure_code() {
     assert_eq!(code, 0, "{err}");
 }
 
+/// Absurd numbers (whose squares overflow, or NaN) are refused with the option named, never
+/// reported as infinite or NaN results.
+#[test]
+fn absurd_numbers_are_refused_not_computed() {
+    let sample = data("al3d/al3d-1.al3d");
+    let matrix = data("ascii/matrix-5.txt");
+    for (args, says) in [
+        (
+            vec!["model", &sample, "--wavelength-nm", "1e-300"],
+            "--wavelength-nm",
+        ),
+        (
+            vec!["model", &sample, "--aperture-deg", "NaN"],
+            "--aperture-deg",
+        ),
+        (vec!["model", &sample, "--n", "1e300"], "refractive index"),
+        (
+            vec!["trace", &sample, "--rays", "100", "--k", "1e300"],
+            "extinction",
+        ),
+        (
+            vec!["stats", &matrix, "--spacing-um", "1,1e-300"],
+            "spacing",
+        ),
+        (vec!["stats", &matrix, "--spacing-um", "1e300"], "spacing"),
+    ] {
+        let (code, out, err) = gonio(&args);
+        assert_ne!(code, 0, "{args:?}: {out}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(
+            !out.contains("NaN") && !out.contains("inf"),
+            "{args:?}: {out}"
+        );
+    }
+}
+
 #[test]
 fn scales_tabulates_groups_and_windows() {
     let dir = tempfile::tempdir().unwrap();
