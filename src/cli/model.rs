@@ -6,6 +6,7 @@ use crate::optics::{
     smith_g1, validity_report, ComplexIndex, Material, ValidityReport,
 };
 use crate::roughness::roughness;
+use crate::trace::MAX_APERTURE_DEG;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -75,8 +76,8 @@ pub fn run(args: &ModelArgs) -> anyhow::Result<()> {
         args.wavelength_nm
     );
     anyhow::ensure!(
-        args.aperture_deg > 0.0 && args.aperture_deg <= 45.0,
-        "--aperture-deg must be in (0, 45] deg (as for gonio trace), got {:?}",
+        args.aperture_deg > 0.0 && args.aperture_deg <= MAX_APERTURE_DEG,
+        "--aperture-deg must be in (0, {MAX_APERTURE_DEG}] deg (as for gonio trace), got {:?}",
         args.aperture_deg
     );
     let wavelength = args.wavelength_nm * 1e-9;

@@ -22,7 +22,7 @@ pub use heightfield::{EdgeMode, Heightfield, HeightfieldError};
 pub use lamp::{direction, Lamp, LampSampling};
 pub use masking::measure_masking;
 pub use paths::{trace_paths, RayPath, MAX_PATHS};
-pub use receptor::{DiskReceptor, HemisphereBins, HemisphereMap, Receptor};
+pub use receptor::{DiskReceptor, HemisphereBins, HemisphereMap, Receptor, MAX_APERTURE_DEG};
 pub use reflection::{fresnel_amplitudes, material_amplitudes, reflect, Polarisation};
 pub use result::{LobeStatistics, TraceResult};
 pub use tracer::{trace, trace_progressive, PathEnd, CHUNK_RAYS};

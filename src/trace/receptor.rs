@@ -42,6 +42,9 @@ impl Default for HemisphereBins {
     }
 }
 
+/// Largest half-angle of the angular receptor's cone, degrees (for the tracer and the facet model).
+pub const MAX_APERTURE_DEG: f64 = 45.0;
+
 /// What is measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -82,10 +85,10 @@ impl Receptor {
         let bad = |s: String| Err(TraceError::InvalidParameter(s));
         if !(self.aperture.is_finite()
             && self.aperture > 0.0
-            && self.aperture <= 45f64.to_radians())
+            && self.aperture <= MAX_APERTURE_DEG.to_radians())
         {
             return bad(format!(
-                "receptor aperture {:.3} deg must be in (0, 45] deg",
+                "receptor aperture {:.3} deg must be in (0, {MAX_APERTURE_DEG}] deg",
                 self.aperture.to_degrees()
             ));
         }
