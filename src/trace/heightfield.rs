@@ -283,12 +283,17 @@ impl Heightfield {
     #[inline(always)]
     pub(crate) fn cell_corners(&self, ci: usize, cj: usize) -> [f64; 4] {
         let base = cj * self.z_stride + ci;
-        [
-            self.z[base],
-            self.z[base + 1],
-            self.z[base + self.z_stride],
-            self.z[base + self.z_stride + 1],
-        ]
+        let last = base + self.z_stride + 1;
+        assert!(last < self.z.len());
+        // SAFETY: the assertion above bounds the largest of the four indices.
+        unsafe {
+            [
+                *self.z.get_unchecked(base),
+                *self.z.get_unchecked(base + 1),
+                *self.z.get_unchecked(base + self.z_stride),
+                *self.z.get_unchecked(last),
+            ]
+        }
     }
 
     /// Highest point touching block (bx, by) of level `k` (-infinity past the map's last block).

@@ -375,7 +375,12 @@ impl Heightfield {
         };
         let t = walk.t;
         // ix, iy lie in 0..=width, 0..=height (checked when they move), so the index is stored.
-        let block_max = self.pyramid[node.index(ix as usize, iy as usize)] as f64;
+        let index = node.index(ix as usize, iy as usize);
+        debug_assert!(index < self.pyramid.len());
+        // SAFETY: every level's (height + 1) rows of width + 1 values lie inside the pyramid
+        // (Heightfield::new), and ix, iy never leave 0..=width, 0..=height (begin_walk clamps them,
+        // step_node ends the walk or wraps before they would).
+        let block_max = unsafe { *self.pyramid.get_unchecked(index) } as f64;
         let z_low = o.z + gz * if gz < 0.0 { t_end } else { t };
         let clear = z_low > block_max;
         if clear {
