@@ -64,7 +64,10 @@ pub fn format_length_pair(a: f64, b: f64) -> String {
 
 fn three_significant(value: f64) -> String {
     let a = value.abs();
-    if a >= 100.0 {
+    if a >= 1e4 {
+        // Only absurd lengths (a corrupt file, a mistyped parameter) get this far past the metre.
+        format!("{value:.2e}")
+    } else if a >= 100.0 {
         format!("{value:.0}")
     } else if a >= 10.0 {
         format!("{value:.1}")
@@ -83,6 +86,8 @@ mod tests {
         assert_eq!(format_length(1.6e-6), "1.60 µm");
         assert_eq!(format_length(1.6e-3), "1.60 mm");
         assert_eq!(format_length(0.0), "0.00 nm");
+        assert_eq!(format_length(1e300), "1.00e300 m");
+        assert_eq!(format_length(2500.0), "2500 m");
         assert_eq!(format_length_pair(80e-6, 64e-6), "80.0 x 64.0 µm");
     }
 }

@@ -4,6 +4,7 @@
 
 mod common;
 
+mod analysis_robustness;
 mod cli;
 mod formats_al3d;
 mod formats_robustness;

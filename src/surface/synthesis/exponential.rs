@@ -7,7 +7,7 @@
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-use super::gaussian::{field_warning, GaussianSpec};
+use super::gaussian::{correlation_longer_than_the_map, field_warning, GaussianSpec};
 use super::metadata::synthetic_metadata;
 use super::spectral::{check_grid, field_from_acf, non_negative, positive, rescale_to_sq};
 use crate::surface::{format_length, HeightMap, SurfaceError};
@@ -23,7 +23,9 @@ pub fn exponential(spec: &GaussianSpec) -> Result<HeightMap, SurfaceError> {
     let mut heights = field_from_acf(spec.nx, spec.ny, spec.dx, spec.dx, &mut rng, |tx, ty| {
         (-(tx * tx + ty * ty).sqrt() / lc).exp()
     });
-    rescale_to_sq(&mut heights, spec.sq_m)?;
+    rescale_to_sq(&mut heights, spec.sq_m, || {
+        correlation_longer_than_the_map(spec, lc, lc)
+    })?;
     let mut metadata = synthetic_metadata(format!(
         "synthetic exponential ACF, Sq {}, Lc {}, seed {}",
         format_length(spec.sq_m),

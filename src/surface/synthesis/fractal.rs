@@ -59,7 +59,7 @@ pub fn fractal(spec: &FractalSpec) -> Result<HeightMap, SurfaceError> {
     let mut heights = field_from_psd(spec.nx, spec.ny, spec.dx, spec.dx, &mut rng, |qx, qy| {
         fractal_psd_shape((qx * qx + qy * qy).sqrt(), q0, hurst)
     });
-    rescale_to_sq(&mut heights, spec.sq_m)?;
+    rescale_to_sq(&mut heights, spec.sq_m, || None)?;
     let metadata = synthetic_metadata(format!(
         "synthetic self-affine, Sq {}, H {:.2}, roll-off {}, seed {}",
         format_length(spec.sq_m),

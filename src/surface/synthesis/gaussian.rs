@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::metadata::synthetic_metadata;
 use super::spectral::{check_grid, field_from_acf, non_negative, positive, rescale_to_sq};
-use crate::surface::{format_length, HeightMap, SurfaceError};
+use crate::surface::{format_length, format_length_pair, HeightMap, SurfaceError};
 
 /// Parameters of a Gaussian (or, for [`super::exponential`], exponential) random surface.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -50,7 +50,9 @@ pub fn gaussian(spec: &GaussianSpec) -> Result<HeightMap, SurfaceError> {
     let mut heights = field_from_acf(spec.nx, spec.ny, spec.dx, spec.dx, &mut rng, |tx, ty| {
         (-(tx / lc_x).powi(2) - (ty / lc_y).powi(2)).exp()
     });
-    rescale_to_sq(&mut heights, spec.sq_m)?;
+    rescale_to_sq(&mut heights, spec.sq_m, || {
+        correlation_longer_than_the_map(spec, lc_x, lc_y)
+    })?;
     let title = if lc_x == lc_y {
         format!(
             "synthetic Gaussian, Sq {}, Lc {}",
@@ -70,6 +72,25 @@ pub fn gaussian(spec: &GaussianSpec) -> Result<HeightMap, SurfaceError> {
     Ok(HeightMap::new(spec.nx, spec.ny, spec.dx, spec.dx, heights)?.with_metadata(metadata))
 }
 
+/// Why a generated field can have no variance at all: a correlation length so much longer than the
+/// map that the sampled ACF is 1 at every lag (the whole field is its mean, which is removed).
+pub(crate) fn correlation_longer_than_the_map(
+    spec: &GaussianSpec,
+    lc_x: f64,
+    lc_y: f64,
+) -> Option<String> {
+    let width = spec.nx as f64 * spec.dx;
+    let height = spec.ny as f64 * spec.dx;
+    (lc_x > width || lc_y > height).then(|| {
+        format!(
+            "its correlation length, {}, is far longer than the map, {}: the field is constant \
+             over it",
+            format_length_pair(lc_x, lc_y),
+            format_length_pair(width, height)
+        )
+    })
+}
+
 /// Adds a warning when the map is fewer than 10 correlation lengths wide in a direction.
 pub(crate) fn field_warning(warnings: &mut Vec<String>, spec: &GaussianSpec, lc_x: f64, lc_y: f64) {
     let width = spec.nx as f64 * spec.dx;
@@ -87,6 +108,44 @@ pub(crate) fn field_warning(warnings: &mut Vec<String>, spec: &GaussianSpec, lc_
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_correlation_length_far_beyond_the_map_is_named_as_the_cause() {
+        let spec = GaussianSpec {
+            nx: 32,
+            ny: 32,
+            dx: 1e-6,
+            sq_m: 1e-7,
+            lc_x_m: 1e300,
+            lc_y_m: 1e300,
+            seed: 1,
+        };
+        for result in [
+            gaussian(&spec),
+            super::super::exponential::exponential(&spec),
+        ] {
+            let message = result
+                .expect_err("a constant field cannot be scaled")
+                .to_string();
+            assert!(
+                message.contains("correlation length")
+                    && message.contains("far longer than the map"),
+                "{message}"
+            );
+        }
+        // Long but not absurd: the field still varies, and only the warning is given.
+        let long = GaussianSpec {
+            lc_x_m: 64e-6,
+            lc_y_m: 64e-6,
+            ..spec
+        };
+        let map = gaussian(&long).expect("a few long waves still vary");
+        assert!(map
+            .metadata
+            .warnings
+            .iter()
+            .any(|w| w.contains("fewer than 10")));
+    }
 
     #[test]
     fn rejects_bad_parameters() {

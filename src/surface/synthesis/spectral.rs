@@ -246,8 +246,13 @@ pub(crate) fn noise_spectrum(nx: usize, ny: usize, rng: &mut Pcg64) -> Vec<Compl
 }
 
 /// Removes the mean and rescales the heights so that their root mean square is exactly `sq_m`
-/// (ISO 25178 Sq about the mean plane of a periodic map, Eq. (4) of the paper).
-pub(crate) fn rescale_to_sq(heights: &mut [f64], sq_m: f64) -> Result<(), SurfaceError> {
+/// (ISO 25178 Sq about the mean plane of a periodic map, Eq. (4) of the paper). When the field has
+/// no variance, `cause` may say why (it is added to the error).
+pub(crate) fn rescale_to_sq(
+    heights: &mut [f64],
+    sq_m: f64,
+    cause: impl FnOnce() -> Option<String>,
+) -> Result<(), SurfaceError> {
     if heights.is_empty() {
         return Ok(());
     }
@@ -260,8 +265,13 @@ pub(crate) fn rescale_to_sq(heights: &mut [f64], sq_m: f64) -> Result<(), Surfac
         return Ok(());
     }
     if !(rms.is_finite() && rms > 0.0) {
+        let sq = crate::surface::format_length(sq_m);
+        let why = match cause() {
+            Some(cause) => format!("{cause}, so it cannot be scaled to Sq = {sq}"),
+            None => format!("cannot scale it to Sq = {sq}"),
+        };
         return Err(SurfaceError::InvalidParameter(format!(
-            "the generated field has no variance on this grid ({} points): cannot scale it to Sq = {sq_m} m",
+            "the generated field has no variance on this grid ({} points): {why}",
             heights.len()
         )));
     }
