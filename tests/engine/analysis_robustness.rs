@@ -9,6 +9,7 @@
 //! a plausible-looking but absurd map (it found `gonio stats` hanging on an ASCII map ten orders of
 //! magnitude wider than high, and NaN parameters from squares of 1e300 m heights).
 
+use crate::common::panic_message;
 use gonio::formats::{read_bytes, ReadOptions};
 use gonio::roughness::roughness;
 use gonio::surface::{HeightMap, Levelling};
@@ -199,7 +200,8 @@ fn analyse(map: &HeightMap) -> Vec<String> {
             continue;
         };
         let total = result.reflectance + result.lost_side + result.trapped + result.through_holes;
-        if !((total - 1.0).abs() < 1e-9) {
+        // Written so that a NaN total fails too.
+        if (total - 1.0).abs() >= 1e-9 || total.is_nan() {
             problems.push(format!(
                 "{edges:?} mirror trace: reflectance {} + side {} + trapped {} + holes {} = {total}",
                 result.reflectance, result.lost_side, result.trapped, result.through_holes
@@ -207,14 +209,6 @@ fn analyse(map: &HeightMap) -> Vec<String> {
         }
     }
     problems
-}
-
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "(no message)".to_string())
 }
 
 /// Reads and analyses every mutant; fails listing the panics and impossible results.

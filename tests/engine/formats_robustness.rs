@@ -5,6 +5,7 @@
 //!
 //! Generated PNG, TIFF and GWY files are mutated too, since tests/data holds no image.
 
+use crate::common::panic_message;
 use gonio::formats::{read_bytes, ReadOptions};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -56,14 +57,6 @@ fn seed(name: &str) -> u64 {
     name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
     })
-}
-
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "(no message)".to_string())
 }
 
 /// Reads with the options of the brief: a spacing given, everything else default.
