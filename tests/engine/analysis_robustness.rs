@@ -9,14 +9,13 @@
 //! a plausible-looking but absurd map (it found `gonio stats` hanging on an ASCII map ten orders of
 //! magnitude wider than high, and NaN parameters from squares of 1e300 m heights).
 
-use crate::common::panic_message;
+use crate::common::{data_bytes, panic_message};
 use gonio::formats::{read_bytes, ReadOptions};
 use gonio::roughness::roughness;
 use gonio::surface::{HeightMap, Levelling};
 use gonio::trace::{trace, EdgeMode, Heightfield, TraceConfig};
 use std::io::{Read, Write};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// What a number of a header becomes.
@@ -37,20 +36,12 @@ const NUMBERS_PER_FILE: usize = 14;
 /// A mutant slower than this to read and analyse is reported (not failed: debug timings vary).
 const SLOW: Duration = Duration::from_secs(5);
 
-fn data(path: &str) -> Vec<u8> {
-    let full = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(path);
-    std::fs::read(&full).unwrap_or_else(|e| panic!("{}: {e}", full.display()))
-}
-
-/// Byte ranges of the numbers in `text[..limit]`: runs of digits, signs, points and exponents that
-/// hold a digit.
-fn numbers(text: &[u8], limit: usize) -> Vec<(usize, usize)> {
+/// Byte ranges of the numbers in `text`: runs of digits, signs, points and exponents that hold a
+/// digit.
+fn numbers(text: &[u8]) -> Vec<(usize, usize)> {
     let mut found = Vec::new();
     let mut i = 0;
-    let end = text.len().min(limit);
-    while i < end {
+    while i < text.len() {
         let starts = text[i].is_ascii_digit()
             || ((text[i] == b'-' || text[i] == b'+' || text[i] == b'.')
                 && text
@@ -85,7 +76,7 @@ fn numbers(text: &[u8], limit: usize) -> Vec<(usize, usize)> {
 fn mutants(text: &[u8], sections: &[(usize, usize)]) -> Vec<(String, Vec<u8>)> {
     let mut out = vec![("unmodified".to_string(), text.to_vec())];
     let chosen = sections.iter().flat_map(|&(from, to)| {
-        numbers(&text[..to.min(text.len())], to)
+        numbers(&text[..to.min(text.len())])
             .into_iter()
             .filter(move |&(start, _)| start >= from)
             .take(NUMBERS_PER_FILE)
@@ -146,6 +137,7 @@ fn x3p_main_xml(archive: &[u8]) -> Vec<u8> {
 /// or an empty list. Errors of the engine are fine.
 fn analyse(map: &HeightMap) -> Vec<String> {
     let mut problems = Vec::new();
+    let mut plane_levelled = None;
     for levelling in [Levelling::Plane, Levelling::None] {
         let Ok(levelled) = map.apply_levelling(levelling) else {
             continue;
@@ -178,8 +170,12 @@ fn analyse(map: &HeightMap) -> Vec<String> {
                 ));
             }
         }
+        if levelling == Levelling::Plane {
+            plane_levelled = Some(levelled);
+        }
     }
-    let Ok(levelled) = map.apply_levelling(Levelling::Plane) else {
+    // The traces run on the map as the app shows it: levelled by the mean plane.
+    let Some(levelled) = plane_levelled else {
         return problems;
     };
     for edges in [EdgeMode::Clip, EdgeMode::Periodic] {
@@ -258,38 +254,45 @@ fn check(name: &str, extension: &str, cases: Vec<(String, Vec<u8>)>) {
 #[test]
 fn finds_the_numbers_of_a_header() {
     let text = b"# Width: 12.34 um\nx3 -2.5e-3 +7 .5 h2o 1e+9\n";
-    let found: Vec<String> = numbers(text, text.len())
+    let found: Vec<String> = numbers(text)
         .into_iter()
         .map(|(a, b)| String::from_utf8_lossy(&text[a..b]).to_string())
         .collect();
     assert_eq!(found, ["12.34", "-2.5e-3", "+7", ".5", "1e+9"]);
 }
 
-#[test]
-fn ascii_exports_with_extreme_header_numbers_are_analysed_without_panic() {
-    for file in [
-        "ascii/gwyddion-export-english.txt",
-        "ascii/gwyddion-export-german.txt",
-        "ascii/matrix-5.txt",
-        "ascii/xyz-1.txt",
-    ] {
-        let bytes = data(file);
-        check(file, "txt", mutants(&bytes, &[(0, 4096)]));
+/// [`check`] on files read as they are, mutating the numbers of their first `header_bytes`.
+fn check_files(files: &[&str], extension: &str, header_bytes: usize) {
+    for file in files {
+        check(
+            file,
+            extension,
+            mutants(&data_bytes(file), &[(0, header_bytes)]),
+        );
     }
 }
 
 #[test]
+fn ascii_exports_with_extreme_header_numbers_are_analysed_without_panic() {
+    let files = [
+        "ascii/gwyddion-export-english.txt",
+        "ascii/gwyddion-export-german.txt",
+        "ascii/matrix-5.txt",
+        "ascii/xyz-1.txt",
+    ];
+    check_files(&files, "txt", 4096);
+}
+
+#[test]
 fn sdf_headers_with_extreme_numbers_are_analysed_without_panic() {
-    for file in [
+    let files = [
         "sdf/sdf-1.sdf",
         "sdf/mm11_iso1_ascii_int32.sdf",
         "sdf/mm11_iso2_binary_binary64.sdf",
         "sdf/input_iso2_ascii.sdf",
-    ] {
-        let bytes = data(file);
-        // The header: up to the data (the first numbers of the ASCII ones are the header's too).
-        check(file, "sdf", mutants(&bytes, &[(0, 1024)]));
-    }
+    ];
+    // The header: up to the data (the first numbers of the ASCII ones are the header's too).
+    check_files(&files, "sdf", 1024);
 }
 
 #[test]
@@ -299,11 +302,11 @@ fn x3p_headers_with_extreme_numbers_are_analysed_without_panic() {
         "x3p/ISO5436-sample4_bin.x3p",
         "x3p/pyramid.x3p",
     ] {
-        let archive = data(file);
+        let archive = data_bytes(file);
         let main_xml = x3p_main_xml(&archive);
+        let text = String::from_utf8_lossy(&main_xml).to_string();
         // Record1 (axes: increments, offsets) and Record3 (matrix sizes, point count).
         let section = |tag: &str| {
-            let text = String::from_utf8_lossy(&main_xml).to_string();
             let start = text.find(&format!("<{tag}>")).expect("the record");
             let end = text.find(&format!("</{tag}>")).expect("the record's end");
             (start, end)

@@ -1,6 +1,17 @@
-//! Helpers shared by the format test modules (`crate::common`).
+//! Helpers shared by the engine's test modules (`crate::common`).
 
 use gonio::formats::{read_bytes, ReadOptions};
+use std::path::Path;
+
+/// The bytes of a file under tests/data.
+pub fn data_bytes(path: &str) -> Vec<u8> {
+    std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(path),
+    )
+    .unwrap_or_else(|e| panic!("{path}: {e}"))
+}
 
 /// Reads damaged copies of each sample: cut at 400 places, and 400 copies with 1-4 header bytes
 /// (the first 1400) overwritten by a fixed pseudo-random sequence. Each must give a map or a typed

@@ -2,20 +2,11 @@
 //! x y z triplets and greyscale height images, checked on the sample files in tests/data and
 //! on files built here with known content.
 
+use crate::common::data_bytes as data;
 use gonio::formats::{
     detect_format, read_bytes, read_format, Format, FormatError, Limits, ReadOptions,
 };
 use std::io::Cursor;
-use std::path::Path;
-
-fn data(path: &str) -> Vec<u8> {
-    std::fs::read(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/data")
-            .join(path),
-    )
-    .unwrap_or_else(|e| panic!("{path}: {e}"))
-}
 
 fn close(a: f64, b: f64, relative: f64) -> bool {
     (a - b).abs() <= relative * a.abs().max(b.abs())

@@ -72,6 +72,11 @@ pub fn gaussian(spec: &GaussianSpec) -> Result<HeightMap, SurfaceError> {
     Ok(HeightMap::new(spec.nx, spec.ny, spec.dx, spec.dx, heights)?.with_metadata(metadata))
 }
 
+/// The map's width and height (points times spacing), metres.
+fn field_size(spec: &GaussianSpec) -> (f64, f64) {
+    (spec.nx as f64 * spec.dx, spec.ny as f64 * spec.dx)
+}
+
 /// Why a generated field can have no variance at all: a correlation length so much longer than the
 /// map that the sampled ACF is 1 at every lag (the whole field is its mean, which is removed).
 pub(crate) fn correlation_longer_than_the_map(
@@ -79,8 +84,7 @@ pub(crate) fn correlation_longer_than_the_map(
     lc_x: f64,
     lc_y: f64,
 ) -> Option<String> {
-    let width = spec.nx as f64 * spec.dx;
-    let height = spec.ny as f64 * spec.dx;
+    let (width, height) = field_size(spec);
     (lc_x > width || lc_y > height).then(|| {
         format!(
             "its correlation length, {}, is far longer than the map, {}: the field is constant \
@@ -93,8 +97,7 @@ pub(crate) fn correlation_longer_than_the_map(
 
 /// Adds a warning when the map is fewer than 10 correlation lengths wide in a direction.
 pub(crate) fn field_warning(warnings: &mut Vec<String>, spec: &GaussianSpec, lc_x: f64, lc_y: f64) {
-    let width = spec.nx as f64 * spec.dx;
-    let height = spec.ny as f64 * spec.dx;
+    let (width, height) = field_size(spec);
     if width < 10.0 * lc_x || height < 10.0 * lc_y {
         warnings.push(format!(
             "the map ({} x {}) is fewer than 10 correlation lengths wide: its statistics scatter \
