@@ -46,14 +46,15 @@ pub fn format_length(metres: f64) -> String {
     if !metres.is_finite() {
         return "—".to_string();
     }
-    let unit = LengthUnit::for_length(metres);
+    // The unit is chosen for the length as it will be shown: 999.96 nm shows as 1.00 µm.
+    let unit = LengthUnit::for_length(round_three_significant(metres));
     let value = metres / unit.metres();
     format!("{} {}", three_significant(value), unit.symbol())
 }
 
 /// Formats two lengths in the unit of the larger, e.g. `80.0 x 64.0 µm`.
 pub fn format_length_pair(a: f64, b: f64) -> String {
-    let unit = LengthUnit::for_length(a.abs().max(b.abs()));
+    let unit = LengthUnit::for_length(round_three_significant(a.abs().max(b.abs())));
     format!(
         "{} x {} {}",
         three_significant(a / unit.metres()),
@@ -62,7 +63,15 @@ pub fn format_length_pair(a: f64, b: f64) -> String {
     )
 }
 
+/// `value` rounded to three significant digits (the decimal rounding of `{:.2e}`).
+fn round_three_significant(value: f64) -> f64 {
+    format!("{value:.2e}").parse().unwrap_or(value)
+}
+
+/// `value` with three significant digits. The number of decimals is chosen for the rounded value:
+/// 1e-7 m is 99.999... nm before rounding, and prints as 100, not 100.0.
 fn three_significant(value: f64) -> String {
+    let value = round_three_significant(value);
     let a = value.abs();
     if a >= 1e4 {
         // Only absurd lengths (a corrupt file, a mistyped parameter) get this far past the metre.
@@ -89,5 +98,30 @@ mod tests {
         assert_eq!(format_length(1e300), "1.00e300 m");
         assert_eq!(format_length(2500.0), "2500 m");
         assert_eq!(format_length_pair(80e-6, 64e-6), "80.0 x 64.0 µm");
+    }
+
+    /// Lengths that are a hair under a power of ten (as a division by the unit leaves them) get the
+    /// decimals of the rounded value, and a unit's upper end rounds into the next unit.
+    #[test]
+    fn rounds_before_choosing_decimals_and_unit() {
+        assert!(1e-7 / 1e-9 < 100.0, "the case this test is about");
+        assert_eq!(format_length(1e-7), "100 nm");
+        assert_eq!(format_length(1e-8), "10.0 nm");
+        assert_eq!(format_length(9.9996e-9), "10.0 nm");
+        assert_eq!(format_length(99.96e-9), "100 nm");
+        assert_eq!(format_length(999.6e-9), "1.00 µm");
+        assert_eq!(format_length(-999.6e-6), "-1.00 mm");
+        assert_eq!(format_length(0.9996), "1.00 m");
+        assert_eq!(format_length(9999.6), "1.00e4 m");
+        assert_eq!(format_length_pair(999.7e-9, 500e-9), "1.00 x 0.50 µm");
+        // From a nanometre to 100 m (below, nanometres keep two decimals; above, metres grow digits).
+        for k in -9..3 {
+            let shown = format_length(10f64.powi(k));
+            let digits = shown.chars().filter(|c| c.is_ascii_digit()).count();
+            assert!(
+                digits == 3 || shown.contains('e'),
+                "1e{k} m shows as {shown}"
+            );
+        }
     }
 }

@@ -50,15 +50,18 @@ const Q: [f64; 5] = [
     1.945_506_571_482_614e2,
 ];
 
-/// atan(x) for x >= 0.
+/// atan(n / d) for 0 <= n and 0 < d. The range is reduced on n and d themselves, so that the quotient
+/// is taken once: a steep direction (n / d > tan(3 pi / 8)) would otherwise divide three times in a
+/// row (n / d, then -1 / x, then the rational function), and the tally waits on that chain for every
+/// ray that leaves near the horizon, as at the paper's 75 deg.
 #[inline(always)]
-fn atan_non_negative(x: f64) -> f64 {
-    let (offset, extra, w) = if x > TAN_3PI_8 {
-        (FRAC_PI_2, MORE_BITS, -1.0 / x)
-    } else if x > 0.66 {
-        (FRAC_PI_4, 0.5 * MORE_BITS, (x - 1.0) / (x + 1.0))
+fn atan_of_quotient(n: f64, d: f64) -> f64 {
+    let (offset, extra, w) = if n > TAN_3PI_8 * d {
+        (FRAC_PI_2, MORE_BITS, -d / n)
+    } else if n > 0.66 * d {
+        (FRAC_PI_4, 0.5 * MORE_BITS, (n - d) / (n + d))
     } else {
-        (0.0, 0.0, x)
+        (0.0, 0.0, n / d)
     };
     let z = w * w;
     let p = (((P[0] * z + P[1]) * z + P[2]) * z + P[3]) * z + P[4];
@@ -78,7 +81,13 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
             0.0
         };
     }
-    let base = atan_non_negative((y / x).abs());
+    let (ay, ax) = (y.abs(), x.abs());
+    // (ay - ax) / (ay + ax) and the comparisons stay finite below: inputs beyond 1e300 are scaled.
+    let base = if ay.max(ax) > 1e300 {
+        atan_of_quotient(ay * 1e-10, ax * 1e-10)
+    } else {
+        atan_of_quotient(ay, ax)
+    };
     match (x > 0.0, y >= 0.0) {
         (true, true) => base,
         (true, false) => -base,
@@ -104,7 +113,7 @@ mod tests {
         let n = 2000;
         for i in 0..n {
             let a = -PI + 2.0 * PI * (i as f64 + 0.37) / n as f64;
-            for r in [1e-300, 1e-9, 0.5, 1.0, 3.0, 1e12] {
+            for r in [1e-300, 1e-9, 0.5, 1.0, 3.0, 1e12, 1e305] {
                 let (y, x) = (r * a.sin(), r * a.cos());
                 let error = (atan2(y, x) - y.atan2(x)).abs();
                 worst = worst.max(error);

@@ -8,7 +8,7 @@
 //! - Hemisphere map: exit directions in equal-solid-angle bins (bands uniform in cos(polar) x azimuth).
 
 use super::config::TraceError;
-use super::fast_math::{fast_ceil, fast_floor};
+use super::fast_math::fast_ceil;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -182,8 +182,13 @@ pub(crate) struct ReceptorGeometry {
     pub cos_aperture: f64,
     pub aperture: f64,
     pub view_angles: Vec<f64>,
+    /// sin t and cos t of the viewing angles, followed by [`ReceptorGeometry::cone_slots`] NaNs (a
+    /// cone that contains nothing), so that the slots after the last viewing angle can be tested.
     pub view_sin: Vec<f64>,
     pub view_cos: Vec<f64>,
+    /// How many viewing angles, one after the other, an exit direction is tested against (see
+    /// [`ReceptorGeometry::cone_start`]): more than the cones within one aperture of any direction.
+    pub cone_slots: usize,
     pub view_min: f64,
     pub view_step: f64,
     pub theta: f64,
@@ -199,14 +204,24 @@ impl ReceptorGeometry {
         let (sp, cp) = phi.sin_cos();
         let in_plane = DVec3::new(-cp, -sp, 0.0);
         let view_angles = receptor.view_angles();
+        // An interval of 2 a / step holds at most floor(2 a / step) + 1 integers (the rounding of
+        // its ends moves them by far less than the 1e-6 allowed for here).
+        let cone_slots = (2.0 * receptor.aperture / receptor.view_step + 1e-6).floor() as usize + 1;
+        let padded = |f: fn(f64) -> f64| {
+            let values = view_angles.iter().map(|&t| f(t));
+            values
+                .chain(std::iter::repeat_n(f64::NAN, cone_slots))
+                .collect()
+        };
         ReceptorGeometry {
             specular: in_plane * theta.sin() + DVec3::Z * theta.cos(),
             in_plane,
             across: DVec3::new(-sp, cp, 0.0),
             cos_aperture: receptor.aperture.cos(),
             aperture: receptor.aperture,
-            view_sin: view_angles.iter().map(|t| t.sin()).collect(),
-            view_cos: view_angles.iter().map(|t| t.cos()).collect(),
+            view_sin: padded(f64::sin),
+            view_cos: padded(f64::cos),
+            cone_slots,
             view_angles,
             view_min: receptor.view_min,
             view_step: receptor.view_step,
@@ -230,15 +245,15 @@ impl ReceptorGeometry {
         (super::fast_math::atan2(eh, e.z), eh, e.dot(self.across))
     }
 
-    /// The viewing angles whose cone may contain an exit direction of in-plane angle `t_e`: those
-    /// within one aperture of it (each still to be tested with [`ReceptorGeometry::in_cone`]).
+    /// The first viewing angle whose cone may contain an exit direction of in-plane angle `t_e`
+    /// (the first within one aperture of it): every such cone is among the
+    /// [`ReceptorGeometry::cone_slots`] from there on, each still to be tested with
+    /// [`ReceptorGeometry::in_cone`]. Their number is the same for every direction, so no branch
+    /// waits for the exit angle (a long chain of divisions) to be known.
     #[inline]
-    pub fn cone_candidates(&self, t_e: f64) -> std::ops::Range<usize> {
-        let n = self.view_angles.len();
+    pub fn cone_start(&self, t_e: f64) -> usize {
         let lo = fast_ceil((t_e - self.aperture - self.view_min) / self.view_step).max(0) as usize;
-        let hi = fast_floor((t_e + self.aperture - self.view_min) / self.view_step);
-        let hi = if hi < 0 { 0 } else { (hi as usize + 1).min(n) };
-        lo.min(hi)..hi
+        lo.min(self.view_angles.len())
     }
 
     /// Whether the cone of the viewing angle t (given by its tabulated sin t and cos t) contains an
@@ -250,10 +265,11 @@ impl ReceptorGeometry {
     }
 
     /// Indices of the viewing angles whose cone contains an exit direction (see
-    /// [`ReceptorGeometry::cone_candidates`] and [`ReceptorGeometry::in_cone`]).
+    /// [`ReceptorGeometry::cone_start`] and [`ReceptorGeometry::in_cone`]).
     #[cfg(test)]
     pub fn cone_indices(&self, t_e: f64, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
-        self.cone_candidates(t_e)
+        let start = self.cone_start(t_e);
+        (start..start + self.cone_slots)
             .filter(move |&k| self.in_cone((self.view_sin[k], self.view_cos[k]), e_h, e_z))
     }
 
@@ -320,6 +336,51 @@ mod tests {
                 brute,
                 g.cone_indices(te, e_h, e.z).collect::<Vec<_>>(),
                 "t_e {t_e} psi {psi}"
+            );
+        }
+    }
+
+    /// The fixed number of cone slots from `cone_start` on holds every cone that contains the exit
+    /// direction, for apertures that are whole multiples of the step (where an interval's both ends
+    /// can be viewing angles) and for others, and for directions in and out of the plane.
+    #[test]
+    fn cone_slots_hold_every_cone_that_contains_the_direction() {
+        for (aperture_deg, step_deg) in [(2.0, 1.0), (0.5, 1.0), (1.0, 1.0), (3.0, 0.5), (7.3, 0.7)]
+        {
+            let r = Receptor {
+                aperture: f64::to_radians(aperture_deg),
+                view_step: f64::to_radians(step_deg),
+                ..Receptor::default()
+            };
+            let g = ReceptorGeometry::new(&r, 1.3, 0.4);
+            let slots = g.cone_slots;
+            assert_eq!(
+                slots,
+                (2.0 * aperture_deg / step_deg + 1e-6).floor() as usize + 1
+            );
+            let mut largest = 0;
+            for i in 0..4000 {
+                // Exit angles on a fine grid that hits the viewing angles and the cone borders.
+                let t_e = -1.58 + 3.16 * i as f64 / 3999.0;
+                for psi in [0.0f64, 0.01, 0.03] {
+                    let e = (g.in_plane * t_e.sin() + DVec3::Z * t_e.cos()) * psi.cos()
+                        + g.across * psi.sin();
+                    let (te, e_h, _) = g.decompose(e);
+                    let start = g.cone_start(te);
+                    let inside: Vec<usize> = (0..g.view_angles.len())
+                        .filter(|&k| g.in_cone((g.view_sin[k], g.view_cos[k]), e_h, e.z))
+                        .collect();
+                    largest = largest.max(inside.len());
+                    assert!(
+                        inside.iter().all(|&k| k >= start && k < start + slots),
+                        "aperture {aperture_deg} step {step_deg} t_e {t_e}: {inside:?} from {start}"
+                    );
+                }
+            }
+            // The slots are not more than the cones a direction can be in, plus one.
+            assert!(
+                largest + 1 >= slots,
+                "{largest} cones at most, {slots} slots"
             );
         }
     }

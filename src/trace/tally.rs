@@ -23,8 +23,10 @@ pub(crate) struct Tally {
     pub bounce_histogram: Vec<u64>,
     /// Sum over escaped energy of bounce count (for the energy-weighted mean).
     pub bounce_weighted: f64,
-    pub indicatrix: Vec<f64>,
-    pub single_indicatrix: Vec<f64>,
+    /// Per viewing angle, the energy in its cone: [all rays, single-scattered rays only], followed
+    /// by [`ReceptorGeometry::cone_slots`] slots that only ever get +0 (see
+    /// [`ReceptorGeometry::cone_start`]). The pair is read and written as one.
+    pub cones: Vec<[f64; 2]>,
     pub disk_indicatrix: Vec<f64>,
     pub gloss: f64,
     /// Sum of the squared weights of the rays in the gloss cone (for the gloss's standard error).
@@ -41,8 +43,9 @@ impl Tally {
         Tally {
             escaped_by_bounces: vec![0.0; max_bounces as usize],
             bounce_histogram: vec![0; max_bounces as usize + 1],
-            indicatrix: vec![0.0; n],
-            single_indicatrix: vec![0.0; n],
+            // The cone slots after the last viewing angle (see ReceptorGeometry::cone_start)
+            // only ever get +0.
+            cones: vec![[0.0; 2]; n + geometry.cone_slots],
             disk_indicatrix: if geometry.disk.is_some() {
                 vec![0.0; n]
             } else {
@@ -77,22 +80,21 @@ impl Tally {
         let single = bounces == 1;
         // Every candidate cone gets its weight or zero (adding +0 changes no value), so that no
         // branch depends on the exit direction.
-        let candidates = geometry.cone_candidates(t_e);
+        let slots = geometry.cone_start(t_e)..geometry.cone_start(t_e) + geometry.cone_slots;
         let single_weight = if single { weight } else { 0.0 };
-        let cones = self.indicatrix[candidates.clone()]
+        let weights = [weight, single_weight];
+        let cones = self.cones[slots.clone()]
             .iter_mut()
-            .zip(&mut self.single_indicatrix[candidates.clone()])
-            .zip(&geometry.view_sin[candidates.clone()])
-            .zip(&geometry.view_cos[candidates]);
-        for (((all, single_only), &sin_t), &cos_t) in cones {
+            .zip(&geometry.view_sin[slots.clone()])
+            .zip(&geometry.view_cos[slots]);
+        for ((cone, &sin_t), &cos_t) in cones {
             let inside = geometry.in_cone((sin_t, cos_t), e_h, e.z);
-            *all += if inside { weight } else { 0.0 };
-            *single_only += if inside { single_weight } else { 0.0 };
+            let added = if inside { weights } else { [0.0; 2] };
+            *cone = [cone[0] + added[0], cone[1] + added[1]];
         }
-        if e.dot(geometry.specular) >= geometry.cos_aperture {
-            self.gloss += weight;
-            self.gloss_squares += weight * weight;
-        }
+        let in_gloss_cone = e.dot(geometry.specular) >= geometry.cos_aperture;
+        self.gloss += if in_gloss_cone { weight } else { 0.0 };
+        self.gloss_squares += if in_gloss_cone { weight * weight } else { 0.0 };
         if let Some(disk) = &geometry.disk {
             if geometry.disk_hit(disk, geometry.disk_position, point, e) {
                 self.disk_signal += weight;
@@ -151,8 +153,9 @@ impl Tally {
         {
             *a += b;
         }
-        add(&mut self.indicatrix, &other.indicatrix);
-        add(&mut self.single_indicatrix, &other.single_indicatrix);
+        for (a, b) in self.cones.iter_mut().zip(&other.cones) {
+            *a = [a[0] + b[0], a[1] + b[1]];
+        }
         add(&mut self.disk_indicatrix, &other.disk_indicatrix);
         add(&mut self.hemisphere, &other.hemisphere);
         for (a, b) in self.lobe.iter_mut().zip(&other.lobe) {

@@ -492,7 +492,11 @@ impl TraceResult {
         let sin2_a = config.receptor.aperture.sin().powi(2);
         let diffuse = tally.diffuse / n;
         let lambert = |t: f64| diffuse * t.cos().max(0.0) * sin2_a;
-        let mut indicatrix = scale(&tally.indicatrix);
+        // The tally's cone arrays end in padding slots (see ReceptorGeometry::cone_start).
+        let views = geometry.view_angles.len();
+        let (all, single): (Vec<f64>, Vec<f64>) =
+            tally.cones[..views].iter().map(|c| (c[0], c[1])).unzip();
+        let mut indicatrix = scale(&all);
         for (value, &t) in indicatrix.iter_mut().zip(&geometry.view_angles) {
             *value += lambert(t);
         }
@@ -563,7 +567,7 @@ impl TraceResult {
                 .map(|t| t.to_degrees())
                 .collect(),
             indicatrix,
-            single_scatter_indicatrix: scale(&tally.single_indicatrix),
+            single_scatter_indicatrix: scale(&single),
             disk_indicatrix: disk.then(|| scale(&tally.disk_indicatrix)),
             gloss: tally.gloss / n + lambert(geometry.theta),
             gloss_standard_error: if tally.rays > 1 {
