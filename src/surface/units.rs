@@ -104,7 +104,10 @@ mod tests {
     /// decimals of the rounded value, and a unit's upper end rounds into the next unit.
     #[test]
     fn rounds_before_choosing_decimals_and_unit() {
-        assert!(1e-7 / 1e-9 < 100.0, "the case this test is about");
+        assert!(
+            std::hint::black_box(1e-7) / 1e-9 < 100.0,
+            "the case this test is about"
+        );
         assert_eq!(format_length(1e-7), "100 nm");
         assert_eq!(format_length(1e-8), "10.0 nm");
         assert_eq!(format_length(9.9996e-9), "10.0 nm");
