@@ -11,6 +11,7 @@
 //! above the block's maximum, so a ray only visits cells near the surface.
 
 use super::intersect::THIN_SLAB_CELLS;
+use super::local_maximum::{LocalMaximum, LOCAL_LEVEL};
 use crate::surface::HeightMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -67,6 +68,9 @@ pub struct Heightfield {
     /// The slab is at most [`THIN_SLAB_CELLS`] cell widths thick: short paths are walked cell by
     /// cell.
     pub(crate) thin_slab: bool,
+    /// Neighbourhood maxima that end reflected walks early (clip edges, maps of at least
+    /// [`LOCAL_LEVEL`] + 1 levels).
+    pub(crate) local_maximum: Option<LocalMaximum>,
 }
 
 /// One level of the maximum mipmap inside [`Heightfield::pyramid`]: `width x height` blocks stored
@@ -224,6 +228,8 @@ impl Heightfield {
                 }
             }
         }
+        let local_maximum = (edges == EdgeMode::Clip && levels.len() > LOCAL_LEVEL + 1)
+            .then(|| LocalMaximum::new(&pyramid, levels[LOCAL_LEVEL]));
         let slab_pad = 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy());
         let (slab_min, slab_max) = (z_min - slab_pad, z_max + slab_pad);
         Ok(Self {
@@ -247,6 +253,7 @@ impl Heightfield {
             levels,
             hole_cells,
             thin_slab: slab_max - slab_min <= THIN_SLAB_CELLS * map.dx().min(map.dy()),
+            local_maximum,
         })
     }
 
@@ -276,7 +283,11 @@ impl Heightfield {
     }
     /// Bytes held by the heights and the pyramid.
     pub fn memory_bytes(&self) -> usize {
-        self.z.len() * 8 + self.pyramid.len() * 4
+        let local = self
+            .local_maximum
+            .as_ref()
+            .map_or(0, LocalMaximum::memory_bytes);
+        self.z.len() * 8 + self.pyramid.len() * 4 + local
     }
 
     /// The four corners (z00, z10, z01, z11) of cell (ci, cj).

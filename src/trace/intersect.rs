@@ -15,6 +15,7 @@
 
 use super::fast_math::fast_floor;
 use super::heightfield::{EdgeMode, Heightfield};
+use super::local_maximum::LOCAL_LEVEL;
 use glam::DVec3;
 
 /// A ray in grid space.
@@ -253,6 +254,39 @@ impl Heightfield {
                 },
                 gz,
             ));
+        }
+
+        // A reflected ray that leaves the slab or the map before it leaves the 3 x 3 blocks around
+        // its cell escapes once it is above their highest point (see local_maximum.rs).
+        if !PERIODIC && gz > 0.0 {
+            if let (Some(facet), Some(local)) = (exclude, &self.local_maximum) {
+                let (bx, by) = (
+                    (facet.cell_x >> LOCAL_LEVEL) as usize,
+                    (facet.cell_y >> LOCAL_LEVEL) as usize,
+                );
+                let size = (1usize << LOCAL_LEVEL) as f64;
+                let border_x = if gx >= 0.0 {
+                    (bx + 2) as f64 * size
+                } else {
+                    (bx as f64 - 1.0) * size
+                };
+                let border_y = if gy >= 0.0 {
+                    (by + 2) as f64 * size
+                } else {
+                    (by as f64 - 1.0) * size
+                };
+                let t_region_x = (border_x - o.x) * inv_gx;
+                let t_region_y = (border_y - o.y) * inv_gy;
+                if t_hi <= t_region_x && t_hi <= t_region_y {
+                    if let Some(&z_local) = local.values.get(by * local.width + bx) {
+                        let t_local = (z_local as f64 - o.z) / gz;
+                        if t_local < t_hi {
+                            t_hi = t_local.max(t_lo);
+                            face = ExitFace::Top;
+                        }
+                    }
+                }
+            }
         }
 
         let top = self.levels.len() - 1;
@@ -783,6 +817,94 @@ mod tests {
         assert!(
             segments > 6000 && hits > 2000 && long > 1000,
             "{segments} segments, {hits} hits, {long} long paths"
+        );
+    }
+
+    /// Ending a reflected walk at the neighbourhood maximum (local_maximum.rs) changes no
+    /// outcome: the same hits, escapes and losses, to the last bit, as the walk to the slab's top,
+    /// on smooth and rough maps with masked points, from grazing to steep rays.
+    #[test]
+    fn reflected_walks_cut_at_the_local_maximum_end_alike() {
+        let mut rng = Pcg64::seed_from_u64(23);
+        let (mut reflected, mut escaped, mut cut) = (0, 0, 0);
+        for map_index in 0..16 {
+            let (nx, ny) = (
+                rng.random_range(40..120usize),
+                rng.random_range(40..90usize),
+            );
+            // Spiky noise on a smooth swell: the local maximum is well below the map's top.
+            let amplitude = rng.random_range(0.02..3.0);
+            let heights: Vec<f64> = (0..nx * ny)
+                .map(|i| {
+                    let (x, y) = ((i % nx) as f64, (i / nx) as f64);
+                    if i % 89 == 7 && map_index % 3 == 0 {
+                        f64::NAN
+                    } else {
+                        amplitude
+                            * (rng.random_range(-1.0..1.0)
+                                + 3.0 * (x * 0.05).sin() * (y * 0.07).cos())
+                    }
+                })
+                .collect();
+            let map = HeightMap::new(nx, ny, 1.0, 0.8, heights).unwrap();
+            let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+            let Some(local) = &field.local_maximum else {
+                panic!("a {nx} x {ny} map has the local maxima");
+            };
+            let mut uncut = field.clone();
+            uncut.local_maximum = None;
+            for _ in 0..300 {
+                let target = DVec3::new(
+                    rng.random_range(0.0..field.cells_x as f64),
+                    rng.random_range(0.0..field.cells_y as f64),
+                    0.0,
+                );
+                let polar: f64 = rng.random_range(2f64.to_radians()..89.5f64.to_radians());
+                let azimuth: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                let direction = DVec3::new(
+                    polar.sin() * azimuth.cos(),
+                    polar.sin() * azimuth.sin(),
+                    -polar.cos(),
+                );
+                let mut ray = lamp_ray_to(&field, target, direction);
+                let mut exclude = None;
+                for _ in 0..6 {
+                    let with_local = field.intersect(&ray, exclude);
+                    let without = uncut.intersect(&ray, exclude);
+                    assert_eq!(
+                        format!("{with_local:?}"),
+                        format!("{without:?}"),
+                        "map {map_index}: {ray:?} leaving {exclude:?}"
+                    );
+                    if let Some(facet) = exclude {
+                        reflected += 1;
+                        let block = (facet.cell_y as usize >> LOCAL_LEVEL) * local.width
+                            + (facet.cell_x as usize >> LOCAL_LEVEL);
+                        if matches!(with_local, Traversal::Escaped)
+                            && ray.origin.z + 1e-9 < f64::from(local.values[block])
+                        {
+                            escaped += 1;
+                        }
+                        if (local.values[block] as f64) < field.z_max - 1e-9 {
+                            cut += 1;
+                        }
+                    }
+                    let Traversal::Hit(hit) = with_local else {
+                        break;
+                    };
+                    ray = GridRay {
+                        origin: hit.point,
+                        direction: super::super::reflection::reflect(ray.direction, hit.normal),
+                    };
+                    exclude = Some(hit.facet);
+                }
+            }
+        }
+        eprintln!("{reflected} reflected, {escaped} escaped from below, {cut} cut");
+        assert!(
+            reflected > 3000 && escaped > 1000 && cut > 2000,
+            "{reflected} reflected segments, {escaped} escaped from below their local maximum, \
+             {cut} under a local maximum below the map's top"
         );
     }
 

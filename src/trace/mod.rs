@@ -9,6 +9,7 @@ mod fast_math;
 mod heightfield;
 mod intersect;
 mod lamp;
+mod local_maximum;
 mod masking;
 mod paths;
 mod receptor;
