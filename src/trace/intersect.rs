@@ -257,34 +257,21 @@ impl Heightfield {
         }
 
         // A reflected ray that leaves the slab or the map before it leaves the 3 x 3 blocks around
-        // its cell escapes once it is above their highest point (see local_maximum.rs).
-        if !PERIODIC && gz > 0.0 {
-            if let (Some(facet), Some(local)) = (exclude, &self.local_maximum) {
-                let (bx, by) = (
-                    (facet.cell_x >> LOCAL_LEVEL) as usize,
-                    (facet.cell_y >> LOCAL_LEVEL) as usize,
+        // its cell escapes once it is above their highest point (see local_maximum.rs). (Starting
+        // a lamp ray's walk where it comes down to the highest point around its entry, the same
+        // bound the other way, gives the same results but was slower: the walk's start waits for
+        // that division.)
+        if let (false, Some(facet), Some(local)) = (PERIODIC, exclude, &self.local_maximum) {
+            if gz > 0.0 {
+                let block = (
+                    facet.cell_x as usize >> LOCAL_LEVEL,
+                    facet.cell_y as usize >> LOCAL_LEVEL,
                 );
-                let size = (1usize << LOCAL_LEVEL) as f64;
-                let border_x = if gx >= 0.0 {
-                    (bx + 2) as f64 * size
-                } else {
-                    (bx as f64 - 1.0) * size
-                };
-                let border_y = if gy >= 0.0 {
-                    (by + 2) as f64 * size
-                } else {
-                    (by as f64 - 1.0) * size
-                };
-                let t_region_x = (border_x - o.x) * inv_gx;
-                let t_region_y = (border_y - o.y) * inv_gy;
-                if t_hi <= t_region_x && t_hi <= t_region_y {
-                    if let Some(&z_local) = local.values.get(by * local.width + bx) {
-                        let t_local = (z_local as f64 - o.z) / gz;
-                        if t_local < t_hi {
-                            t_hi = t_local.max(t_lo);
-                            face = ExitFace::Top;
-                        }
-                    }
+                let (t_region, z_local) = local.around(block, o, (gx, gy), (inv_gx, inv_gy));
+                let t_local = (z_local - o.z) / gz;
+                if t_hi <= t_region && t_local < t_hi {
+                    t_hi = t_local.max(t_lo);
+                    face = ExitFace::Top;
                 }
             }
         }

@@ -53,6 +53,35 @@ impl LocalMaximum {
         LocalMaximum { width, values }
     }
 
+    /// For a ray at grid-space `origin` with grid direction `g` (and its inverses) that is over
+    /// block `block` (at this level): where it leaves the 3 x 3 blocks around it, and their
+    /// highest point. Blocks beyond the map count as part of the neighbourhood (nothing is there).
+    #[inline(always)]
+    pub fn around(
+        &self,
+        (bx, by): (usize, usize),
+        origin: glam::DVec3,
+        (gx, gy): (f64, f64),
+        (inv_gx, inv_gy): (f64, f64),
+    ) -> (f64, f64) {
+        let size = (1usize << LOCAL_LEVEL) as f64;
+        let border = |b: usize, g: f64| {
+            if g >= 0.0 {
+                (b + 2) as f64 * size
+            } else {
+                (b as f64 - 1.0) * size
+            }
+        };
+        // A zero component has an infinite inverse and a border ahead: it never leaves that way.
+        let t_x = (border(bx, gx) - origin.x) * inv_gx;
+        let t_y = (border(by, gy) - origin.y) * inv_gy;
+        let highest = self
+            .values
+            .get(by * self.width + bx)
+            .map_or(f64::INFINITY, |&v| v as f64);
+        (t_x.min(t_y), highest)
+    }
+
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         self.values.len() * 4
