@@ -96,10 +96,38 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     }
 }
 
-/// asin(s) for s in [-1, 1] (clamped).
+/// Cephes `asin` (S. L. Moshier): asin(x) = x + x z P(z) / Q(z), z = x^2, for |x| <= 0.625 (peak
+/// relative error 1.2e-17). Q is monic: its leading 1 is not stored.
+const ASIN_P: [f64; 6] = [
+    4.253_011_369_004_428e-3,
+    -6.019_598_008_014_124e-1,
+    5.444_622_390_564_711,
+    -1.626_247_967_210_700_2e1,
+    1.956_261_983_317_594_8e1,
+    -8.198_089_802_484_825,
+];
+const ASIN_Q: [f64; 5] = [
+    -1.474_091_372_988_853_8e1,
+    7.049_610_280_856_842e1,
+    -1.471_791_292_232_726e2,
+    1.395_105_614_657_485_7e2,
+    -4.918_853_881_490_881e1,
+];
+
+/// asin(s) for s in [-1, 1] (clamped). Near zero, where the exit lobe's out-of-plane angles are, a
+/// rational function of s^2 with one division; beyond 0.625 the arc tangent of s / sqrt(1 - s^2).
 #[inline]
 pub(crate) fn asin(s: f64) -> f64 {
     let s = s.clamp(-1.0, 1.0);
+    if s.abs() <= 0.625 {
+        let z = s * s;
+        let p = ((((ASIN_P[0] * z + ASIN_P[1]) * z + ASIN_P[2]) * z + ASIN_P[3]) * z + ASIN_P[4])
+            * z
+            + ASIN_P[5];
+        let q =
+            ((((z + ASIN_Q[0]) * z + ASIN_Q[1]) * z + ASIN_Q[2]) * z + ASIN_Q[3]) * z + ASIN_Q[4];
+        return s + s * (z * p / q);
+    }
     atan2(s, ((1.0 - s) * (1.0 + s)).max(0.0).sqrt())
 }
 
@@ -145,6 +173,13 @@ mod tests {
         for i in 0..=20_000 {
             let s = -1.0 + 2.0 * i as f64 / 20_000.0;
             worst = worst.max((asin(s) - s.asin()).abs());
+        }
+        // Both sides of the switch between the two forms, and tiny arguments.
+        for s in [0.625, 0.625f64.next_up(), 0.624_999_999, 1e-9, 1e-300, 0.0] {
+            for s in [s, -s] {
+                let relative = (asin(s) - s.asin()).abs() / s.asin().abs().max(1e-300);
+                assert!(relative < 4e-16, "asin({s:e}) off by {relative:e}");
+            }
         }
         assert!(worst < 1e-15, "largest difference {worst:e}");
         assert_eq!(asin(1.5), FRAC_PI_2);
