@@ -42,6 +42,9 @@ pub(crate) struct SurfaceHit {
     pub point: DVec3,
     /// Unit facet normal (physical space, pointing up).
     pub normal: DVec3,
+    /// The same normal before normalisation, (-dz/dx, -dz/dy, 1): the reflected direction is
+    /// computed from it (see [`reflect_about`](super::reflection::reflect_about)).
+    pub facet_normal: DVec3,
     pub facet: FacetId,
 }
 
@@ -561,6 +564,7 @@ impl Heightfield {
             return CellOutcome::Hit(SurfaceHit {
                 point,
                 normal: n_unnormalised.normalize(),
+                facet_normal: n_unnormalised,
                 facet: FacetId {
                     cell_x: ci as u32,
                     cell_y: cj as u32,

@@ -41,6 +41,14 @@ pub fn reflect(direction: DVec3, normal: DVec3) -> DVec3 {
     direction - normal * (2.0 * direction.dot(normal))
 }
 
+/// Mirror reflection of `direction` about a normal of any length, `d - 2 (d . n) / (n . n) n`. The
+/// tracer reflects about the facet's normal before normalisation: the next segment then waits for
+/// one division instead of a square root and a division.
+#[inline]
+pub(crate) fn reflect_about(direction: DVec3, normal: DVec3) -> DVec3 {
+    direction - normal * (2.0 * direction.dot(normal) / normal.length_squared())
+}
+
 /// The complex electric field carried by a polarised ray (perpendicular to its direction); its squared
 /// norm is the ray's weight.
 #[derive(Debug, Clone, Copy)]

@@ -14,7 +14,7 @@ use super::heightfield::Heightfield;
 use super::intersect::{FacetId, GridRay, Traversal};
 use super::lamp::GOLDEN_ANGLE;
 use super::receptor::{HemisphereMap, ReceptorGeometry};
-use super::reflection::{material_amplitudes, reflect, Field, Polarisation};
+use super::reflection::{material_amplitudes, reflect_about, Field, Polarisation};
 use super::result::{LobeStatistics, TraceResult};
 use super::tally::Tally;
 use glam::DVec3;
@@ -348,7 +348,7 @@ impl LightPath {
                 }
                 let direction = self.direction;
                 let cos_i = -direction.dot(hit.normal);
-                let outgoing = reflect(direction, hit.normal);
+                let outgoing = reflect_about(direction, hit.facet_normal);
                 let new_weight = match (&mut self.field_vector, config.polarisation) {
                     (Some(f), Polarisation::S | Polarisation::P) => {
                         *f = f.reflected(
