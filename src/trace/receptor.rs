@@ -195,7 +195,9 @@ pub(crate) struct ReceptorGeometry {
     /// V(theta), the specular direction, where angular gloss is read.
     pub specular: DVec3,
     pub disk: Option<DiskReceptor>,
-    pub disk_position: f64,
+    /// V(t) at the disk receptor's position (the specular angle unless it is given): the
+    /// direction of its centre.
+    pub disk_view: DVec3,
     pub hemisphere: Option<HemisphereBins>,
 }
 
@@ -213,6 +215,7 @@ impl ReceptorGeometry {
                 .chain(std::iter::repeat_n(f64::NAN, cone_slots))
                 .collect()
         };
+        let disk_position = receptor.disk.and_then(|d| d.position).unwrap_or(theta);
         ReceptorGeometry {
             specular: in_plane * theta.sin() + DVec3::Z * theta.cos(),
             in_plane,
@@ -227,14 +230,22 @@ impl ReceptorGeometry {
             view_step: receptor.view_step,
             theta,
             disk: receptor.disk,
-            disk_position: receptor.disk.and_then(|d| d.position).unwrap_or(theta),
+            disk_view: in_plane * disk_position.sin() + DVec3::Z * disk_position.cos(),
             hemisphere: receptor.hemisphere,
         }
     }
 
     /// V(t) for this plane of incidence.
+    #[cfg(test)]
     pub fn view(&self, t: f64) -> DVec3 {
         self.in_plane * t.sin() + DVec3::Z * t.cos()
+    }
+
+    /// V(t) of viewing angle `k`, from the tabulated sin t and cos t: the same bits as
+    /// `in_plane sin t + z cos t` of that angle.
+    #[inline(always)]
+    pub fn view_of(&self, k: usize) -> DVec3 {
+        self.in_plane * self.view_sin[k] + DVec3::Z * self.view_cos[k]
     }
 
     /// In-plane angle t_e of an exit direction, its in-plane component e_h and its out-of-plane
@@ -273,10 +284,11 @@ impl ReceptorGeometry {
             .filter(move |&k| self.in_cone((self.view_sin[k], self.view_cos[k]), e_h, e_z))
     }
 
-    /// Whether the exit line from `point` (physical, relative to c) along `e` crosses the disk at angle t.
+    /// Whether the exit line from `point` (physical, relative to c) along `e` crosses the disk at
+    /// angle t, given by its direction `v` = V(t) (the tracer passes the tabulated directions of
+    /// [`ReceptorGeometry::view_of`], so that no sine and cosine are taken per ray).
     #[inline]
-    pub fn disk_hit(&self, disk: &DiskReceptor, t: f64, point: DVec3, e: DVec3) -> bool {
-        let v = self.view(t);
+    pub fn disk_hit(&self, disk: &DiskReceptor, v: DVec3, point: DVec3, e: DVec3) -> bool {
         let ev = e.dot(v);
         if ev <= 0.0 {
             return false;
@@ -383,6 +395,37 @@ mod tests {
                 "{largest} cones at most, {slots} slots"
             );
         }
+    }
+
+    /// The tabulated viewing directions the disk receptor uses are V(t) to the last bit, and
+    /// the disk's own direction is V at its position.
+    #[test]
+    fn tabulated_view_directions_are_those_of_the_angles() {
+        let r = Receptor {
+            disk: Some(DiskReceptor {
+                radius: 30e-6,
+                distance: 1e-3,
+                position: Some(0.4),
+            }),
+            ..Receptor::default()
+        };
+        let g = ReceptorGeometry::new(&r, 1.2, 2.1);
+        for (k, &t) in g.view_angles.iter().enumerate() {
+            assert_eq!(g.view_of(k), g.view(t), "viewing angle {k}");
+        }
+        assert_eq!(g.disk_view, g.view(0.4));
+        let specular = ReceptorGeometry::new(
+            &Receptor {
+                disk: r.disk.map(|d| DiskReceptor {
+                    position: None,
+                    ..d
+                }),
+                ..r.clone()
+            },
+            1.2,
+            2.1,
+        );
+        assert_eq!(specular.disk_view, specular.view(1.2));
     }
 
     #[test]

@@ -96,21 +96,21 @@ impl Tally {
         self.gloss += if in_gloss_cone { weight } else { 0.0 };
         self.gloss_squares += if in_gloss_cone { weight * weight } else { 0.0 };
         if let Some(disk) = &geometry.disk {
-            if geometry.disk_hit(disk, geometry.disk_position, point, e) {
+            if geometry.disk_hit(disk, geometry.disk_view, point, e) {
                 self.disk_signal += weight;
             }
             // Disks along the plane of incidence: only those within the angular reach of the exit line.
-            let reach = ((disk.radius + point.length()) / disk.distance)
-                .min(1.0)
-                .asin()
-                + 1e-9;
+            // The margin of 1e-9 rad keeps the range a superset whatever the arc sine's last bit.
+            let reach =
+                super::fast_math::asin(((disk.radius + point.length()) / disk.distance).min(1.0))
+                    + 1e-9;
             let lo =
                 fast_ceil((t_e - reach - geometry.view_min) / geometry.view_step).max(0) as usize;
             let hi = fast_floor((t_e + reach - geometry.view_min) / geometry.view_step);
             if hi >= 0 {
                 let hi = (hi as usize).min(geometry.view_angles.len().saturating_sub(1));
                 for k in lo..=hi {
-                    if geometry.disk_hit(disk, geometry.view_angles[k], point, e) {
+                    if geometry.disk_hit(disk, geometry.view_of(k), point, e) {
                         self.disk_indicatrix[k] += weight;
                     }
                 }
