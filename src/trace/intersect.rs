@@ -698,6 +698,24 @@ mod tests {
         }
     }
 
+    /// A lamp ray at a random point of the footprint, from 2 to 89.5 deg off the normal in any
+    /// azimuth.
+    fn random_lamp_ray(rng: &mut Pcg64, field: &Heightfield) -> GridRay {
+        let target = DVec3::new(
+            rng.random_range(0.0..field.cells_x as f64),
+            rng.random_range(0.0..field.cells_y as f64),
+            0.0,
+        );
+        let polar: f64 = rng.random_range(2f64.to_radians()..89.5f64.to_radians());
+        let azimuth: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let direction = DVec3::new(
+            polar.sin() * azimuth.cos(),
+            polar.sin() * azimuth.sin(),
+            -polar.cos(),
+        );
+        lamp_ray_to(field, target, direction)
+    }
+
     /// One straight segment traced to its end by the walk cell by cell (`cells`) or the
     /// hierarchical one, whatever the length of its path.
     fn forced_walk(
@@ -762,20 +780,7 @@ mod tests {
             let field = Heightfield::new(&map, edges).unwrap();
             assert!(field.levels.len() >= 5);
             for _ in 0..200 {
-                let target = DVec3::new(
-                    rng.random_range(0.0..field.cells_x as f64),
-                    rng.random_range(0.0..field.cells_y as f64),
-                    0.0,
-                );
-                // From 2 to 89.5 deg off the normal.
-                let polar: f64 = rng.random_range(2f64.to_radians()..89.5f64.to_radians());
-                let azimuth: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-                let direction = DVec3::new(
-                    polar.sin() * azimuth.cos(),
-                    polar.sin() * azimuth.sin(),
-                    -polar.cos(),
-                );
-                let mut ray = lamp_ray_to(&field, target, direction);
+                let mut ray = random_lamp_ray(&mut rng, &field);
                 let mut exclude = None;
                 for _ in 0..4 {
                     let by_cells = forced_walk(&field, &ray, exclude, true);
@@ -845,19 +850,7 @@ mod tests {
             let mut uncut = field.clone();
             uncut.local_maximum = None;
             for _ in 0..300 {
-                let target = DVec3::new(
-                    rng.random_range(0.0..field.cells_x as f64),
-                    rng.random_range(0.0..field.cells_y as f64),
-                    0.0,
-                );
-                let polar: f64 = rng.random_range(2f64.to_radians()..89.5f64.to_radians());
-                let azimuth: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-                let direction = DVec3::new(
-                    polar.sin() * azimuth.cos(),
-                    polar.sin() * azimuth.sin(),
-                    -polar.cos(),
-                );
-                let mut ray = lamp_ray_to(&field, target, direction);
+                let mut ray = random_lamp_ray(&mut rng, &field);
                 let mut exclude = None;
                 for _ in 0..6 {
                     let with_local = field.intersect(&ray, exclude);
