@@ -716,6 +716,14 @@ mod tests {
         lamp_ray_to(field, target, direction)
     }
 
+    /// The segment after `hit`: from the hit point, mirror-reflected about the facet.
+    fn reflected_ray(ray: &GridRay, hit: &SurfaceHit) -> GridRay {
+        GridRay {
+            origin: hit.point,
+            direction: super::super::reflection::reflect(ray.direction, hit.normal),
+        }
+    }
+
     /// One straight segment traced to its end by the walk cell by cell (`cells`) or the
     /// hierarchical one, whatever the length of its path.
     fn forced_walk(
@@ -801,10 +809,7 @@ mod tests {
                         break;
                     };
                     hits += 1;
-                    ray = GridRay {
-                        origin: hit.point,
-                        direction: super::super::reflection::reflect(ray.direction, hit.normal),
-                    };
+                    ray = reflected_ray(&ray, &hit);
                     exclude = Some(hit.facet);
                 }
             }
@@ -876,10 +881,7 @@ mod tests {
                     let Traversal::Hit(hit) = with_local else {
                         break;
                     };
-                    ray = GridRay {
-                        origin: hit.point,
-                        direction: super::super::reflection::reflect(ray.direction, hit.normal),
-                    };
+                    ray = reflected_ray(&ray, &hit);
                     exclude = Some(hit.facet);
                 }
             }
@@ -999,13 +1001,7 @@ mod tests {
                             );
                             assert_eq!(hit.facet, facet, "{edges:?} at {point:?}");
                             hits += 1;
-                            ray = GridRay {
-                                origin: hit.point,
-                                direction: super::super::reflection::reflect(
-                                    ray.direction,
-                                    hit.normal,
-                                ),
-                            };
+                            ray = reflected_ray(&ray, &hit);
                             exclude = Some(hit.facet);
                             if ray.direction.z.abs() < 0.5 {
                                 break;

@@ -263,8 +263,14 @@ impl ReceptorGeometry {
     /// waits for the exit angle (a long chain of divisions) to be known.
     #[inline]
     pub fn cone_start(&self, t_e: f64) -> usize {
-        let lo = fast_ceil((t_e - self.aperture - self.view_min) / self.view_step).max(0) as usize;
-        lo.min(self.view_angles.len())
+        self.first_view_from(t_e - self.aperture)
+    }
+
+    /// The first viewing angle at or above `t` (radians), or the number of angles when none is.
+    #[inline]
+    pub fn first_view_from(&self, t: f64) -> usize {
+        let first = fast_ceil((t - self.view_min) / self.view_step).max(0) as usize;
+        first.min(self.view_angles.len())
     }
 
     /// Whether the cone of the viewing angle t (given by its tabulated sin t and cos t) contains an

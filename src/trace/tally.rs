@@ -1,7 +1,7 @@
 //! Per-chunk accumulators. Chunks are summed in chunk order, so a result does not depend on how many
 //! threads traced it.
 
-use super::fast_math::{fast_ceil, fast_floor};
+use super::fast_math::fast_floor;
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use glam::DVec3;
 
@@ -80,7 +80,8 @@ impl Tally {
         let single = bounces == 1;
         // Every candidate cone gets its weight or zero (adding +0 changes no value), so that no
         // branch depends on the exit direction.
-        let slots = geometry.cone_start(t_e)..geometry.cone_start(t_e) + geometry.cone_slots;
+        let start = geometry.cone_start(t_e);
+        let slots = start..start + geometry.cone_slots;
         let single_weight = if single { weight } else { 0.0 };
         let weights = [weight, single_weight];
         let cones = self.cones[slots.clone()]
@@ -104,8 +105,7 @@ impl Tally {
             let reach =
                 super::fast_math::asin(((disk.radius + point.length()) / disk.distance).min(1.0))
                     + 1e-9;
-            let lo =
-                fast_ceil((t_e - reach - geometry.view_min) / geometry.view_step).max(0) as usize;
+            let lo = geometry.first_view_from(t_e - reach);
             let hi = fast_floor((t_e + reach - geometry.view_min) / geometry.view_step);
             if hi >= 0 {
                 let hi = (hi as usize).min(geometry.view_angles.len().saturating_sub(1));
