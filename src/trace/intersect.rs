@@ -164,15 +164,117 @@ impl Heightfield {
             Err(end) => return end,
         };
         if walk.short {
-            loop {
-                if let Some(end) = self.walk_step::<PERIODIC, true>(&mut walk) {
-                    return end;
-                }
-            }
+            return self.walk_cells::<PERIODIC>(walk);
         }
         loop {
             if let Some(end) = self.walk_step::<PERIODIC, false>(&mut walk) {
                 return end;
+            }
+        }
+    }
+
+    /// A short walk cell by cell to its end: [`Heightfield::walk_step`] with `CELLS`, repeated, to
+    /// the last bit, but with what one cell hands to the next carried instead of recomputed: the
+    /// cell's index in the pyramid, the borders ahead and the parameters where the ray crosses them
+    /// (the one not crossed is still valid in the next cell, and the one crossed is computed by
+    /// the same expression).
+    #[inline(always)]
+    pub(crate) fn walk_cells<const PERIODIC: bool>(&self, walk: Walk) -> Traversal {
+        let gz = walk.grid.2;
+        let (inv_gx, inv_gy) = walk.inverse;
+        let (step_x, step_y) = walk.step;
+        let cells = self.levels[0];
+        let (nodes_x, nodes_y) = (cells.width as i64, cells.height as i64);
+        let stride = cells.stride() as i64;
+        let t_hi = walk.t_hi;
+        let (mut ix, mut iy) = (walk.ix, walk.iy);
+        let (mut o, mut shift) = (walk.origin, walk.shift);
+        let (mut t, mut below, mut steps_left) = (walk.t, walk.below, walk.steps_left);
+        // Level 0: the node borders are cell borders, within 0..=cells in periodic mode too.
+        let (mut edge_x, mut edge_y) = (ix + walk.border.0, iy + walk.border.1);
+        let mut tx = (edge_x as f64 - o.x) * inv_gx;
+        let mut ty = (edge_y as f64 - o.y) * inv_gy;
+        let mut index = cells.offset as i64 + iy * stride + ix;
+        loop {
+            if steps_left == 0 {
+                return classify(ExitFace::Side, gz);
+            }
+            steps_left -= 1;
+            let t_node_exit = if tx < ty { tx } else { ty };
+            let t_end = if t_node_exit < t_hi {
+                t_node_exit
+            } else {
+                t_hi
+            };
+            debug_assert_eq!(index as usize, cells.index(ix as usize, iy as usize));
+            // SAFETY: as in walk_step: ix, iy stay in 0..=width, 0..=height (checked when they
+            // move), and every such index lies inside the pyramid.
+            let block_max = unsafe { *self.pyramid.get_unchecked(index as usize) } as f64;
+            let z_low = o.z + gz * if gz < 0.0 { t_end } else { t };
+            if z_low > block_max {
+                below = Below::No;
+            } else {
+                match self.cell_test(
+                    walk.direction,
+                    o,
+                    walk.grid,
+                    (ix, iy),
+                    t,
+                    t_end,
+                    walk.exclude,
+                    below,
+                ) {
+                    CellOutcome::Hit(mut hit) => {
+                        hit.point += shift;
+                        return Traversal::Hit(hit);
+                    }
+                    CellOutcome::Below => {
+                        return if below == Below::Side {
+                            Traversal::LostSide
+                        } else {
+                            Traversal::ThroughHole
+                        }
+                    }
+                    CellOutcome::Hole => below = Below::Hole,
+                    CellOutcome::Miss => below = Below::No,
+                }
+            }
+            if t_end >= t_hi {
+                return classify(walk.face, gz);
+            }
+            t = t_node_exit;
+            if tx <= ty {
+                ix += step_x;
+                if ix < 0 || ix > nodes_x || (PERIODIC && ix == nodes_x) {
+                    if !PERIODIC {
+                        return classify(ExitFace::Side, gz);
+                    }
+                    let period = step_x as f64 * self.cells_x as f64;
+                    o.x -= period;
+                    shift.x += period;
+                    ix = if step_x > 0 { 0 } else { nodes_x - 1 };
+                    index = cells.offset as i64 + iy * stride + ix;
+                } else {
+                    index += step_x;
+                }
+                edge_x = ix + walk.border.0;
+                tx = (edge_x as f64 - o.x) * inv_gx;
+            } else {
+                iy += step_y;
+                if iy < 0 || iy > nodes_y || (PERIODIC && iy == nodes_y) {
+                    if !PERIODIC {
+                        return classify(ExitFace::Side, gz);
+                    }
+                    let period = step_y as f64 * self.cells_y as f64;
+                    o.y -= period;
+                    shift.y += period;
+                    iy = if step_y > 0 { 0 } else { nodes_y - 1 };
+                    index = cells.offset as i64 + iy * stride + ix;
+                } else {
+                    index += step_y * stride;
+                }
+                edge_y = iy + walk.border.1;
+                ty = (edge_y as f64 - o.y) * inv_gy;
             }
         }
     }
@@ -724,24 +826,57 @@ mod tests {
         }
     }
 
-    /// One straight segment traced to its end by the walk cell by cell (`cells`) or the
-    /// hierarchical one, whatever the length of its path.
+    /// One straight segment traced to its end by the walk cell by cell (`cells`, as the tracer
+    /// runs it: [`Heightfield::walk_cells`]) or the hierarchical one, whatever the length of its
+    /// path.
     fn forced_walk(
         field: &Heightfield,
         ray: &GridRay,
         exclude: Option<FacetId>,
         cells: bool,
     ) -> Traversal {
+        walk_by(
+            field,
+            ray,
+            exclude,
+            if cells {
+                Walker::CarriedCells
+            } else {
+                Walker::Hierarchy
+            },
+        )
+    }
+
+    #[derive(Clone, Copy, Debug)]
+    enum Walker {
+        /// [`Heightfield::walk_cells`].
+        CarriedCells,
+        /// [`Heightfield::walk_step`] with `CELLS`, one cell per call.
+        SteppedCells,
+        /// [`Heightfield::walk_step`] through the pyramid.
+        Hierarchy,
+    }
+
+    fn walk_by(
+        field: &Heightfield,
+        ray: &GridRay,
+        exclude: Option<FacetId>,
+        walker: Walker,
+    ) -> Traversal {
         fn run<const PERIODIC: bool>(
             field: &Heightfield,
             ray: &GridRay,
             exclude: Option<FacetId>,
-            cells: bool,
+            walker: Walker,
         ) -> Traversal {
+            let cells = !matches!(walker, Walker::Hierarchy);
             let mut walk = match field.begin_walk::<PERIODIC>(ray, exclude, Some(cells)) {
                 Ok(walk) => walk,
                 Err(end) => return end,
             };
+            if let Walker::CarriedCells = walker {
+                return field.walk_cells::<PERIODIC>(walk);
+            }
             loop {
                 let end = if cells {
                     field.walk_step::<PERIODIC, true>(&mut walk)
@@ -754,13 +889,14 @@ mod tests {
             }
         }
         match field.edges {
-            EdgeMode::Clip => run::<false>(field, ray, exclude, cells),
-            EdgeMode::Periodic => run::<true>(field, ray, exclude, cells),
+            EdgeMode::Clip => run::<false>(field, ray, exclude, walker),
+            EdgeMode::Periodic => run::<true>(field, ray, exclude, walker),
         }
     }
 
-    /// The walk cell by cell ends exactly like the hierarchical one (the same hit point, normal
-    /// and facet to the last bit, or the same way out), on maps large enough for several pyramid
+    /// The walk cell by cell ends exactly like the hierarchical one and like the same walk taken
+    /// one [`Heightfield::walk_step`] at a time (the same hit point, normal and facet to the last
+    /// bit, or the same way out), on maps large enough for several pyramid
     /// levels, for lamp rays from steep to grazing and the rays they reflect into.
     #[test]
     fn the_walk_cell_by_cell_ends_like_the_hierarchical_walk() {
@@ -793,9 +929,15 @@ mod tests {
                 for _ in 0..4 {
                     let by_cells = forced_walk(&field, &ray, exclude, true);
                     let hierarchical = forced_walk(&field, &ray, exclude, false);
+                    let stepped = walk_by(&field, &ray, exclude, Walker::SteppedCells);
                     assert_eq!(
                         format!("{by_cells:?}"),
                         format!("{hierarchical:?}"),
+                        "{edges:?} map {map_index}: {ray:?}"
+                    );
+                    assert_eq!(
+                        format!("{by_cells:?}"),
+                        format!("{stepped:?}"),
                         "{edges:?} map {map_index}: {ray:?}"
                     );
                     segments += 1;
