@@ -963,6 +963,60 @@ mod tests {
         );
     }
 
+    /// A ray reflected into the other facet of its cell meets it there when the cell folds up
+    /// across its diagonal (a valley), and the first facet it meets matches brute force whether
+    /// the cell is a valley or a ridge (checkerboard heights: every cell is one or the other).
+    #[test]
+    fn a_reflected_ray_meets_the_other_facet_of_a_valley_cell() {
+        let n = 12;
+        let heights: Vec<f64> = (0..n * n).map(|k| ((k % n + k / n) % 2) as f64).collect();
+        let map = HeightMap::new(n, n, 1.0, 1.0, heights).unwrap();
+        for edges in [EdgeMode::Clip, EdgeMode::Periodic] {
+            let field = Heightfield::new(&map, edges).unwrap();
+            let mut twins = 0;
+            for (ci, cj) in [(4, 4), (5, 4), (6, 6), (3, 6)] {
+                for (u, v) in [(0.7, 0.3), (0.3, 0.7), (0.9, 0.2), (0.45, 0.55)] {
+                    let target = DVec3::new(ci as f64 + u, cj as f64 + v, 0.0);
+                    let z = field.intersect(
+                        &lamp_ray_to(&field, target, DVec3::new(0.0, 0.0, -1.0)),
+                        None,
+                    );
+                    let Traversal::Hit(first) = z else {
+                        panic!("{edges:?}: the lamp ray missed cell ({ci}, {cj}): {z:?}");
+                    };
+                    assert_eq!((first.facet.cell_x, first.facet.cell_y), (ci, cj));
+                    let ray = reflected_ray(
+                        &lamp_ray_to(&field, target, DVec3::new(0.0, 0.0, -1.0)),
+                        &first,
+                    );
+                    let next = field.intersect(&ray, Some(first.facet));
+                    let expected = brute_force(&field, &ray, Some(first.facet), 1);
+                    match (next, expected) {
+                        (Traversal::Hit(hit), Some((_, point, facet))) => {
+                            assert_eq!(hit.facet, facet, "{edges:?} cell ({ci}, {cj})");
+                            assert!((hit.point - point).length() < 1e-9);
+                            let valley = (ci + cj) % 2 == 0;
+                            if (facet.cell_x, facet.cell_y) == (ci, cj) {
+                                assert!(valley, "the other facet of a ridge was met");
+                                twins += 1;
+                            }
+                        }
+                        (Traversal::Hit(hit), None) => {
+                            panic!("{edges:?} cell ({ci}, {cj}): hit {hit:?}, brute force none")
+                        }
+                        (end, Some(found)) => {
+                            panic!("{edges:?} cell ({ci}, {cj}): {end:?}, brute force {found:?}")
+                        }
+                        (_, None) => {}
+                    }
+                }
+            }
+            // A vertical ray onto either facet of a valley cell is reflected across the diagonal
+            // into the other facet.
+            assert_eq!(twins, 8, "{edges:?}");
+        }
+    }
+
     /// Ending a reflected walk at the neighbourhood maximum (local_maximum.rs) changes no
     /// outcome: the same hits, escapes and losses, to the last bit, as the walk to the slab's top,
     /// on smooth and rough maps with masked points, from grazing to steep rays.
