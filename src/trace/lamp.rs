@@ -67,6 +67,28 @@ pub struct LampFrame {
 /// The golden angle, radians.
 pub(crate) const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 
+/// How to visit the Fibonacci lattice's points `0..n` in the order of their angles `k *
+/// GOLDEN_ANGLE` (mod 2 pi), so that each lies next to the one before on the lamp: from point k go to
+/// k + a when that is below n, otherwise to k - b when that is at least 0, otherwise to k + a - b
+/// (the three-distance theorem), starting from point 0. Returns (a, b): the largest Fibonacci numbers
+/// below n whose multiples of the golden angle fall just past, and just short of, a whole number of
+/// turns; None for n < 3 (there the order is 0, 1).
+pub(crate) fn angular_order_steps(n: usize) -> Option<(usize, usize)> {
+    // The golden angle in turns, 2 - phi.
+    let turns = GOLDEN_ANGLE / (2.0 * PI);
+    let (mut past, mut short) = (None, None);
+    let (mut f, mut g) = (1usize, 2usize);
+    while f < n {
+        if (f as f64 * turns).fract() < 0.5 {
+            past = Some(f);
+        } else {
+            short = Some(f);
+        }
+        (f, g) = (g, f + g);
+    }
+    past.zip(short)
+}
+
 impl Lamp {
     /// Unit vector towards the lamp, L.
     pub fn towards_lamp(&self) -> DVec3 {
@@ -135,8 +157,8 @@ impl Lamp {
     }
 
     /// [`Lamp::ray_in_frame`] where the caller may pass (cos, sin) of the lattice angle
-    /// `k * GOLDEN_ANGLE` (used by Fibonacci sampling only), stepped by rotation along a run of
-    /// consecutive rays instead of a sine and cosine per ray.
+    /// `k * GOLDEN_ANGLE` (used by Fibonacci sampling only), stepped by rotation from one ray of a
+    /// chunk to the next instead of a sine and cosine per ray.
     #[inline(always)]
     pub(crate) fn ray_at_angle<R: Rng>(
         &self,
@@ -197,6 +219,33 @@ pub fn direction(theta: f64, phi: f64) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The steps visit every lattice point once, each at a larger angle than the one before, for
+    /// every number of points up to 3 000 (brute force: sorting the angles).
+    #[test]
+    fn angular_order_visits_the_lattice_by_increasing_angle() {
+        let turn = |k: usize| (k as f64 * GOLDEN_ANGLE / (2.0 * PI)).fract();
+        for n in 1..3000 {
+            let mut sorted: Vec<usize> = (0..n).collect();
+            sorted.sort_by(|&i, &j| turn(i).total_cmp(&turn(j)));
+            let walked: Vec<usize> = match angular_order_steps(n) {
+                None => (0..n).collect(),
+                Some((a, b)) => std::iter::successors(Some(0usize), |&k| {
+                    Some(if k + a < n {
+                        k + a
+                    } else if k >= b {
+                        k - b
+                    } else {
+                        k + a - b
+                    })
+                })
+                .take(n)
+                .collect(),
+            };
+            assert_eq!(walked, sorted, "{n} points");
+        }
+        assert_eq!(angular_order_steps(2048), Some((987, 1597)));
+    }
     use rand::SeedableRng;
 
     #[test]

@@ -12,7 +12,7 @@
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::Heightfield;
 use super::intersect::{FacetId, GridRay, Traversal};
-use super::lamp::GOLDEN_ANGLE;
+use super::lamp::{angular_order_steps, GOLDEN_ANGLE};
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use super::reflection::{material_amplitudes, reflect_about, Field, Polarisation};
 use super::result::{LobeStatistics, TraceResult};
@@ -218,48 +218,75 @@ fn trace_chunk_body(
     tally
 }
 
-/// The chunk's lamp rays in order.
+/// The chunk's lamp rays, in the order of their angle on the lamp (see [`angular_order_steps`]):
+/// consecutive rays land next to each other on the surface, so the cells one ray reads are still
+/// in the cache for the next (in lattice order they are a golden angle apart). The chunk holds the
+/// same rays in either order.
 struct LampFeed<'a> {
     lamp: &'a super::lamp::Lamp,
     frame: super::lamp::LampFrame,
     rays: usize,
+    first: usize,
+    /// Rays in the chunk, rays fed so far, and the index in the chunk of the next.
+    count: usize,
+    fed: usize,
     next: usize,
-    last: usize,
-    /// (sin, cos) of the Fibonacci lattice angle `next * GOLDEN_ANGLE`, stepped by a rotation (no
-    /// sine and cosine per ray).
+    /// The steps to the next index (see [`angular_order_steps`]; (1, 0) for the lattice order).
+    steps: (usize, usize),
+    /// (sin, cos) of the Fibonacci lattice angle of the next ray, stepped by a rotation (no sine and
+    /// cosine per ray): by the angle of `steps.0`, `-steps.1` or `steps.0 - steps.1` points.
     lattice: (f64, f64),
-    step: (f64, f64),
+    rotations: [(f64, f64); 3],
 }
 
 impl<'a> LampFeed<'a> {
     fn new(config: &'a TraceConfig, first: usize, last: usize) -> Self {
+        let count = last.saturating_sub(first);
+        let steps = angular_order_steps(count).unwrap_or((1, 0));
+        let rotation = |points: f64| (points * GOLDEN_ANGLE).sin_cos();
+        let (a, b) = (steps.0 as f64, steps.1 as f64);
         LampFeed {
             lamp: &config.lamp,
             frame: config.lamp.frame(),
             rays: config.rays,
-            next: first,
-            last,
+            first,
+            count,
+            fed: 0,
+            next: 0,
+            steps,
             lattice: (first as f64 * GOLDEN_ANGLE).sin_cos(),
-            step: GOLDEN_ANGLE.sin_cos(),
+            rotations: [rotation(a), rotation(-b), rotation(a - b)],
         }
     }
 
     /// The next lamp ray (physical origin, unit direction), if the chunk has one left.
     #[inline(always)]
     fn next_ray(&mut self, rng: &mut Pcg64) -> Option<(DVec3, DVec3)> {
-        if self.next >= self.last {
+        if self.fed >= self.count {
             return None;
         }
         let (sin_k, cos_k) = self.lattice;
-        let ray =
-            self.lamp
-                .ray_at_angle(&self.frame, self.next, self.rays, Some((cos_k, sin_k)), rng);
-        let (step_sin, step_cos) = self.step;
+        let ray = self.lamp.ray_at_angle(
+            &self.frame,
+            self.first + self.next,
+            self.rays,
+            Some((cos_k, sin_k)),
+            rng,
+        );
+        let (a, b) = self.steps;
+        let (next, (step_sin, step_cos)) = if self.next + a < self.count {
+            (self.next + a, self.rotations[0])
+        } else if self.next >= b {
+            (self.next - b, self.rotations[1])
+        } else {
+            (self.next + a - b, self.rotations[2])
+        };
         self.lattice = (
             sin_k * step_cos + cos_k * step_sin,
             cos_k * step_cos - sin_k * step_sin,
         );
-        self.next += 1;
+        self.next = next;
+        self.fed += 1;
         Some(ray)
     }
 }
