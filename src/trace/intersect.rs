@@ -175,25 +175,23 @@ impl Heightfield {
 
     /// A short walk cell by cell to its end: [`Heightfield::walk_step`] with `CELLS`, repeated, to
     /// the last bit, but with what one cell hands to the next carried instead of recomputed: the
-    /// cell's index in the pyramid, the borders ahead and the parameters where the ray crosses them
-    /// (the one not crossed is still valid in the next cell, and the one crossed is computed by
-    /// the same expression).
+    /// cell's index in the pyramid and the parameters where the ray crosses the cell's borders (the
+    /// one not crossed stays valid in the next cell; the one crossed is computed by the same
+    /// expression as in walk_step).
     #[inline(always)]
     pub(crate) fn walk_cells<const PERIODIC: bool>(&self, walk: Walk) -> Traversal {
         let gz = walk.grid.2;
         let (inv_gx, inv_gy) = walk.inverse;
         let (step_x, step_y) = walk.step;
         let cells = self.levels[0];
-        let (nodes_x, nodes_y) = (cells.width as i64, cells.height as i64);
         let stride = cells.stride() as i64;
         let t_hi = walk.t_hi;
         let (mut ix, mut iy) = (walk.ix, walk.iy);
         let (mut o, mut shift) = (walk.origin, walk.shift);
         let (mut t, mut below, mut steps_left) = (walk.t, walk.below, walk.steps_left);
         // Level 0: the node borders are cell borders, within 0..=cells in periodic mode too.
-        let (mut edge_x, mut edge_y) = (ix + walk.border.0, iy + walk.border.1);
-        let mut tx = (edge_x as f64 - o.x) * inv_gx;
-        let mut ty = (edge_y as f64 - o.y) * inv_gy;
+        let mut tx = ((ix + walk.border.0) as f64 - o.x) * inv_gx;
+        let mut ty = ((iy + walk.border.1) as f64 - o.y) * inv_gy;
         let mut index = cells.offset as i64 + iy * stride + ix;
         loop {
             if steps_left == 0 {
@@ -214,6 +212,8 @@ impl Heightfield {
             if z_low > block_max {
                 below = Below::No;
             } else {
+                // (The same as in walk_step; a shared function for both made the loop 5-8 %
+                // slower.)
                 match self.cell_test(
                     walk.direction,
                     o,
@@ -243,40 +243,49 @@ impl Heightfield {
                 return classify(walk.face, gz);
             }
             t = t_node_exit;
-            if tx <= ty {
-                ix += step_x;
-                if ix < 0 || ix > nodes_x || (PERIODIC && ix == nodes_x) {
-                    if !PERIODIC {
-                        return classify(ExitFace::Side, gz);
-                    }
-                    let period = step_x as f64 * self.cells_x as f64;
-                    o.x -= period;
-                    shift.x += period;
-                    ix = if step_x > 0 { 0 } else { nodes_x - 1 };
-                    index = cells.offset as i64 + iy * stride + ix;
-                } else {
-                    index += step_x;
-                }
-                edge_x = ix + walk.border.0;
-                tx = (edge_x as f64 - o.x) * inv_gx;
+            let left = if tx <= ty {
+                self.next_cell::<PERIODIC>(
+                    (&mut ix, step_x, walk.border.0),
+                    (cells.width, self.cells_x),
+                    (&mut o.x, &mut shift.x, inv_gx),
+                    (&mut index, 1),
+                    &mut tx,
+                )
             } else {
-                iy += step_y;
-                if iy < 0 || iy > nodes_y || (PERIODIC && iy == nodes_y) {
-                    if !PERIODIC {
-                        return classify(ExitFace::Side, gz);
-                    }
-                    let period = step_y as f64 * self.cells_y as f64;
-                    o.y -= period;
-                    shift.y += period;
-                    iy = if step_y > 0 { 0 } else { nodes_y - 1 };
-                    index = cells.offset as i64 + iy * stride + ix;
-                } else {
-                    index += step_y * stride;
-                }
-                edge_y = iy + walk.border.1;
-                ty = (edge_y as f64 - o.y) * inv_gy;
+                self.next_cell::<PERIODIC>(
+                    (&mut iy, step_y, walk.border.1),
+                    (cells.height, self.cells_y),
+                    (&mut o.y, &mut shift.y, inv_gy),
+                    (&mut index, stride),
+                    &mut ty,
+                )
+            };
+            if left {
+                return classify(ExitFace::Side, gz);
             }
         }
+    }
+
+    /// [`Heightfield::walk_cells`]'s move to the next cell along one axis: the cell index (with its
+    /// step and the border it leaves through), the pyramid index (moved by the cell's, `index_step`
+    /// per cell; also when a periodic ray wraps, along its row or column), and the parameter where
+    /// the ray crosses the next border along that axis. True when the ray leaves a clipped map.
+    #[inline(always)]
+    fn next_cell<const PERIODIC: bool>(
+        &self,
+        (cell, step, border): (&mut i64, i64, i64),
+        (nodes, cells): (usize, usize),
+        (origin, shift, inverse): (&mut f64, &mut f64, f64),
+        (index, index_step): (&mut i64, i64),
+        t_cross: &mut f64,
+    ) -> bool {
+        let before = *cell;
+        if step_node::<PERIODIC>(cell, step, nodes, cells, origin, shift).is_none() {
+            return true;
+        }
+        *index += (*cell - before) * index_step;
+        *t_cross = ((*cell + border) as f64 - *origin) * inverse;
+        false
     }
 
     /// Sets up the traversal of one ray segment: its interval inside the slab (and the footprint for
