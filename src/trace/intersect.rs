@@ -986,18 +986,13 @@ mod tests {
             for (ci, cj) in [(4, 4), (5, 4), (6, 6), (3, 6)] {
                 for (u, v) in [(0.7, 0.3), (0.3, 0.7), (0.9, 0.2), (0.45, 0.55)] {
                     let target = DVec3::new(ci as f64 + u, cj as f64 + v, 0.0);
-                    let z = field.intersect(
-                        &lamp_ray_to(&field, target, DVec3::new(0.0, 0.0, -1.0)),
-                        None,
-                    );
-                    let Traversal::Hit(first) = z else {
-                        panic!("{edges:?}: the lamp ray missed cell ({ci}, {cj}): {z:?}");
+                    let lamp_ray = lamp_ray_to(&field, target, DVec3::new(0.0, 0.0, -1.0));
+                    let arrival = field.intersect(&lamp_ray, None);
+                    let Traversal::Hit(first) = arrival else {
+                        panic!("{edges:?}: the lamp ray missed cell ({ci}, {cj}): {arrival:?}");
                     };
                     assert_eq!((first.facet.cell_x, first.facet.cell_y), (ci, cj));
-                    let ray = reflected_ray(
-                        &lamp_ray_to(&field, target, DVec3::new(0.0, 0.0, -1.0)),
-                        &first,
-                    );
+                    let ray = reflected_ray(&lamp_ray, &first);
                     let next = field.intersect(&ray, Some(first.facet));
                     let expected = brute_force(&field, &ray, Some(first.facet), 1);
                     match (next, expected) {

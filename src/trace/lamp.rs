@@ -67,26 +67,58 @@ pub struct LampFrame {
 /// The golden angle, radians.
 pub(crate) const GOLDEN_ANGLE: f64 = 2.399_963_229_728_653;
 
-/// How to visit the Fibonacci lattice's points `0..n` in the order of their angles `k *
-/// GOLDEN_ANGLE` (mod 2 pi), so that each lies next to the one before on the lamp: from point k go to
-/// k + a when that is below n, otherwise to k - b when that is at least 0, otherwise to k + a - b
-/// (the three-distance theorem), starting from point 0. Returns (a, b): the largest Fibonacci numbers
-/// below n whose multiples of the golden angle fall just past, and just short of, a whole number of
-/// turns; None for n < 3 (there the order is 0, 1).
-pub(crate) fn angular_order_steps(n: usize) -> Option<(usize, usize)> {
-    // The golden angle in turns, 2 - phi.
-    let turns = GOLDEN_ANGLE / (2.0 * PI);
-    let (mut past, mut short) = (None, None);
-    let (mut f, mut g) = (1usize, 2usize);
-    while f < n {
-        if (f as f64 * turns).fract() < 0.5 {
-            past = Some(f);
-        } else {
-            short = Some(f);
+/// The Fibonacci lattice's points `0..n` in the order of their angles `k * GOLDEN_ANGLE` (mod 2
+/// pi), so that each lies next to the one before on the lamp, without a sort: by the three-distance
+/// theorem, from point k go to k + a when that is below n, otherwise to k - b when that is at least
+/// 0, otherwise to k + a - b, starting from point 0. a and b are the largest Fibonacci numbers below
+/// n whose multiples of the golden angle fall just past, and just short of, a whole number of turns;
+/// for n < 3 the order is the lattice's (a = 1, b = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct AngularOrder {
+    points: usize,
+    forward: usize,
+    back: usize,
+}
+
+impl AngularOrder {
+    pub fn new(points: usize) -> Self {
+        // The golden angle in turns, 2 - phi.
+        let turns = GOLDEN_ANGLE / (2.0 * PI);
+        let (mut past, mut short) = (None, None);
+        let (mut f, mut g) = (1usize, 2usize);
+        while f < points {
+            if (f as f64 * turns).fract() < 0.5 {
+                past = Some(f);
+            } else {
+                short = Some(f);
+            }
+            (f, g) = (g, f + g);
         }
-        (f, g) = (g, f + g);
+        let (forward, back) = past.zip(short).unwrap_or((1, 0));
+        AngularOrder {
+            points,
+            forward,
+            back,
+        }
     }
-    past.zip(short)
+
+    /// The three moves from a point to the next, in lattice points: +a, -b and a - b.
+    pub fn moves(&self) -> [f64; 3] {
+        let (a, b) = (self.forward as f64, self.back as f64);
+        [a, -b, a - b]
+    }
+
+    /// The point after `k`, and which of [`AngularOrder::moves`] leads there.
+    #[inline(always)]
+    pub fn after(&self, k: usize) -> (usize, usize) {
+        if k + self.forward < self.points {
+            (k + self.forward, 0)
+        } else if k >= self.back {
+            (k - self.back, 1)
+        } else {
+            (k + self.forward - self.back, 2)
+        }
+    }
 }
 
 impl Lamp {
@@ -228,23 +260,15 @@ mod tests {
         for n in 1..3000 {
             let mut sorted: Vec<usize> = (0..n).collect();
             sorted.sort_by(|&i, &j| turn(i).total_cmp(&turn(j)));
-            let walked: Vec<usize> = match angular_order_steps(n) {
-                None => (0..n).collect(),
-                Some((a, b)) => std::iter::successors(Some(0usize), |&k| {
-                    Some(if k + a < n {
-                        k + a
-                    } else if k >= b {
-                        k - b
-                    } else {
-                        k + a - b
-                    })
-                })
-                .take(n)
-                .collect(),
-            };
+            let order = AngularOrder::new(n);
+            let walked: Vec<usize> =
+                std::iter::successors(Some(0usize), |&k| Some(order.after(k).0))
+                    .take(n)
+                    .collect();
             assert_eq!(walked, sorted, "{n} points");
         }
-        assert_eq!(angular_order_steps(2048), Some((987, 1597)));
+        let order = AngularOrder::new(2048);
+        assert_eq!((order.forward, order.back), (987, 1597));
     }
     use rand::SeedableRng;
 

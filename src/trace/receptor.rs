@@ -136,6 +136,11 @@ impl Receptor {
     }
 }
 
+/// V(t) = `in_plane` sin t + z cos t: the viewing direction at in-plane angle t.
+fn view_direction(in_plane: DVec3, t: f64) -> DVec3 {
+    in_plane * t.sin() + DVec3::Z * t.cos()
+}
+
 /// Energy per equal-solid-angle bin of the exit hemisphere.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HemisphereMap {
@@ -217,7 +222,7 @@ impl ReceptorGeometry {
         };
         let disk_position = receptor.disk.and_then(|d| d.position).unwrap_or(theta);
         ReceptorGeometry {
-            specular: in_plane * theta.sin() + DVec3::Z * theta.cos(),
+            specular: view_direction(in_plane, theta),
             in_plane,
             across: DVec3::new(-sp, cp, 0.0),
             cos_aperture: receptor.aperture.cos(),
@@ -230,7 +235,7 @@ impl ReceptorGeometry {
             view_step: receptor.view_step,
             theta,
             disk: receptor.disk,
-            disk_view: in_plane * disk_position.sin() + DVec3::Z * disk_position.cos(),
+            disk_view: view_direction(in_plane, disk_position),
             hemisphere: receptor.hemisphere,
         }
     }
@@ -238,7 +243,7 @@ impl ReceptorGeometry {
     /// V(t) for this plane of incidence.
     #[cfg(test)]
     pub fn view(&self, t: f64) -> DVec3 {
-        self.in_plane * t.sin() + DVec3::Z * t.cos()
+        view_direction(self.in_plane, t)
     }
 
     /// V(t) of viewing angle `k`, from the tabulated sin t and cos t: the same bits as

@@ -12,7 +12,7 @@
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::Heightfield;
 use super::intersect::{FacetId, GridRay, Traversal};
-use super::lamp::{angular_order_steps, GOLDEN_ANGLE};
+use super::lamp::{AngularOrder, GOLDEN_ANGLE};
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use super::reflection::{material_amplitudes, reflect_about, Field, Polarisation};
 use super::result::{LobeStatistics, TraceResult};
@@ -218,7 +218,7 @@ fn trace_chunk_body(
     tally
 }
 
-/// The chunk's lamp rays, in the order of their angle on the lamp (see [`angular_order_steps`]):
+/// The chunk's lamp rays, in the order of their angle on the lamp (see [`AngularOrder`]):
 /// consecutive rays land next to each other on the surface, so the cells one ray reads are still
 /// in the cache for the next (in lattice order they are a golden angle apart). The chunk holds the
 /// same rays in either order.
@@ -231,10 +231,9 @@ struct LampFeed<'a> {
     count: usize,
     fed: usize,
     next: usize,
-    /// The steps to the next index (see [`angular_order_steps`]; (1, 0) for the lattice order).
-    steps: (usize, usize),
+    order: AngularOrder,
     /// (sin, cos) of the Fibonacci lattice angle of the next ray, stepped by a rotation (no sine and
-    /// cosine per ray): by the angle of `steps.0`, `-steps.1` or `steps.0 - steps.1` points.
+    /// cosine per ray): by the angle of the move [`AngularOrder::after`] takes.
     lattice: (f64, f64),
     rotations: [(f64, f64); 3],
 }
@@ -242,9 +241,7 @@ struct LampFeed<'a> {
 impl<'a> LampFeed<'a> {
     fn new(config: &'a TraceConfig, first: usize, last: usize) -> Self {
         let count = last.saturating_sub(first);
-        let steps = angular_order_steps(count).unwrap_or((1, 0));
-        let rotation = |points: f64| (points * GOLDEN_ANGLE).sin_cos();
-        let (a, b) = (steps.0 as f64, steps.1 as f64);
+        let order = AngularOrder::new(count);
         LampFeed {
             lamp: &config.lamp,
             frame: config.lamp.frame(),
@@ -253,9 +250,11 @@ impl<'a> LampFeed<'a> {
             count,
             fed: 0,
             next: 0,
-            steps,
+            order,
             lattice: (first as f64 * GOLDEN_ANGLE).sin_cos(),
-            rotations: [rotation(a), rotation(-b), rotation(a - b)],
+            rotations: order
+                .moves()
+                .map(|points| (points * GOLDEN_ANGLE).sin_cos()),
         }
     }
 
@@ -273,14 +272,8 @@ impl<'a> LampFeed<'a> {
             Some((cos_k, sin_k)),
             rng,
         );
-        let (a, b) = self.steps;
-        let (next, (step_sin, step_cos)) = if self.next + a < self.count {
-            (self.next + a, self.rotations[0])
-        } else if self.next >= b {
-            (self.next - b, self.rotations[1])
-        } else {
-            (self.next + a - b, self.rotations[2])
-        };
+        let (next, taken) = self.order.after(self.next);
+        let (step_sin, step_cos) = self.rotations[taken];
         self.lattice = (
             sin_k * step_cos + cos_k * step_sin,
             cos_k * step_cos - sin_k * step_sin,
