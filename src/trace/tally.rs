@@ -59,6 +59,16 @@ impl Tally {
         }
     }
 
+    /// Bytes held (the vectors' contents; the rest is a few hundred).
+    pub fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + 8 * (self.escaped_by_bounces.len()
+                + self.bounce_histogram.len()
+                + 2 * self.cones.len()
+                + self.disk_indicatrix.len()
+                + self.hemisphere.len())
+    }
+
     /// Records an escaped ray: exit direction `e`, last hit point (physical, relative to c; only
     /// disk receptors use it).
     #[inline(always)]

@@ -41,8 +41,32 @@ pub(crate) fn chunk_rng(seed: u64, chunk: usize) -> Pcg64 {
 }
 
 /// Traces `config.rays` rays over `field` and returns the full result.
+///
+/// Nobody watches its progress, so it ignores `config.batch_rays` and `config.batch_seconds`: its
+/// batches are as large as [`UNREPORTED_BATCH_BYTES`] of chunk tallies allows (every batch ends
+/// with the threads waiting for its last chunk, and [`trace_progressive`]'s default batches cost
+/// two threads a few per cent that way). The result is the same to the last bit: chunks are
+/// summed in chunk order whatever the batches.
 pub fn trace(field: &Heightfield, config: &TraceConfig) -> Result<TraceResult, TraceError> {
-    trace_progressive(field, config, &AtomicBool::new(false), |_| {})
+    let geometry = checked_geometry(field, config)?;
+    run_batches(
+        field,
+        config,
+        &geometry,
+        Batches::Unreported(unreported_batch_chunks(&geometry, config)),
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+}
+
+/// The chunk tallies [`trace`] holds at once at most (at least one chunk per thread).
+pub(crate) const UNREPORTED_BATCH_BYTES: usize = 16 << 20;
+
+/// Chunks per batch in [`trace`]: as many tallies as fit [`UNREPORTED_BATCH_BYTES`], and at least
+/// one per thread.
+fn unreported_batch_chunks(geometry: &ReceptorGeometry, config: &TraceConfig) -> usize {
+    let tally_bytes = Tally::new(geometry, config.max_bounces).memory_bytes();
+    (UNREPORTED_BATCH_BYTES / tally_bytes.max(1)).max(rayon::current_num_threads())
 }
 
 /// Checks a request against its heightfield and returns the receptor geometry it traces into.
@@ -72,10 +96,41 @@ pub fn trace_progressive(
     mut on_batch: impl FnMut(&TraceResult),
 ) -> Result<TraceResult, TraceError> {
     let geometry = checked_geometry(field, config)?;
+    run_batches(
+        field,
+        config,
+        &geometry,
+        Batches::Reported,
+        cancel,
+        &mut on_batch,
+    )
+}
+
+/// How [`run_batches`] cuts the chunks into batches.
+enum Batches {
+    /// As `config.batch_rays` and `config.batch_seconds` say, with a result after each batch.
+    Reported,
+    /// This many chunks per batch, and only the final result.
+    Unreported(usize),
+}
+
+/// The driver of [`trace`] and [`trace_progressive`]: the chunks in batches, each traced in
+/// parallel and summed in chunk order.
+fn run_batches(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    batches: Batches,
+    cancel: &AtomicBool,
+    on_batch: &mut dyn FnMut(&TraceResult),
+) -> Result<TraceResult, TraceError> {
     let chunks = config.rays.div_ceil(CHUNK_RAYS);
-    let mut chunks_per_batch = config.batch_rays.div_ceil(CHUNK_RAYS).max(1);
+    let (mut chunks_per_batch, reported) = match batches {
+        Batches::Reported => (config.batch_rays.div_ceil(CHUNK_RAYS).max(1), true),
+        Batches::Unreported(chunks) => (chunks.max(1), false),
+    };
     let started = Instant::now();
-    let mut total = Tally::new(&geometry, config.max_bounces);
+    let mut total = Tally::new(geometry, config.max_bounces);
     let mut next = 0;
     while next < chunks {
         if cancel.load(Ordering::Relaxed) {
@@ -85,12 +140,12 @@ pub fn trace_progressive(
         let batch_started = Instant::now();
         let tallies: Vec<Tally> = (next..end)
             .into_par_iter()
-            .map(|chunk| trace_chunk(field, config, &geometry, chunk))
+            .map(|chunk| trace_chunk(field, config, geometry, chunk))
             .collect();
         for t in &tallies {
             total.merge(t);
         }
-        if config.batch_seconds > 0.0 {
+        if reported && config.batch_seconds > 0.0 {
             chunks_per_batch = next_batch_chunks(
                 end - next,
                 batch_started.elapsed().as_secs_f64(),
@@ -98,10 +153,13 @@ pub fn trace_progressive(
             );
         }
         next = end;
+        if !reported && next < chunks {
+            continue;
+        }
         let result = TraceResult::from_tally(
             &total,
             config,
-            &geometry,
+            geometry,
             started.elapsed().as_secs_f64(),
             next == chunks,
         );
@@ -113,7 +171,7 @@ pub fn trace_progressive(
     Ok(TraceResult::from_tally(
         &total,
         config,
-        &geometry,
+        geometry,
         started.elapsed().as_secs_f64(),
         true,
     ))
@@ -615,12 +673,36 @@ impl TraceResult {
 mod tests {
     use super::*;
     use crate::surface::synthesis::{gaussian, GaussianSpec};
-    use crate::trace::{EdgeMode, Lamp, Polarisation};
+    use crate::trace::{EdgeMode, HemisphereBins, Lamp, Polarisation};
 
     /// The instruction set changes no bit of any tally: the x86-64-v3 and v4 compilations (each
     /// where the CPU has it) and the run-time choice, compared with the baseline compilation chunk
     /// by chunk, for both edge modes, with polarisation, a disk receptor and Russian roulette at
     /// work.
+    #[test]
+    fn unreported_batches_hold_a_bounded_number_of_tallies() {
+        let mut config = TraceConfig::default();
+        let geometry = |config: &TraceConfig| {
+            ReceptorGeometry::new(&config.receptor, config.lamp.theta, config.lamp.phi)
+        };
+        let tally =
+            |config: &TraceConfig| Tally::new(&geometry(config), config.max_bounces).memory_bytes();
+        // The default receptor (its hemisphere map included): hundreds of chunks, within the bound.
+        let chunks = unreported_batch_chunks(&geometry(&config), &config);
+        assert!(chunks > 100, "{chunks}");
+        assert!(chunks * tally(&config) <= UNREPORTED_BATCH_BYTES);
+        // A hemisphere map of 4 000 000 bins (32 MB a tally): one chunk per thread.
+        config.receptor.hemisphere = Some(HemisphereBins {
+            polar_bins: 2000,
+            azimuth_bins: 2000,
+        });
+        assert!(tally(&config) > UNREPORTED_BATCH_BYTES);
+        assert_eq!(
+            unreported_batch_chunks(&geometry(&config), &config),
+            rayon::current_num_threads()
+        );
+    }
+
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         let map = gaussian(&GaussianSpec {
