@@ -141,6 +141,34 @@ fn view_direction(in_plane: DVec3, t: f64) -> DVec3 {
     in_plane * t.sin() + DVec3::Z * t.cos()
 }
 
+/// Bins of [`ReceptorGeometry::cone_start`]'s table.
+const CONE_TABLE_BINS: usize = 4096;
+
+/// [`ReceptorGeometry::cone_start`]'s table for these viewing angles (ascending) and aperture, and
+/// the number of slots from each bin's start that hold every cone a direction of the bin can be
+/// in. A direction is in the cone of t only within one aperture of it (e . V(t) = rho cos(t -
+/// t_e) with rho <= 1), so a bin whose directions lie between t_lo and t_hi starts at the first
+/// viewing angle at or above t_lo - a and needs the slots up to the last at or below t_hi + a.
+/// The bins' ends are widened by 1e-9 rad, far more than the rounding of u, of the cone test and
+/// of a unit vector's length move them.
+fn cone_table(view_angles: &[f64], aperture: f64) -> (Vec<u32>, usize) {
+    let margin = 1e-9;
+    // The in-plane angle of the directions with this u (e_h = u, e_z = 1 - |u|, up to a factor).
+    let angle = |u: f64| u.atan2(1.0 - u.abs());
+    let mut slots = 1;
+    let table = (0..CONE_TABLE_BINS)
+        .map(|bin| {
+            let u = |b: usize| -1.0 + 2.0 * b as f64 / CONE_TABLE_BINS as f64;
+            let (t_lo, t_hi) = (angle(u(bin)), angle(u(bin + 1)));
+            let first = view_angles.partition_point(|&t| t < t_lo - aperture - margin);
+            let end = view_angles.partition_point(|&t| t <= t_hi + aperture + margin);
+            slots = slots.max(end.saturating_sub(first));
+            first as u32
+        })
+        .collect();
+    (table, slots)
+}
+
 /// Energy per equal-solid-angle bin of the exit hemisphere.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HemisphereMap {
@@ -185,7 +213,6 @@ pub(crate) struct ReceptorGeometry {
     /// Horizontal axis perpendicular to the plane of incidence.
     pub across: DVec3,
     pub cos_aperture: f64,
-    pub aperture: f64,
     pub view_angles: Vec<f64>,
     /// sin t and cos t of the viewing angles, followed by [`ReceptorGeometry::cone_slots`] NaNs (a
     /// cone that contains nothing), so that the slots after the last viewing angle can be tested.
@@ -194,6 +221,9 @@ pub(crate) struct ReceptorGeometry {
     /// How many viewing angles, one after the other, an exit direction is tested against (see
     /// [`ReceptorGeometry::cone_start`]): more than the cones within one aperture of any direction.
     pub cone_slots: usize,
+    /// Per bin of u = e_h / (|e_h| + e_z) ([`CONE_TABLE_BINS`] over [-1, 1]), the first viewing
+    /// angle whose cone may hold a direction of that bin (see [`ReceptorGeometry::cone_start`]).
+    cone_table: Vec<u32>,
     pub view_min: f64,
     pub view_step: f64,
     pub theta: f64,
@@ -211,9 +241,7 @@ impl ReceptorGeometry {
         let (sp, cp) = phi.sin_cos();
         let in_plane = DVec3::new(-cp, -sp, 0.0);
         let view_angles = receptor.view_angles();
-        // An interval of 2 a / step holds at most floor(2 a / step) + 1 integers (the rounding of
-        // its ends moves them by far less than the 1e-6 allowed for here).
-        let cone_slots = (2.0 * receptor.aperture / receptor.view_step + 1e-6).floor() as usize + 1;
+        let (cone_table, cone_slots) = cone_table(&view_angles, receptor.aperture);
         let padded = |f: fn(f64) -> f64| {
             let values = view_angles.iter().map(|&t| f(t));
             values
@@ -226,10 +254,10 @@ impl ReceptorGeometry {
             in_plane,
             across: DVec3::new(-sp, cp, 0.0),
             cos_aperture: receptor.aperture.cos(),
-            aperture: receptor.aperture,
             view_sin: padded(f64::sin),
             view_cos: padded(f64::cos),
             cone_slots,
+            cone_table,
             view_angles,
             view_min: receptor.view_min,
             view_step: receptor.view_step,
@@ -261,14 +289,21 @@ impl ReceptorGeometry {
         (super::fast_math::atan2(eh, e.z), eh, e.dot(self.across))
     }
 
-    /// The first viewing angle whose cone may contain an exit direction of in-plane angle `t_e`
-    /// (the first within one aperture of it): every such cone is among the
+    /// The first viewing angle whose cone may contain an exit direction of in-plane component
+    /// `e_h` and vertical component `e_z > 0`: every such cone is among the
     /// [`ReceptorGeometry::cone_slots`] from there on, each still to be tested with
     /// [`ReceptorGeometry::in_cone`]. Their number is the same for every direction, so no branch
-    /// waits for the exit angle (a long chain of divisions) to be known.
-    #[inline]
-    pub fn cone_start(&self, t_e: f64) -> usize {
-        self.first_view_from(t_e - self.aperture)
+    /// waits for the exit direction. Looked up by u = e_h / (|e_h| + e_z), which grows with the
+    /// exit's in-plane angle t_e (u = tan t_e / (1 + |tan t_e|)) and takes one division, where
+    /// t_e itself (an arc tangent: two divisions and two polynomials in a row) would keep the
+    /// cones waiting; the table's bins are less than 0.001 rad wide in t_e.
+    #[inline(always)]
+    pub fn cone_start(&self, e_h: f64, e_z: f64) -> usize {
+        let u = e_h / (e_h.abs() + e_z);
+        let bin = ((u + 1.0) * (CONE_TABLE_BINS as f64 / 2.0)) as usize;
+        // (Also where u is NaN, which `as` turns into bin 0: a direction with e_h = e_z = 0 is in
+        // no cone.)
+        self.cone_table[bin.min(CONE_TABLE_BINS - 1)] as usize
     }
 
     /// The first viewing angle at or above `t` (radians), or the number of angles when none is.
@@ -289,8 +324,8 @@ impl ReceptorGeometry {
     /// Indices of the viewing angles whose cone contains an exit direction (see
     /// [`ReceptorGeometry::cone_start`] and [`ReceptorGeometry::in_cone`]).
     #[cfg(test)]
-    pub fn cone_indices(&self, t_e: f64, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
-        let start = self.cone_start(t_e);
+    pub fn cone_indices(&self, e_h: f64, e_z: f64) -> impl Iterator<Item = usize> + '_ {
+        let start = self.cone_start(e_h, e_z);
         (start..start + self.cone_slots)
             .filter(move |&k| self.in_cone((self.view_sin[k], self.view_cos[k]), e_h, e_z))
     }
@@ -357,8 +392,8 @@ mod tests {
                 .collect();
             assert_eq!(
                 brute,
-                g.cone_indices(te, e_h, e.z).collect::<Vec<_>>(),
-                "t_e {t_e} psi {psi}"
+                g.cone_indices(e_h, e.z).collect::<Vec<_>>(),
+                "t_e {t_e} psi {psi} ({te})"
             );
         }
     }
@@ -388,8 +423,8 @@ mod tests {
                 for psi in [0.0f64, 0.01, 0.03] {
                     let e = (g.in_plane * t_e.sin() + DVec3::Z * t_e.cos()) * psi.cos()
                         + g.across * psi.sin();
-                    let (te, e_h, _) = g.decompose(e);
-                    let start = g.cone_start(te);
+                    let (_, e_h, _) = g.decompose(e);
+                    let start = g.cone_start(e_h, e.z);
                     let inside: Vec<usize> = (0..g.view_angles.len())
                         .filter(|&k| g.in_cone((g.view_sin[k], g.view_cos[k]), e_h, e.z))
                         .collect();

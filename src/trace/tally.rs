@@ -90,7 +90,7 @@ impl Tally {
         let single = bounces == 1;
         // Every candidate cone gets its weight or zero (adding +0 changes no value), so that no
         // branch depends on the exit direction.
-        let start = geometry.cone_start(t_e);
+        let start = geometry.cone_start(e_h, e.z);
         let slots = start..start + geometry.cone_slots;
         let single_weight = if single { weight } else { 0.0 };
         let weights = [weight, single_weight];
