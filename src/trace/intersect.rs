@@ -158,7 +158,11 @@ impl Heightfield {
     /// The traversal, compiled once per edge mode: [`Heightfield::begin_walk`], then
     /// [`Heightfield::walk_step`] until it ends.
     #[inline(always)]
-    fn traverse<const PERIODIC: bool>(&self, ray: &GridRay, exclude: Option<FacetId>) -> Traversal {
+    pub(crate) fn traverse<const PERIODIC: bool>(
+        &self,
+        ray: &GridRay,
+        exclude: Option<FacetId>,
+    ) -> Traversal {
         let mut walk = match self.begin_walk::<PERIODIC>(ray, exclude, None) {
             Ok(walk) => walk,
             Err(end) => return end,

@@ -10,7 +10,7 @@
 //! bit-identical results whatever the number of threads.
 
 use super::config::{TraceConfig, TraceError};
-use super::heightfield::Heightfield;
+use super::heightfield::{EdgeMode, Heightfield};
 use super::intersect::{FacetId, GridRay, Traversal};
 use super::lamp::{AngularOrder, GOLDEN_ANGLE};
 use super::receptor::{HemisphereMap, ReceptorGeometry};
@@ -256,8 +256,24 @@ fn trace_chunk_x86_64_v4(
     trace_chunk_body(field, config, geometry, chunk)
 }
 
+/// The chunk loop, with the edge mode chosen once outside it: each loop holds the traversal of
+/// one edge mode only, half the code (and the hot part fits the CPU's caches of decoded
+/// instructions better).
 #[inline(always)]
 fn trace_chunk_body(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    chunk: usize,
+) -> Tally {
+    match field.edges() {
+        EdgeMode::Clip => trace_chunk_edges::<false>(field, config, geometry, chunk),
+        EdgeMode::Periodic => trace_chunk_edges::<true>(field, config, geometry, chunk),
+    }
+}
+
+#[inline(always)]
+fn trace_chunk_edges<const PERIODIC: bool>(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
@@ -269,7 +285,7 @@ fn trace_chunk_body(
     let last = (first + CHUNK_RAYS).min(config.rays);
     let mut feed = LampFeed::new(config, first, last);
     while let Some((origin, direction)) = feed.next_ray(&mut rng) {
-        trace_ray(
+        trace_ray_edges::<PERIODIC>(
             field, config, geometry, origin, direction, &mut rng, &mut tally, None,
         );
     }
@@ -520,8 +536,30 @@ impl LightPath {
 /// `tally`. When `path` is given, the physical positions of the lamp point and of every hit are
 /// appended to it.
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
 pub(crate) fn trace_ray(
+    field: &Heightfield,
+    config: &TraceConfig,
+    geometry: &ReceptorGeometry,
+    origin: DVec3,
+    direction: DVec3,
+    rng: &mut Pcg64,
+    tally: &mut Tally,
+    path: Option<&mut Vec<DVec3>>,
+) -> PathEnd {
+    match field.edges() {
+        EdgeMode::Clip => {
+            trace_ray_edges::<false>(field, config, geometry, origin, direction, rng, tally, path)
+        }
+        EdgeMode::Periodic => {
+            trace_ray_edges::<true>(field, config, geometry, origin, direction, rng, tally, path)
+        }
+    }
+}
+
+/// [`trace_ray`] for one edge mode.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn trace_ray_edges<const PERIODIC: bool>(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
@@ -537,7 +575,7 @@ pub(crate) fn trace_ray(
     let (mut light, mut ray) = LightPath::start(field, config, origin, direction, tally);
     let mut exclude = None;
     loop {
-        let traversal = field.intersect(&ray, exclude);
+        let traversal = field.traverse::<PERIODIC>(&ray, exclude);
         match light.advance(
             traversal,
             field,
