@@ -4,7 +4,7 @@
 //! Fresnel weights, same random streams), so what is drawn is what was counted.
 
 use super::config::{TraceConfig, TraceError};
-use super::heightfield::Heightfield;
+use super::heightfield::{EdgeMode, Heightfield};
 use super::tally::Tally;
 use super::tracer::{checked_geometry, chunk_rng, trace_ray, PathEnd, CHUNK_RAYS};
 use glam::DVec3;
@@ -47,6 +47,10 @@ pub fn trace_paths(
     let count = count.min(config.rays);
     let mut tally = Tally::new(&geometry, config.max_bounces);
     let mut paths = Vec::with_capacity(count);
+    let trace_one = match field.edges() {
+        EdgeMode::Clip => trace_ray::<false>,
+        EdgeMode::Periodic => trace_ray::<true>,
+    };
     for sample in 0..count {
         // Evenly spaced indices over the lamp's ray sequence (the Fibonacci lattice stays even).
         let index = (sample * config.rays) / count.max(1);
@@ -55,7 +59,7 @@ pub fn trace_paths(
         let (origin, direction) = config
             .lamp
             .ray_in_frame(&frame, index, config.rays, &mut rng);
-        let end = trace_ray(
+        let end = trace_one(
             field,
             config,
             &geometry,

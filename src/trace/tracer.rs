@@ -285,7 +285,7 @@ fn trace_chunk_edges<const PERIODIC: bool>(
     let last = (first + CHUNK_RAYS).min(config.rays);
     let mut feed = LampFeed::new(config, first, last);
     while let Some((origin, direction)) = feed.next_ray(&mut rng) {
-        trace_ray_edges::<PERIODIC>(
+        trace_ray::<PERIODIC>(
             field, config, geometry, origin, direction, &mut rng, &mut tally, None,
         );
     }
@@ -534,32 +534,10 @@ impl LightPath {
 
 /// Follows one lamp ray (physical origin, unit direction) through its reflections, adding it to
 /// `tally`. When `path` is given, the physical positions of the lamp point and of every hit are
-/// appended to it.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn trace_ray(
-    field: &Heightfield,
-    config: &TraceConfig,
-    geometry: &ReceptorGeometry,
-    origin: DVec3,
-    direction: DVec3,
-    rng: &mut Pcg64,
-    tally: &mut Tally,
-    path: Option<&mut Vec<DVec3>>,
-) -> PathEnd {
-    match field.edges() {
-        EdgeMode::Clip => {
-            trace_ray_edges::<false>(field, config, geometry, origin, direction, rng, tally, path)
-        }
-        EdgeMode::Periodic => {
-            trace_ray_edges::<true>(field, config, geometry, origin, direction, rng, tally, path)
-        }
-    }
-}
-
-/// [`trace_ray`] for one edge mode.
+/// appended to it. `PERIODIC` must be the field's edge mode (see [`trace_chunk_body`]).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn trace_ray_edges<const PERIODIC: bool>(
+pub(crate) fn trace_ray<const PERIODIC: bool>(
     field: &Heightfield,
     config: &TraceConfig,
     geometry: &ReceptorGeometry,
