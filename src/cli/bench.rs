@@ -14,7 +14,7 @@ pub struct BenchArgs {
     /// Repetitions of each step (the median is reported).
     #[arg(long, default_value_t = 5)]
     pub repeat: usize,
-    /// Rays of the throughput run.
+    /// Rays of each throughput run (the median of --repeat runs is reported).
     #[arg(long, default_value_t = 2_000_000)]
     pub rays: usize,
     /// JSON on stdout instead of a table.
@@ -79,7 +79,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         rays: args.rays,
         ..config.clone()
     };
-    let result = trace(&field, &throughput)?;
+    // The median of the repetitions, like every other step (a single run on a shared machine
+    // moved by 10-30 % from one run to the next).
+    let mut speeds = Vec::with_capacity(args.repeat);
+    for _ in 0..args.repeat {
+        speeds.push(trace(&field, &throughput)?.rays_per_second);
+    }
+    let throughput_rays_per_second = median(speeds);
     let _ = std::fs::remove_dir_all(&dir);
     let report = BenchReport {
         threads: rayon::current_num_threads(),
@@ -96,7 +102,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         heightfield_bytes: field.memory_bytes(),
         trace_50k_s,
         throughput_rays: args.rays,
-        throughput_rays_per_second: result.rays_per_second,
+        throughput_rays_per_second,
     };
     if args.json {
         return print_json(&report);

@@ -438,3 +438,28 @@ fn output_into_a_closed_pipe_ends_without_a_panic() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn bench_reports_every_step_and_refuses_no_repetition() {
+    let (code, out, err) = gonio(&["bench", "--repeat", "3", "--rays", "8192", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&out);
+    for key in [
+        "read_file_s",
+        "load_x3p_s",
+        "level_and_parameters_s",
+        "load_level_parameters_s",
+        "heightfield_build_s",
+        "trace_50k_s",
+    ] {
+        let seconds = v[key].as_f64().unwrap_or(f64::NAN);
+        assert!(seconds > 0.0 && seconds < 600.0, "{key}: {}", v[key]);
+    }
+    assert_eq!(v["throughput_rays"], 8192);
+    assert!(v["throughput_rays_per_second"].as_f64().unwrap_or(0.0) > 0.0);
+    assert!(v["threads"].as_u64().unwrap_or(0) >= 1);
+    assert!(v["heightfield_bytes"].as_u64().unwrap_or(0) > 1280 * 1024 * 8);
+    let (code, _, err) = gonio(&["bench", "--repeat", "0"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("--repeat"), "{err}");
+}
