@@ -155,10 +155,11 @@ fn cone_table(view_angles: &[f64], aperture: f64) -> (Vec<u32>, usize) {
     let margin = 1e-9;
     // The in-plane angle of the directions with this u (e_h = u, e_z = 1 - |u|, up to a factor).
     let angle = |u: f64| u.atan2(1.0 - u.abs());
+    // The u where bin b starts.
+    let u = |b: usize| -1.0 + 2.0 * b as f64 / CONE_TABLE_BINS as f64;
     let mut slots = 1;
     let table = (0..CONE_TABLE_BINS)
         .map(|bin| {
-            let u = |b: usize| -1.0 + 2.0 * b as f64 / CONE_TABLE_BINS as f64;
             let (t_lo, t_hi) = (angle(u(bin)), angle(u(bin + 1)));
             let first = view_angles.partition_point(|&t| t < t_lo - aperture - margin);
             let end = view_angles.partition_point(|&t| t <= t_hi + aperture + margin);

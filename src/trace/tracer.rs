@@ -691,10 +691,8 @@ mod tests {
     use crate::surface::synthesis::{gaussian, GaussianSpec};
     use crate::trace::{EdgeMode, HemisphereBins, Lamp, Polarisation};
 
-    /// The instruction set changes no bit of any tally: the x86-64-v3 and v4 compilations (each
-    /// where the CPU has it) and the run-time choice, compared with the baseline compilation chunk
-    /// by chunk, for both edge modes, with polarisation, a disk receptor and Russian roulette at
-    /// work.
+    /// trace()'s batches hold at most UNREPORTED_BATCH_BYTES of chunk tallies, and at least one
+    /// chunk per thread however large a tally is.
     #[test]
     fn unreported_batches_hold_a_bounded_number_of_tallies() {
         let mut config = TraceConfig::default();
@@ -719,6 +717,10 @@ mod tests {
         );
     }
 
+    /// The instruction set changes no bit of any tally: the x86-64-v3 and v4 compilations (each
+    /// where the CPU has it) and the run-time choice, compared with the baseline compilation chunk
+    /// by chunk, for both edge modes, with polarisation, a disk receptor and Russian roulette at
+    /// work.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         let map = gaussian(&GaussianSpec {
