@@ -738,6 +738,7 @@ fn classify(face: ExitFace, gz: f64) -> Traversal {
 mod tests {
     use super::*;
     use crate::surface::HeightMap;
+    use crate::trace::local_maximum::LocalMaximum;
     use rand::{Rng, SeedableRng};
     use rand_pcg::Pcg64;
 
@@ -1037,17 +1038,28 @@ mod tests {
                 rng.random_range(40..120usize),
                 rng.random_range(40..90usize),
             );
-            // Spiky noise on a smooth swell: the local maximum is well below the map's top.
+            // Spiky noise on a smooth swell: the local maximum is well below the map's top. Every
+            // other map also has walls a few cells thick, 24 to 40 cells apart along x or y,
+            // so that the blocks ahead of a ray are often much higher than those behind it.
             let amplitude = rng.random_range(0.02..3.0);
+            let walls = map_index % 2 == 1;
+            let spacing = rng.random_range(24..40usize);
             let heights: Vec<f64> = (0..nx * ny)
                 .map(|i| {
                     let (x, y) = ((i % nx) as f64, (i / nx) as f64);
+                    let wall = walls
+                        && if map_index % 4 == 1 {
+                            (i % nx) % spacing < 3
+                        } else {
+                            (i / nx) % spacing < 3
+                        };
                     if i % 89 == 7 && map_index % 3 == 0 {
                         f64::NAN
                     } else {
                         amplitude
                             * (rng.random_range(-1.0..1.0)
-                                + 3.0 * (x * 0.05).sin() * (y * 0.07).cos())
+                                + 3.0 * (x * 0.05).sin() * (y * 0.07).cos()
+                                + if wall { 12.0 } else { 0.0 })
                     }
                 })
                 .collect();
@@ -1073,12 +1085,13 @@ mod tests {
                         reflected += 1;
                         let block = (facet.cell_y as usize >> LOCAL_LEVEL) * local.width
                             + (facet.cell_x as usize >> LOCAL_LEVEL);
-                        if matches!(with_local, Traversal::Escaped)
-                            && ray.origin.z + 1e-9 < f64::from(local.values[block])
+                        let quadrant = LocalMaximum::quadrant((ray.direction.x, ray.direction.y));
+                        let highest = f64::from(local.values[block][quadrant]);
+                        if matches!(with_local, Traversal::Escaped) && ray.origin.z + 1e-9 < highest
                         {
                             escaped += 1;
                         }
-                        if (local.values[block] as f64) < field.z_max - 1e-9 {
+                        if highest < field.z_max - 1e-9 {
                             cut += 1;
                         }
                     }
