@@ -106,7 +106,7 @@ pub enum HeightfieldError {
     NoSurface(String),
 }
 
-fn round_up_f32(value: f64) -> f32 {
+pub(crate) fn round_up_f32(value: f64) -> f32 {
     let v = value as f32;
     if (v as f64) < value {
         v.next_up()
@@ -228,8 +228,16 @@ impl Heightfield {
                 }
             }
         }
-        let local_maximum = (edges == EdgeMode::Clip && levels.len() > LOCAL_LEVEL + 1)
-            .then(|| LocalMaximum::new(&pyramid, levels[LOCAL_LEVEL]));
+        let local_maximum =
+            (edges == EdgeMode::Clip && levels.len() > LOCAL_LEVEL + 1).then(|| {
+                LocalMaximum::new(
+                    &pyramid,
+                    levels[LOCAL_LEVEL],
+                    (&z, z_stride),
+                    (cells_x, cells_y),
+                    (map.dx(), map.dy()),
+                )
+            });
         let slab_pad = 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy());
         let (slab_min, slab_max) = (z_min - slab_pad, z_max + slab_pad);
         Ok(Self {

@@ -374,22 +374,30 @@ impl Heightfield {
             ));
         }
 
-        // A reflected ray that leaves the slab or the map before it leaves the 3 x 3 blocks around
-        // its cell escapes once it is above their highest point (see local_maximum.rs). (Starting
-        // a lamp ray's walk where it comes down to the highest point around its entry, the same
-        // bound the other way, gives the same results but was slower: the walk's start waits for
-        // that division.)
+        // A reflected ray that leaves the slab or the map before it leaves the blocks of its own
+        // and those ahead of it (see local_maximum.rs) escapes at once when it climbs faster than
+        // any facet there (it starts on the surface, so it stays above it), and otherwise once it
+        // is above their highest point. (Starting a lamp ray's walk where it comes down to the
+        // highest point around its entry, the same bound the other way, gives the same results
+        // but was slower: the walk's start waits for that division.)
         if let (false, Some(facet), Some(local)) = (PERIODIC, exclude, &self.local_maximum) {
             if gz > 0.0 {
                 let block = (
                     facet.cell_x as usize >> LOCAL_LEVEL,
                     facet.cell_y as usize >> LOCAL_LEVEL,
                 );
-                let (t_region, z_local) = local.around(block, o, (gx, gy), (inv_gx, inv_gy));
-                let t_local = (z_local - o.z) / gz;
-                if t_hi <= t_region && t_local < t_hi {
-                    t_hi = t_local.max(t_lo);
-                    face = ExitFace::Top;
+                let (t_region, bound) = local.around(block, o, (gx, gy), (inv_gx, inv_gy));
+                if t_hi <= t_region {
+                    // (1 + 1e-6: a margin far above the rounding of the direction and the walk.)
+                    let across = d.x * d.x + d.y * d.y;
+                    if d.z * d.z > f64::from(bound.steepest_squared) * across * (1.0 + 1e-6) {
+                        return Err(Traversal::Escaped);
+                    }
+                    let t_local = (f64::from(bound.highest) - o.z) / gz;
+                    if t_local < t_hi {
+                        t_hi = t_local.max(t_lo);
+                        face = ExitFace::Top;
+                    }
                 }
             }
         }
@@ -1026,23 +1034,29 @@ mod tests {
         }
     }
 
-    /// Ending a reflected walk at the neighbourhood maximum (local_maximum.rs) changes no
-    /// outcome: the same hits, escapes and losses, to the last bit, as the walk to the slab's top,
-    /// on smooth and rough maps with masked points, from grazing to steep rays.
+    /// Ending a reflected walk at the neighbourhood bounds (local_maximum.rs: at once when the ray
+    /// climbs faster than any facet, otherwise at the highest point) changes no outcome: the same
+    /// hits, escapes and losses, to the last bit, as the walk to the slab's top, on smooth and
+    /// rough maps with masked points and walls, from grazing to steep rays.
     #[test]
     fn reflected_walks_cut_at_the_local_maximum_end_alike() {
         let mut rng = Pcg64::seed_from_u64(23);
-        let (mut reflected, mut escaped, mut cut) = (0, 0, 0);
+        let (mut reflected, mut escaped, mut cut, mut steep) = (0, 0, 0, 0);
         for map_index in 0..16 {
             let (nx, ny) = (
                 rng.random_range(40..120usize),
                 rng.random_range(40..90usize),
             );
-            // Spiky noise on a smooth swell: the local maximum is well below the map's top. Every
-            // other map also has walls a few cells thick, 24 to 40 cells apart along x or y,
-            // so that the blocks ahead of a ray are often much higher than those behind it.
-            let amplitude = rng.random_range(0.02..3.0);
-            let walls = map_index % 2 == 1;
+            // Spiky noise on a smooth swell: the local maximum is well below the map's top. Half
+            // the maps also have walls a few cells thick, 24 to 40 cells apart along x or y, so
+            // that the blocks ahead of a ray are often much higher and steeper than those behind
+            // it, or than those it is over.
+            let smooth = map_index % 2 == 0;
+            let amplitude = rng.random_range(0.02..if smooth { 0.3 } else { 3.0 });
+            let walls = map_index % 4 == 1 || map_index % 4 == 2;
+            // The other maps are smooth, so that most rays leave them climbing faster than any
+            // facet near them.
+            let noise = if smooth { 0.02 } else { 1.0 };
             let spacing = rng.random_range(24..40usize);
             let heights: Vec<f64> = (0..nx * ny)
                 .map(|i| {
@@ -1057,7 +1071,7 @@ mod tests {
                         f64::NAN
                     } else {
                         amplitude
-                            * (rng.random_range(-1.0..1.0)
+                            * (noise * rng.random_range(-1.0..1.0)
                                 + 3.0 * (x * 0.05).sin() * (y * 0.07).cos()
                                 + if wall { 12.0 } else { 0.0 })
                     }
@@ -1086,7 +1100,12 @@ mod tests {
                         let block = (facet.cell_y as usize >> LOCAL_LEVEL) * local.width
                             + (facet.cell_x as usize >> LOCAL_LEVEL);
                         let quadrant = LocalMaximum::quadrant((ray.direction.x, ray.direction.y));
-                        let highest = f64::from(local.values[block][quadrant]);
+                        let bound = local.values[block][quadrant];
+                        let highest = f64::from(bound.highest);
+                        let d = ray.direction;
+                        if d.z * d.z > f64::from(bound.steepest_squared) * (d.x * d.x + d.y * d.y) {
+                            steep += 1;
+                        }
                         if matches!(with_local, Traversal::Escaped) && ray.origin.z + 1e-9 < highest
                         {
                             escaped += 1;
@@ -1103,11 +1122,12 @@ mod tests {
                 }
             }
         }
-        eprintln!("{reflected} reflected, {escaped} escaped from below, {cut} cut");
+        eprintln!("{reflected} reflected, {escaped} escaped from below, {cut} cut, {steep} steep");
         assert!(
-            reflected > 3000 && escaped > 1000 && cut > 2000,
+            reflected > 3000 && escaped > 1000 && cut > 2000 && steep > 1000,
             "{reflected} reflected segments, {escaped} escaped from below their local maximum, \
-             {cut} under a local maximum below the map's top"
+             {cut} under a local maximum below the map's top, {steep} climbing faster than any \
+             facet near them"
         );
     }
 

@@ -1,4 +1,4 @@
-//! Neighbourhood maxima of the height map, which end a reflected ray's walk early.
+//! Neighbourhood bounds of the height map, which end a reflected ray's walk early.
 //!
 //! A ray that leaves the surface upwards has to be followed until it is above every point it could
 //! still meet: the top of the map's slab, in general. On a glossy map that can be five standard
@@ -6,35 +6,100 @@
 //! ray that starts in a block of `2^LOCAL_LEVEL x 2^LOCAL_LEVEL` cells and moves, say, towards +x
 //! and +y never comes back over the blocks behind it: until it has gone past the next block
 //! along x or along y, it is over the 2 x 2 blocks formed by its own and those ahead of it. So for
-//! each block and each quadrant of directions this stores the highest point of those four blocks
-//! (the pyramid's maxima at that level). A ray that leaves the slab (or the map) before it leaves
-//! them cannot meet the surface once it is above that height, so its walk can stop there: it
-//! escapes. Nothing else changes: a walk that is cut short would only have passed over cells it
-//! clears. (The 3 x 3 blocks around the ray's own, which hold every direction's, are higher: the
-//! walk to them took about 0.4 more cells on a glossy map at 75 deg.)
+//! each block and each quadrant of directions this stores two bounds of the surface over those
+//! four blocks: its highest point (the pyramid's maxima at that level) and its steepest facet. A
+//! ray that leaves the slab (or the map) before it leaves them
+//!
+//! - escapes at once when it climbs faster than the steepest facet (|grad h|): it starts on the
+//!   surface and the surface under its path rises more slowly, so it is above it everywhere
+//!   (blocks with a masked point have no such bound: across a hole the surface may jump);
+//! - otherwise cannot meet the surface once it is above the highest point, so its walk can stop
+//!   there: it escapes.
+//!
+//! Nothing else changes: a walk that is cut short would only have passed over cells it clears.
+//! On a glossy map at the paper's 75 deg most reflected rays climb faster than any facet near
+//! them (about 15 deg against a few degrees), and their walk was a quarter of the tracing time.
+//! (The 3 x 3 blocks around the ray's own, which hold every direction's, are higher and steeper:
+//! the walk to their highest point took about 0.4 more cells.)
 
-use super::heightfield::Level;
+use super::heightfield::{round_up_f32, Level};
+use rayon::prelude::*;
 
 /// The pyramid level whose blocks are the neighbourhoods' units (8 x 8 cells).
 pub(crate) const LOCAL_LEVEL: usize = 3;
 
+/// What bounds the surface over a block and the three next to it in one quadrant's directions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Bound {
+    /// The highest point, rounded up to f32 like the pyramid.
+    pub highest: f32,
+    /// The square of the steepest facet's slope (|grad h|, metres per metre), rounded up: no
+    /// path over these blocks climbs faster.
+    pub steepest_squared: f32,
+}
+
 /// Per block of level [`LOCAL_LEVEL`] and quadrant of directions (see [`LocalMaximum::quadrant`]),
-/// the highest point of the block and the three next to it in the quadrant's directions.
+/// the [`Bound`] of the block and the three next to it in the quadrant's directions.
 #[derive(Debug, Clone)]
 pub(crate) struct LocalMaximum {
     pub width: usize,
-    /// Row-major, `width` blocks per row, the four quadrants' values of a block together; rounded
-    /// up to f32 like the pyramid.
-    pub values: Vec<[f32; 4]>,
+    /// Row-major, `width` blocks per row, the four quadrants' bounds of a block together.
+    pub values: Vec<[Bound; 4]>,
 }
 
 impl LocalMaximum {
-    /// The neighbourhood maxima of one pyramid level (`pyramid` holds its blocks as [`Level`] says).
-    /// For clip edges only: beyond the map there is no surface, so the neighbourhood ends there.
-    pub fn new(pyramid: &[f32], level: Level) -> Self {
+    /// The neighbourhood bounds of one pyramid level (`pyramid` holds its blocks as [`Level`]
+    /// says) for the map of heights `z` (`z_stride` per row, cells of `dx` by `dy` metres). For
+    /// clip edges only: beyond the map there is no surface, so the neighbourhood ends there.
+    pub fn new(
+        pyramid: &[f32],
+        level: Level,
+        (z, z_stride): (&[f64], usize),
+        (cells_x, cells_y): (usize, usize),
+        (dx, dy): (f64, f64),
+    ) -> Self {
         let (width, height) = (level.width, level.height);
-        let block = |bx: usize, by: usize| pyramid[level.index(bx, by)];
-        let mut values = vec![[f32::NEG_INFINITY; 4]; width * height];
+        let size = 1usize << LOCAL_LEVEL;
+        // The steepest facet of each block (squared slope). A cell touching a masked point has no
+        // facets, and across it the surface may rise by any amount: its block has no bound.
+        let (inv_dx, inv_dy) = (1.0 / dx, 1.0 / dy);
+        let mut steepest = vec![0.0f64; width * height];
+        steepest
+            .par_chunks_mut(width)
+            .enumerate()
+            .for_each(|(by, row)| {
+                for cj in by * size..((by + 1) * size).min(cells_y) {
+                    for ci in 0..cells_x {
+                        let base = cj * z_stride + ci;
+                        let (z00, z10, z01, z11) = (
+                            z[base],
+                            z[base + 1],
+                            z[base + z_stride],
+                            z[base + z_stride + 1],
+                        );
+                        let squared = |p: f64, q: f64| (p * inv_dx).powi(2) + (q * inv_dy).powi(2);
+                        // The two facets' slopes (see Heightfield::cell_test).
+                        let cell = squared(z10 - z00, z11 - z10).max(squared(z11 - z01, z01 - z00));
+                        let block = &mut row[ci / size];
+                        *block = if cell.is_finite() {
+                            block.max(cell)
+                        } else {
+                            f64::INFINITY
+                        };
+                    }
+                }
+            });
+        let block = |bx: usize, by: usize| Bound {
+            highest: pyramid[level.index(bx, by)],
+            steepest_squared: round_up_f32(steepest[by * width + bx]),
+        };
+        let mut values = vec![
+            [Bound {
+                highest: f32::NEG_INFINITY,
+                steepest_squared: 0.0,
+            }; 4];
+            width * height
+        ];
         for by in 0..height {
             for bx in 0..width {
                 for (quadrant, value) in values[by * width + bx].iter_mut().enumerate() {
@@ -52,7 +117,10 @@ impl LocalMaximum {
                     };
                     for y in ys {
                         for x in xs.clone() {
-                            *value = value.max(block(x, y));
+                            let other = block(x, y);
+                            value.highest = value.highest.max(other.highest);
+                            value.steepest_squared =
+                                value.steepest_squared.max(other.steepest_squared);
                         }
                     }
                 }
@@ -71,7 +139,7 @@ impl LocalMaximum {
 
     /// For a ray at grid-space `origin` with grid direction `g` (and its inverses) that is over
     /// block `block` (at this level): where it leaves the 2 x 2 blocks of its own and those ahead
-    /// of it, and their highest point. Blocks beyond the map count as part of the neighbourhood
+    /// of it, and their [`Bound`]. Blocks beyond the map count as part of the neighbourhood
     /// (nothing is there).
     #[inline(always)]
     pub fn around(
@@ -80,7 +148,7 @@ impl LocalMaximum {
         origin: glam::DVec3,
         (gx, gy): (f64, f64),
         (inv_gx, inv_gy): (f64, f64),
-    ) -> (f64, f64) {
+    ) -> (f64, Bound) {
         let size = (1usize << LOCAL_LEVEL) as f64;
         let border = |b: usize, g: f64| {
             if g >= 0.0 {
@@ -92,16 +160,19 @@ impl LocalMaximum {
         // A zero component has an infinite inverse and a border ahead: it never leaves that way.
         let t_x = (border(bx, gx) - origin.x) * inv_gx;
         let t_y = (border(by, gy) - origin.y) * inv_gy;
-        let highest = self
-            .values
-            .get(by * self.width + bx)
-            .map_or(f64::INFINITY, |v| v[Self::quadrant((gx, gy))] as f64);
-        (t_x.min(t_y), highest)
+        let bound = self.values.get(by * self.width + bx).map_or(
+            Bound {
+                highest: f32::INFINITY,
+                steepest_squared: f32::INFINITY,
+            },
+            |v| v[Self::quadrant((gx, gy))],
+        );
+        (t_x.min(t_y), bound)
     }
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        self.values.len() * 16
+        self.values.len() * std::mem::size_of::<[Bound; 4]>()
     }
 }
 
@@ -111,9 +182,10 @@ mod tests {
     use crate::surface::HeightMap;
     use crate::trace::{EdgeMode, Heightfield};
 
-    /// Each value is the highest point of the 2 x 2 blocks of its block and those ahead of it in
-    /// its quadrant's directions, no more and no less: brute force over the cells, on maps whose
-    /// size is and is not a multiple of the block.
+    /// Each bound is the highest point, and the square of the steepest slope, of the 2 x 2 blocks
+    /// of its block and those ahead of it in its quadrant's directions, no more and no less:
+    /// brute force over the cells, on maps whose size is and is not a multiple of the block, with
+    /// cells that are not square; and there is no slope bound over a masked point.
     #[test]
     fn each_value_is_the_highest_point_of_its_neighbourhood() {
         for (nx, ny) in [(65, 33), (50, 47), (17, 200)] {
@@ -145,7 +217,7 @@ mod tests {
                                 }
                             }
                         }
-                        let value = local.values[by * local.width + bx][quadrant] as f64;
+                        let value = local.values[by * local.width + bx][quadrant].highest as f64;
                         assert!(
                             value >= highest,
                             "block {bx},{by} towards {gx},{gy}: {value} < {highest}"
@@ -158,6 +230,63 @@ mod tests {
                 }
             }
         }
+        // The steepest facets, and no bound over a masked point.
+        let (nx, ny) = (45, 37);
+        let heights = (0..nx * ny)
+            .map(|i| {
+                let (x, y) = ((i % nx) as f64, (i / nx) as f64);
+                if (x, y) == (30.0, 20.0) {
+                    f64::NAN
+                } else {
+                    0.2 * (x * 0.37).sin() * (y * 0.21).cos() + 0.01 * x * x
+                }
+            })
+            .collect();
+        let map = HeightMap::new(nx, ny, 0.7, 1.3, heights).unwrap();
+        let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+        let local = field.local_maximum.as_ref().unwrap();
+        let size = 1usize << LOCAL_LEVEL;
+        let blocks_y = local.values.len() / local.width;
+        let span = |b: usize, back: bool, cells: usize| {
+            let first = if back { b.saturating_sub(1) } else { b };
+            let last = if back { b } else { b + 1 };
+            first * size..((last + 1) * size).min(cells)
+        };
+        let mut holes = 0;
+        for by in 0..blocks_y {
+            for bx in 0..local.width {
+                for (gx, gy) in [(1.0, 0.5), (-1.0, 0.0), (0.3, -2.0), (-0.1, -0.1)] {
+                    let mut steepest = 0.0f64;
+                    for cj in span(by, gy < 0.0, field.cells_y) {
+                        for ci in span(bx, gx < 0.0, field.cells_x) {
+                            let [z00, z10, z01, z11] = field.cell_corners(ci, cj);
+                            // Both facets: slopes per metre along x and y.
+                            for (p, q) in [(z10 - z00, z11 - z10), (z11 - z01, z01 - z00)] {
+                                let squared = (p / 0.7).powi(2) + (q / 1.3).powi(2);
+                                steepest = if squared.is_nan() {
+                                    f64::INFINITY
+                                } else {
+                                    steepest.max(squared)
+                                };
+                            }
+                        }
+                    }
+                    let quadrant = LocalMaximum::quadrant((gx, gy));
+                    let value =
+                        f64::from(local.values[by * local.width + bx][quadrant].steepest_squared);
+                    if steepest.is_infinite() {
+                        holes += 1;
+                        assert!(value.is_infinite(), "block {bx},{by}: {value} over a hole");
+                    } else {
+                        assert!(
+                            value >= steepest && value - steepest <= steepest * 1e-6,
+                            "block {bx},{by} towards {gx},{gy}: {value} vs {steepest}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(holes > 0);
         // Periodic maps have none (their neighbourhoods would wrap).
         let map = HeightMap::from_fn(40, 40, 1.0, 1.0, |x, y| x * y).unwrap();
         assert!(Heightfield::new(&map, EdgeMode::Periodic)
