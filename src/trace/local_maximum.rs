@@ -68,64 +68,73 @@ impl LocalMaximum {
             .par_chunks_mut(width)
             .enumerate()
             .for_each(|(by, row)| {
+                // The steepest cell of each column over the block's rows, then of each block.
+                let mut columns = vec![0.0f64; cells_x];
                 for cj in by * size..((by + 1) * size).min(cells_y) {
-                    for ci in 0..cells_x {
-                        let base = cj * z_stride + ci;
-                        let (z00, z10, z01, z11) = (
-                            z[base],
-                            z[base + 1],
-                            z[base + z_stride],
-                            z[base + z_stride + 1],
-                        );
+                    let below = &z[cj * z_stride..cj * z_stride + cells_x + 1];
+                    let above = &z[(cj + 1) * z_stride..(cj + 1) * z_stride + cells_x + 1];
+                    let corners = below.windows(2).zip(above.windows(2));
+                    for (column, (low, high)) in columns.iter_mut().zip(corners) {
+                        let (z00, z10, z01, z11) = (low[0], low[1], high[0], high[1]);
                         let squared = |p: f64, q: f64| (p * inv_dx).powi(2) + (q * inv_dy).powi(2);
-                        // The two facets' slopes (see Heightfield::cell_test).
-                        let cell = squared(z10 - z00, z11 - z10).max(squared(z11 - z01, z01 - z00));
-                        let block = &mut row[ci / size];
-                        *block = if cell.is_finite() {
-                            block.max(cell)
-                        } else {
+                        // The two facets' slopes (see Heightfield::cell_test); NaN where a
+                        // corner is masked.
+                        let (lower, upper) =
+                            (squared(z10 - z00, z11 - z10), squared(z11 - z01, z01 - z00));
+                        let cell = if (lower + upper).is_nan() {
                             f64::INFINITY
+                        } else if lower > upper {
+                            lower
+                        } else {
+                            upper
                         };
+                        *column = if cell > *column { cell } else { *column };
                     }
+                }
+                for (value, block) in row.iter_mut().zip(columns.chunks(size)) {
+                    *value = block.iter().copied().fold(0.0, f64::max);
                 }
             });
-        let block = |bx: usize, by: usize| Bound {
-            highest: pyramid[level.index(bx, by)],
-            steepest_squared: round_up_f32(steepest[by * width + bx]),
+        let blocks: Vec<Bound> = (0..width * height)
+            .map(|b| Bound {
+                highest: pyramid[level.index(b % width, b / width)],
+                steepest_squared: round_up_f32(steepest[b]),
+            })
+            .collect();
+        let higher = |a: Bound, b: Bound| Bound {
+            highest: a.highest.max(b.highest),
+            steepest_squared: a.steepest_squared.max(b.steepest_squared),
         };
-        let mut values = vec![
-            [Bound {
-                highest: f32::NEG_INFINITY,
-                steepest_squared: 0.0,
-            }; 4];
-            width * height
-        ];
-        for by in 0..height {
-            for bx in 0..width {
-                for (quadrant, value) in values[by * width + bx].iter_mut().enumerate() {
-                    // The block and the next one along x and along y in the quadrant's
-                    // directions (none past the map's edge: no surface is there).
-                    let xs = if quadrant & 1 == 0 {
-                        bx..=(bx + 1).min(width - 1)
+        // Each block with the next one along x, forward and back (none past the map's edge: no
+        // surface is there), then those with the next row along y.
+        let along_x = |back: bool| -> Vec<Bound> {
+            (0..width * height)
+                .map(|b| {
+                    let (bx, by) = (b % width, b / width);
+                    let next = if back {
+                        bx.saturating_sub(1)
                     } else {
-                        bx.saturating_sub(1)..=bx
+                        (bx + 1).min(width - 1)
                     };
-                    let ys = if quadrant & 2 == 0 {
-                        by..=(by + 1).min(height - 1)
+                    higher(blocks[b], blocks[by * width + next])
+                })
+                .collect()
+        };
+        let rows = [along_x(false), along_x(true)];
+        let values = (0..width * height)
+            .map(|b| {
+                let by = b / width;
+                std::array::from_fn(|quadrant| {
+                    let row = &rows[quadrant & 1];
+                    let next = if quadrant & 2 == 0 {
+                        (by + 1).min(height - 1)
                     } else {
-                        by.saturating_sub(1)..=by
+                        by.saturating_sub(1)
                     };
-                    for y in ys {
-                        for x in xs.clone() {
-                            let other = block(x, y);
-                            value.highest = value.highest.max(other.highest);
-                            value.steepest_squared =
-                                value.steepest_squared.max(other.steepest_squared);
-                        }
-                    }
-                }
-            }
-        }
+                    higher(row[b], row[next * width + b % width])
+                })
+            })
+            .collect();
         LocalMaximum { width, values }
     }
 
