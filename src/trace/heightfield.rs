@@ -68,7 +68,7 @@ pub struct Heightfield {
     /// The slab is at most [`THIN_SLAB_CELLS`] cell widths thick: short paths are walked cell by
     /// cell.
     pub(crate) thin_slab: bool,
-    /// Neighbourhood maxima that end reflected walks early (clip edges, maps of at least
+    /// Neighbourhood bounds (highest point, steepest facet) that end reflected walks early (clip edges, maps of at least
     /// [`LOCAL_LEVEL`] + 1 levels).
     pub(crate) local_maximum: Option<LocalMaximum>,
 }
