@@ -68,8 +68,8 @@ pub struct Heightfield {
     /// The slab is at most [`THIN_SLAB_CELLS`] cell widths thick: short paths are walked cell by
     /// cell.
     pub(crate) thin_slab: bool,
-    /// Neighbourhood bounds (highest point, steepest facet) that end reflected walks early (clip edges, maps of at least
-    /// [`LOCAL_LEVEL`] + 1 levels).
+    /// Neighbourhood bounds (highest point, steepest facet) that end reflected walks early (maps
+    /// of at least [`LOCAL_LEVEL`] + 1 levels).
     pub(crate) local_maximum: Option<LocalMaximum>,
 }
 
@@ -228,16 +228,16 @@ impl Heightfield {
                 }
             }
         }
-        let local_maximum =
-            (edges == EdgeMode::Clip && levels.len() > LOCAL_LEVEL + 1).then(|| {
-                LocalMaximum::new(
-                    &pyramid,
-                    levels[LOCAL_LEVEL],
-                    (&z, z_stride),
-                    (cells_x, cells_y),
-                    (map.dx(), map.dy()),
-                )
-            });
+        let local_maximum = (levels.len() > LOCAL_LEVEL + 1).then(|| {
+            LocalMaximum::new(
+                &pyramid,
+                levels[LOCAL_LEVEL],
+                (&z, z_stride),
+                (cells_x, cells_y),
+                (map.dx(), map.dy()),
+                edges == EdgeMode::Periodic,
+            )
+        });
         let slab_pad = 1e-9 * (z_max - z_min) + 1e-6 * map.dx().max(map.dy());
         let (slab_min, slab_max) = (z_min - slab_pad, z_max + slab_pad);
         Ok(Self {

@@ -380,13 +380,26 @@ impl Heightfield {
         // is above their highest point. (Starting a lamp ray's walk where it comes down to the
         // highest point around its entry, the same bound the other way, gives the same results
         // but was slower: the walk's start waits for that division.)
-        if let (false, Some(facet), Some(local)) = (PERIODIC, exclude, &self.local_maximum) {
+        // (Periodic edges: whole periods between the origin and the stored copy of the cell a
+        // reflected ray leaves.)
+        let facet_shift = match (PERIODIC, exclude) {
+            (true, Some(facet)) => DVec3::new(
+                ((o.x - facet.cell_x as f64 - 0.5) / self.cells_x as f64).round()
+                    * self.cells_x as f64,
+                ((o.y - facet.cell_y as f64 - 0.5) / self.cells_y as f64).round()
+                    * self.cells_y as f64,
+                0.0,
+            ),
+            _ => DVec3::ZERO,
+        };
+        if let (Some(facet), Some(local)) = (exclude, &self.local_maximum) {
             if gz > 0.0 {
                 let block = (
                     facet.cell_x as usize >> LOCAL_LEVEL,
                     facet.cell_y as usize >> LOCAL_LEVEL,
                 );
-                let (t_region, bound) = local.around(block, o, (gx, gy), (inv_gx, inv_gy));
+                let (t_region, bound) =
+                    local.around(block, o - facet_shift, (gx, gy), (inv_gx, inv_gy));
                 if t_hi <= t_region {
                     // (1 + 1e-6: a margin far above the rounding of the direction and the walk.)
                     let across = d.x * d.x + d.y * d.y;
@@ -418,15 +431,8 @@ impl Heightfield {
         let mut shift = DVec3::ZERO;
         let (level, ix, iy) = match exclude {
             Some(facet) => {
-                let (cx, cy) = (facet.cell_x as i64, facet.cell_y as i64);
-                if PERIODIC {
-                    // Whole periods between the origin and the stored copy of that cell.
-                    shift.x = ((o.x - cx as f64 - 0.5) / self.cells_x as f64).round()
-                        * self.cells_x as f64;
-                    shift.y = ((o.y - cy as f64 - 0.5) / self.cells_y as f64).round()
-                        * self.cells_y as f64;
-                }
-                (0, cx, cy)
+                shift = facet_shift;
+                (0, facet.cell_x as i64, facet.cell_y as i64)
             }
             None => {
                 let extent = gx.abs().max(gy.abs()) * (t_hi - t_lo);
@@ -1034,10 +1040,56 @@ mod tests {
         }
     }
 
+    /// On a periodic map whose last block is narrower than the others (34 cells along x: the
+    /// last block holds 2), the neighbourhood of a ray leaving the last block forward ends where
+    /// the next copy's first block ends, and that of a ray leaving the first block backward where
+    /// the previous copy's last block begins: a ray that climbs out of the flat floor and leaves
+    /// the slab just past them meets the wall there (in the next copy's second block, or the
+    /// previous copy's fourth), with the bounds as without them.
+    #[test]
+    fn periodic_neighbourhoods_end_past_a_narrow_last_block() {
+        let slope = 0.5f64;
+        let direction = |sign: f64| DVec3::new(sign, 0.0, slope).normalize();
+        // (wall cells along x, wall height, start x, direction along x)
+        for (wall, height, start, sign) in [(10..13, 7.0, 33.5, 1.0), (26..29, 4.0, 1.5, -1.0)] {
+            let (nx, ny) = (34, 20);
+            let heights = (0..nx * ny)
+                .map(|i| {
+                    if wall.contains(&(i % nx)) {
+                        height
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let map = HeightMap::new(nx, ny, 1.0, 1.0, heights).unwrap();
+            let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
+            assert_eq!(field.cells_x, 34);
+            let mut uncut = field.clone();
+            uncut.local_maximum = None;
+            let ray = GridRay {
+                // On the floor (heights are relative to the mean).
+                origin: DVec3::new(start, 10.2, field.z_min),
+                direction: direction(sign),
+            };
+            let facet = FacetId {
+                cell_x: start as u32,
+                cell_y: 10,
+                upper: false,
+            };
+            let with_bounds = field.intersect(&ray, Some(facet));
+            assert!(matches!(with_bounds, Traversal::Hit(_)), "{with_bounds:?}");
+            assert_eq!(
+                format!("{with_bounds:?}"),
+                format!("{:?}", uncut.intersect(&ray, Some(facet)))
+            );
+        }
+    }
+
     /// Ending a reflected walk at the neighbourhood bounds (local_maximum.rs: at once when the ray
     /// climbs faster than any facet, otherwise at the highest point) changes no outcome: the same
     /// hits, escapes and losses, to the last bit, as the walk to the slab's top, on smooth and
-    /// rough maps with masked points and walls, from grazing to steep rays.
+    /// rough maps with masked points and walls, clipped and periodic, from grazing to steep rays.
     #[test]
     fn reflected_walks_cut_at_the_local_maximum_end_alike() {
         let mut rng = Pcg64::seed_from_u64(23);
@@ -1078,7 +1130,13 @@ mod tests {
                 })
                 .collect();
             let map = HeightMap::new(nx, ny, 1.0, 0.8, heights).unwrap();
-            let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+            // Half the maps tile the plane (and their sizes are seldom multiples of a block).
+            let edges = if (map_index / 2) % 2 == 1 {
+                EdgeMode::Periodic
+            } else {
+                EdgeMode::Clip
+            };
+            let field = Heightfield::new(&map, edges).unwrap();
             let Some(local) = &field.local_maximum else {
                 panic!("a {nx} x {ny} map has the local maxima");
             };

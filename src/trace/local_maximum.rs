@@ -16,7 +16,10 @@
 //! - otherwise cannot meet the surface once it is above the highest point, so its walk can stop
 //!   there: it escapes.
 //!
-//! Nothing else changes: a walk that is cut short would only have passed over cells it clears.
+//! On a periodic map the blocks past the last ones are the first ones of the next copy (the last
+//! block of a row or column may be narrower than the others, so the region ends where the cells
+//! it holds end). Nothing else changes: a walk that is cut short would only have passed over
+//! cells it clears.
 //! On a glossy map at the paper's 75 deg most reflected rays climb faster than any facet near
 //! them (about 15 deg against a few degrees), and their walk was a quarter of the tracing time.
 //! (The 3 x 3 blocks around the ray's own, which hold every direction's, are higher and steeper:
@@ -45,18 +48,24 @@ pub(crate) struct LocalMaximum {
     pub width: usize,
     /// Row-major, `width` blocks per row, the four quadrants' bounds of a block together.
     pub values: Vec<[Bound; 4]>,
+    /// The map's cells along x and y.
+    cells: (usize, usize),
+    /// The map tiles the plane: the blocks next to the last ones are the first ones.
+    periodic: bool,
 }
 
 impl LocalMaximum {
     /// The neighbourhood bounds of one pyramid level (`pyramid` holds its blocks as [`Level`]
-    /// says) for the map of heights `z` (`z_stride` per row, cells of `dx` by `dy` metres). For
-    /// clip edges only: beyond the map there is no surface, so the neighbourhood ends there.
+    /// says) for the map of heights `z` (`z_stride` per row, cells of `dx` by `dy` metres). With
+    /// clip edges the neighbourhood ends at the map's edge (beyond it there is no surface); with
+    /// periodic ones it goes on over the first blocks.
     pub fn new(
         pyramid: &[f32],
         level: Level,
         (z, z_stride): (&[f64], usize),
         (cells_x, cells_y): (usize, usize),
         (dx, dy): (f64, f64),
+        periodic: bool,
     ) -> Self {
         let (width, height) = (level.width, level.height);
         let size = 1usize << LOCAL_LEVEL;
@@ -105,18 +114,16 @@ impl LocalMaximum {
             highest: a.highest.max(b.highest),
             steepest_squared: a.steepest_squared.max(b.steepest_squared),
         };
-        // Each block with the next one along x, forward and back (none past the map's edge: no
-        // surface is there), then those with the next row along y.
+        // Each block with the next one along x, forward and back, then those with the next row
+        // along y.
         let along_x = |back: bool| -> Vec<Bound> {
             (0..width * height)
                 .map(|b| {
                     let (bx, by) = (b % width, b / width);
-                    let next = if back {
-                        bx.saturating_sub(1)
-                    } else {
-                        (bx + 1).min(width - 1)
-                    };
-                    higher(blocks[b], blocks[by * width + next])
+                    higher(
+                        blocks[b],
+                        blocks[by * width + next_block(bx, back, width, periodic)],
+                    )
                 })
                 .collect()
         };
@@ -126,16 +133,17 @@ impl LocalMaximum {
                 let by = b / width;
                 std::array::from_fn(|quadrant| {
                     let row = &rows[quadrant & 1];
-                    let next = if quadrant & 2 == 0 {
-                        (by + 1).min(height - 1)
-                    } else {
-                        by.saturating_sub(1)
-                    };
+                    let next = next_block(by, quadrant & 2 != 0, height, periodic);
                     higher(row[b], row[next * width + b % width])
                 })
             })
             .collect();
-        LocalMaximum { width, values }
+        LocalMaximum {
+            width,
+            values,
+            cells: (cells_x, cells_y),
+            periodic,
+        }
     }
 
     /// The quadrant of a grid direction: bit 0 set when it moves towards -x, bit 1 towards -y (a
@@ -158,17 +166,32 @@ impl LocalMaximum {
         (gx, gy): (f64, f64),
         (inv_gx, inv_gy): (f64, f64),
     ) -> (f64, Bound) {
-        let size = (1usize << LOCAL_LEVEL) as f64;
-        let border = |b: usize, g: f64| {
-            if g >= 0.0 {
-                (b + 2) as f64 * size
+        let size = 1usize << LOCAL_LEVEL;
+        let blocks = (self.width, self.values.len() / self.width);
+        // Where the two blocks end along one axis: for clip edges as if the map went on (nothing
+        // is beyond it); for periodic ones past the next block's cells in the next copy (the last
+        // block of a row or column may be narrower).
+        let border = |b: usize, g: f64, blocks: usize, cells: usize| -> f64 {
+            let start = (b * size) as f64;
+            if !self.periodic {
+                if g >= 0.0 {
+                    start + 2.0 * size as f64
+                } else {
+                    start - size as f64
+                }
             } else {
-                (b as f64 - 1.0) * size
+                let cells_of = |k: usize| (cells - k * size).min(size) as f64;
+                let next = next_block(b, g < 0.0, blocks, true);
+                if g >= 0.0 {
+                    start + cells_of(b) + cells_of(next)
+                } else {
+                    start - cells_of(next)
+                }
             }
         };
         // A zero component has an infinite inverse and a border ahead: it never leaves that way.
-        let t_x = (border(bx, gx) - origin.x) * inv_gx;
-        let t_y = (border(by, gy) - origin.y) * inv_gy;
+        let t_x = (border(bx, gx, blocks.0, self.cells.0) - origin.x) * inv_gx;
+        let t_y = (border(by, gy, blocks.1, self.cells.1) - origin.y) * inv_gy;
         let bound = self.values.get(by * self.width + bx).map_or(
             Bound {
                 highest: f32::INFINITY,
@@ -182,6 +205,17 @@ impl LocalMaximum {
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         self.values.len() * std::mem::size_of::<[Bound; 4]>()
+    }
+}
+
+/// The block next to `b` along an axis of `blocks` blocks, forward or `back`: beyond the edge of
+/// a clipped map the block itself (no surface is there), of a periodic one the first or last.
+fn next_block(b: usize, back: bool, blocks: usize, periodic: bool) -> usize {
+    match (back, periodic) {
+        (false, false) => (b + 1).min(blocks - 1),
+        (true, false) => b.saturating_sub(1),
+        (false, true) => (b + 1) % blocks,
+        (true, true) => (b + blocks - 1) % blocks,
     }
 }
 
@@ -296,11 +330,53 @@ mod tests {
             }
         }
         assert!(holes > 0);
-        // Periodic maps have none (their neighbourhoods would wrap).
-        let map = HeightMap::from_fn(40, 40, 1.0, 1.0, |x, y| x * y).unwrap();
-        assert!(Heightfield::new(&map, EdgeMode::Periodic)
-            .unwrap()
-            .local_maximum
-            .is_none());
+        // A periodic map's neighbourhoods go on over the first blocks past the last ones (here
+        // narrower than the others).
+        let map =
+            HeightMap::from_fn(50, 29, 1.0, 1.0, |x, y| (x * 0.3).sin() + 0.02 * x * y).unwrap();
+        let field = Heightfield::new(&map, EdgeMode::Periodic).unwrap();
+        let local = field.local_maximum.as_ref().unwrap();
+        let blocks = (local.width, local.values.len() / local.width);
+        assert_eq!(
+            blocks,
+            (field.cells_x.div_ceil(size), field.cells_y.div_ceil(size))
+        );
+        let wrapped = |b: usize, back: bool, blocks: usize, cells: usize| {
+            let next = if back {
+                (b + blocks - 1) % blocks
+            } else {
+                (b + 1) % blocks
+            };
+            [b, next]
+                .into_iter()
+                .flat_map(move |k| k * size..((k + 1) * size).min(cells))
+        };
+        for by in 0..blocks.1 {
+            for bx in 0..blocks.0 {
+                for (gx, gy) in [(1.0, 0.5), (-1.0, 0.0), (0.3, -2.0), (-0.1, -0.1)] {
+                    let (mut highest, mut steepest) = (f64::NEG_INFINITY, 0.0f64);
+                    for cj in wrapped(by, gy < 0.0, blocks.1, field.cells_y) {
+                        for ci in wrapped(bx, gx < 0.0, blocks.0, field.cells_x) {
+                            let [z00, z10, z01, z11] = field.cell_corners(ci, cj);
+                            highest = highest.max(z00.max(z10).max(z01).max(z11));
+                            for (p, q) in [(z10 - z00, z11 - z10), (z11 - z01, z01 - z00)] {
+                                steepest = steepest.max(p * p + q * q);
+                            }
+                        }
+                    }
+                    let bound = local.values[by * blocks.0 + bx][LocalMaximum::quadrant((gx, gy))];
+                    let (value, slope) =
+                        (f64::from(bound.highest), f64::from(bound.steepest_squared));
+                    assert!(
+                        value >= highest && value - highest <= highest.abs() * 1e-6 + 1e-12,
+                        "periodic block {bx},{by} towards {gx},{gy}: {value} vs {highest}"
+                    );
+                    assert!(
+                        slope >= steepest && slope - steepest <= steepest * 1e-6,
+                        "periodic block {bx},{by} towards {gx},{gy}: {slope} vs {steepest}"
+                    );
+                }
+            }
+        }
     }
 }
