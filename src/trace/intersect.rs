@@ -379,9 +379,9 @@ impl Heightfield {
         // any facet there (it starts on the surface, so it stays above it), and otherwise once it
         // is above their highest point. (Starting a lamp ray's walk where it comes down to the
         // highest point around its entry, the same bound the other way, gives the same results
-        // but was slower: the walk's start waits for that division.)
-        // (Periodic edges: whole periods between the origin and the stored copy of the cell a
-        // reflected ray leaves.)
+        // but was slower: the walk's start waits for that division.) With periodic edges the
+        // bounds and the walk take the stored copy of the cell a reflected ray leaves: this many
+        // whole periods from its origin.
         let facet_shift = match (PERIODIC, exclude) {
             (true, Some(facet)) => DVec3::new(
                 ((o.x - facet.cell_x as f64 - 0.5) / self.cells_x as f64).round()
@@ -1099,16 +1099,16 @@ mod tests {
                 rng.random_range(40..120usize),
                 rng.random_range(40..90usize),
             );
-            // Spiky noise on a smooth swell: the local maximum is well below the map's top. Half
-            // the maps also have walls a few cells thick, 24 to 40 cells apart along x or y, so
-            // that the blocks ahead of a ray are often much higher and steeper than those behind
-            // it, or than those it is over.
+            // Spiky noise on a smooth swell: the local maximum is well below the map's top. Every
+            // other map is smooth, so that most rays leave it climbing faster than any facet near
+            // them.
             let smooth = map_index % 2 == 0;
             let amplitude = rng.random_range(0.02..if smooth { 0.3 } else { 3.0 });
-            let walls = map_index % 4 == 1 || map_index % 4 == 2;
-            // The other maps are smooth, so that most rays leave them climbing faster than any
-            // facet near them.
             let noise = if smooth { 0.02 } else { 1.0 };
+            // Half the maps also have walls a few cells thick, 24 to 40 cells apart along x or y,
+            // so that the blocks ahead of a ray are often much higher and steeper than those
+            // behind it, or than those it is over.
+            let walls = map_index % 4 == 1 || map_index % 4 == 2;
             let spacing = rng.random_range(24..40usize);
             let heights: Vec<f64> = (0..nx * ny)
                 .map(|i| {

@@ -20,6 +20,7 @@
 //! block of a row or column may be narrower than the others, so the region ends where the cells
 //! it holds end). Nothing else changes: a walk that is cut short would only have passed over
 //! cells it clears.
+//!
 //! On a glossy map at the paper's 75 deg most reflected rays climb faster than any facet near
 //! them (about 15 deg against a few degrees), and their walk was a quarter of the tracing time.
 //! (The 3 x 3 blocks around the ray's own, which hold every direction's, are higher and steeper:
@@ -48,6 +49,8 @@ pub(crate) struct LocalMaximum {
     pub width: usize,
     /// Row-major, `width` blocks per row, the four quadrants' bounds of a block together.
     pub values: Vec<[Bound; 4]>,
+    /// Blocks along y (`width` along x).
+    height: usize,
     /// The map's cells along x and y.
     cells: (usize, usize),
     /// The map tiles the plane: the blocks next to the last ones are the first ones.
@@ -141,6 +144,7 @@ impl LocalMaximum {
         LocalMaximum {
             width,
             values,
+            height,
             cells: (cells_x, cells_y),
             periodic,
         }
@@ -167,7 +171,6 @@ impl LocalMaximum {
         (inv_gx, inv_gy): (f64, f64),
     ) -> (f64, Bound) {
         let size = 1usize << LOCAL_LEVEL;
-        let blocks = (self.width, self.values.len() / self.width);
         // Where the two blocks end along one axis: for clip edges as if the map went on (nothing
         // is beyond it); for periodic ones past the next block's cells in the next copy (the last
         // block of a row or column may be narrower).
@@ -190,8 +193,8 @@ impl LocalMaximum {
             }
         };
         // A zero component has an infinite inverse and a border ahead: it never leaves that way.
-        let t_x = (border(bx, gx, blocks.0, self.cells.0) - origin.x) * inv_gx;
-        let t_y = (border(by, gy, blocks.1, self.cells.1) - origin.y) * inv_gy;
+        let t_x = (border(bx, gx, self.width, self.cells.0) - origin.x) * inv_gx;
+        let t_y = (border(by, gy, self.height, self.cells.1) - origin.y) * inv_gy;
         let bound = self.values.get(by * self.width + bx).map_or(
             Bound {
                 highest: f32::INFINITY,
@@ -231,6 +234,13 @@ mod tests {
     /// cells that are not square; and there is no slope bound over a masked point.
     #[test]
     fn each_value_is_the_highest_point_of_its_neighbourhood() {
+        let size = 1usize << LOCAL_LEVEL;
+        // The cells of the blocks from `b` one block on, forward or back, along one axis.
+        let span = |b: usize, back: bool, cells: usize| {
+            let first = if back { b.saturating_sub(1) } else { b };
+            let last = if back { b } else { b + 1 };
+            first * size..((last + 1) * size).min(cells)
+        };
         for (nx, ny) in [(65, 33), (50, 47), (17, 200)] {
             let map = HeightMap::from_fn(nx, ny, 1.0, 1.0, |x, y| {
                 (x * 0.37).sin() * (y * 0.21).cos() + 0.01 * x
@@ -238,16 +248,9 @@ mod tests {
             .unwrap();
             let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
             let local = field.local_maximum.as_ref().unwrap();
-            let size = 1usize << LOCAL_LEVEL;
             let blocks_y = local.values.len() / local.width;
             assert_eq!(local.width, field.cells_x.div_ceil(size));
             assert_eq!(blocks_y, field.cells_y.div_ceil(size));
-            // The cells of the blocks from `b` one block on, forward or back, along one axis.
-            let span = |b: usize, back: bool, cells: usize| {
-                let first = if back { b.saturating_sub(1) } else { b };
-                let last = if back { b } else { b + 1 };
-                first * size..((last + 1) * size).min(cells)
-            };
             for by in 0..blocks_y {
                 for bx in 0..local.width {
                     for (gx, gy) in [(1.0, 0.5), (-1.0, 0.0), (0.3, -2.0), (-0.1, -0.1)] {
@@ -288,13 +291,7 @@ mod tests {
         let map = HeightMap::new(nx, ny, 0.7, 1.3, heights).unwrap();
         let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
         let local = field.local_maximum.as_ref().unwrap();
-        let size = 1usize << LOCAL_LEVEL;
         let blocks_y = local.values.len() / local.width;
-        let span = |b: usize, back: bool, cells: usize| {
-            let first = if back { b.saturating_sub(1) } else { b };
-            let last = if back { b } else { b + 1 };
-            first * size..((last + 1) * size).min(cells)
-        };
         let mut holes = 0;
         for by in 0..blocks_y {
             for bx in 0..local.width {
