@@ -88,10 +88,11 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
          the Rayleigh criterion (Eq. 3, g = (4π σ cos θ / λ)²) says grazing light sees a smoother \
          surface, which is why matte papers are compared at 75° or 85°.",
     );
+    scene.lamp_phi_deg = super::view3d::wrap_azimuth(scene.lamp_phi_deg);
     slider(
         ui,
         &mut scene.lamp_phi_deg,
-        0.0..=360.0,
+        -180.0..=180.0,
         "Lamp azimuth φ",
         "°",
         "Direction of the plane of incidence across the sheet, from +x (the map's columns). \
@@ -221,9 +222,10 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         1.0..=1000.0,
         "Bounce limit",
         "",
-        "Reflections after which a ray still on the surface counts as trapped. 1 gives the \
-         single-scattering picture of the facet models; rough papers need several bounces \
-         (multiple scattering raises the diffuse background).",
+        "The most reflections a ray makes: light escapes after up to this many, and what would \
+         reflect once more counts as trapped. 1 gives the single-scattering picture of the facet \
+         models; rough papers need several bounces (multiple scattering raises the diffuse \
+         background).",
     );
     scene.max_bounces = bounces.round().max(1.0) as u32;
     choice(

@@ -147,6 +147,9 @@ pub struct GonioApp {
     pub(crate) view3d_renders: Arc<std::sync::atomic::AtomicU64>,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
     pub(crate) dragging_lamp: bool,
+    /// Whether the scene and view are saved for the next start: not in a screenshot run, which
+    /// must leave the user's next session as it was.
+    persists: bool,
 }
 
 impl GonioApp {
@@ -166,8 +169,10 @@ impl GonioApp {
             .unwrap_or_default();
         let scene = options.scene.or(restored_scene).unwrap_or_default();
         let view3d = cc.wgpu_render_state.as_ref().map(View3d::new);
+        let persists = options.screenshot.is_none();
         let mut app = Self::with_context(&cc.egui_ctx, scene, view, options.screenshot);
         app.view3d = view3d;
+        app.persists = persists;
         app
     }
 
@@ -250,6 +255,7 @@ impl GonioApp {
             overlay_builds: 0,
             parent_window: None,
             view3d_renders: Arc::default(),
+            persists: true,
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();
@@ -997,9 +1003,12 @@ impl GonioApp {
         self.view3d.is_some()
     }
 
-    /// Saves the scene and view settings to eframe storage.
-    pub(crate) fn persist(&self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, SCENE_KEY, &self.scene);
-        eframe::set_value(storage, VIEW_KEY, &self.view);
+    /// Saves the scene and view settings to eframe storage for the next start (nothing in a
+    /// screenshot run).
+    pub fn persist(&self, storage: &mut dyn eframe::Storage) {
+        if self.persists {
+            eframe::set_value(storage, SCENE_KEY, &self.scene);
+            eframe::set_value(storage, VIEW_KEY, &self.view);
+        }
     }
 }

@@ -216,7 +216,7 @@ impl GonioApp {
                     }
                     if let Some(slot) = self
                         .selected
-                        .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
+                        .and_then(|id| self.surfaces.iter_mut().find(|s| s.id == id))
                     {
                         surface_details_ui(ui, slot, &self.scene);
                     }

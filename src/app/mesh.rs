@@ -163,7 +163,7 @@ pub fn build_mesh(
             let v10 = v00 + 1;
             let v01 = v00 + points_x as u32;
             let v11 = v01 + 1;
-            // The two facets of conventions.md: lower (00, 10, 11), upper (00, 11, 01).
+            // The two facets of docs/conventions.md: lower (00, 10, 11), upper (00, 11, 01).
             indices.extend_from_slice(&[v00, v10, v11, v00, v11, v01]);
         }
     }

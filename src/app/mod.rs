@@ -1,4 +1,4 @@
-//! The desktop app: a virtual goniometer you drive by hand (issue 4).
+//! The desktop app: a virtual goniometer you drive by hand.
 //!
 //! One file per concern: [`state`] (the scene, persisted), [`loader`] and [`worker`] (background
 //! threads: the UI thread never loads files or traces), [`controls`], [`plots`], [`surface_panel`],
@@ -32,9 +32,23 @@ pub use gonio_app::{AppOptions, CurveSlot, GonioApp, SlotStatus, SurfaceSlot};
 pub use state::{Scene, SurfaceEntry, SurfaceSource, ViewSettings};
 
 use eframe::egui;
+use std::path::PathBuf;
+
+/// What the command line asks of the window.
+#[derive(Debug, Clone, Default)]
+pub struct LaunchOptions {
+    /// A height map to open instead of the bundled example, or a scene file (.json).
+    pub surface: Option<PathBuf>,
+    /// Lamp polar angle, degrees.
+    pub theta: Option<f64>,
+    /// Number of rays.
+    pub rays: Option<usize>,
+    /// Save the window here once the trace is complete, then close.
+    pub screenshot: Option<PathBuf>,
+}
 
 /// Opens the app window (`gonio`, `gonio app`, `cargo run`).
-pub fn run(args: crate::cli::AppArgs) -> anyhow::Result<()> {
+pub fn run(args: LaunchOptions) -> anyhow::Result<()> {
     let mut scene = None;
     let mut view = None;
     // `--surface FILE.json` opens a scene file (with its display options, if it has them).

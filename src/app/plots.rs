@@ -433,6 +433,11 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                     ui.end_row();
                     for slot in visible {
                         ui.colored_label(colour(slot.entry.colour), slot.label());
+                        if let super::gonio_app::SlotStatus::Failed(error) = &slot.status {
+                            ui.colored_label(Color32::RED, format!("not loaded: {error}"));
+                            ui.end_row();
+                            continue;
+                        }
                         match (&slot.result, &slot.trace_error) {
                             (_, Some(error)) => {
                                 ui.colored_label(Color32::RED, error);

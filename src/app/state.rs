@@ -48,6 +48,29 @@ impl SurfaceSource {
         }
     }
 
+    /// The grade a map is taken to be of until the user names one: a synthetic map's grade, or a
+    /// file's name without its extension and a trailing map number (`jet_plus_03.x3p` and
+    /// `jet_plus-4.sur` are both of `jet_plus`).
+    pub fn default_grade(&self) -> String {
+        match self {
+            SurfaceSource::Synthetic { grade, .. } => grade.name().to_owned(),
+            SurfaceSource::File(path) => {
+                let stem = path
+                    .file_stem()
+                    .map(|stem| stem.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let base = stem
+                    .trim_end_matches(|c: char| c.is_ascii_digit())
+                    .trim_end_matches(['_', '-', ' ', '.', '#']);
+                if base.is_empty() {
+                    stem
+                } else {
+                    base.to_owned()
+                }
+            }
+        }
+    }
+
     /// Short name for lists and legends.
     pub fn label(&self) -> String {
         match self {
@@ -87,6 +110,11 @@ pub struct SurfaceEntry {
     /// every grade by JET+). At most one surface is the reference.
     #[serde(default)]
     pub reference: bool,
+    /// The grade (the kind of paper) this map is of, when the user named it: the gloss dispersion
+    /// (the paper's Table 3) is taken over repeat maps of one grade. None: see
+    /// [`SurfaceSource::default_grade`].
+    #[serde(default)]
+    pub grade: Option<String>,
 }
 
 impl SurfaceEntry {
@@ -97,7 +125,18 @@ impl SurfaceEntry {
             colour,
             visible: true,
             reference: false,
+            grade: None,
         }
+    }
+
+    /// The grade this map is of: the user's name for it, else [`SurfaceSource::default_grade`].
+    pub fn grade(&self) -> String {
+        self.grade
+            .as_deref()
+            .map(str::trim)
+            .filter(|name| !name.is_empty())
+            .map(str::to_owned)
+            .unwrap_or_else(|| self.source.default_grade())
     }
 }
 
@@ -498,11 +537,31 @@ mod tests {
     }
 
     #[test]
+    fn a_map_is_of_its_synthetic_grade_or_of_its_file_name_without_the_map_number() {
+        let file = |name: &str| SurfaceEntry::new(SurfaceSource::File(name.into()), PALETTE[0]);
+        assert_eq!(file("maps/jet_plus_03.x3p").grade(), "jet_plus");
+        assert_eq!(file("jet_plus-4.sur").grade(), "jet_plus");
+        assert_eq!(file("coated.al3d").grade(), "coated");
+        assert_eq!(file("0042.x3p").grade(), "0042");
+        let synthetic = SurfaceEntry::new(
+            SurfaceSource::paper_field(PaperGrade::Coated, 3),
+            PALETTE[0],
+        );
+        assert_eq!(synthetic.grade(), PaperGrade::Coated.name());
+        let named = SurfaceEntry {
+            grade: Some(" Q+ ".into()),
+            ..file("a1.x3p")
+        };
+        assert_eq!(named.grade(), "Q+");
+    }
+
+    #[test]
     fn scene_round_trips_through_json() {
         let mut scene = Scene::default();
         scene.surfaces.push(SurfaceEntry {
             visible: false,
             reference: true,
+            grade: Some("office".into()),
             ..SurfaceEntry::new(SurfaceSource::File("a/b.al3d".into()), PALETTE[1])
         });
         let json = serde_json::to_string(&scene).unwrap();

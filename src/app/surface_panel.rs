@@ -4,7 +4,7 @@
 use super::gonio_app::{CurveSlot, SlotStatus, SurfaceSlot};
 use super::loader::LoadProgress;
 use super::spectra::{AcfCurve, SurfaceSpectra};
-use super::state::Scene;
+use super::state::{Scene, SurfaceEntry};
 use crate::optics::{validity_report, ValidityLevel};
 use crate::roughness::CORRELATION_THRESHOLD;
 use crate::surface::format_length;
@@ -142,10 +142,38 @@ fn level_colour(level: ValidityLevel) -> Color32 {
     }
 }
 
-/// Roughness and validity of the selected surface.
-pub fn surface_details_ui(ui: &mut Ui, slot: &SurfaceSlot, scene: &Scene) {
+/// Label of the grade field (tests find it by it).
+pub const GRADE_LABEL: &str = "grade";
+
+/// The selected surface's grade: the name its repeat maps share, which the gloss dispersion
+/// groups by.
+pub fn grade_ui(ui: &mut Ui, entry: &mut SurfaceEntry) {
+    let tooltip = "The grade (kind of paper) this map is of. The gloss dispersion (the reference \
+                   study's Table 3) is taken over repeat maps of one grade and objective. Empty: \
+                   the synthetic grade, or the file name without its map number.";
+    ui.horizontal(|ui| {
+        ui.label(GRADE_LABEL).on_hover_text(tooltip);
+        let mut name = entry.grade.clone().unwrap_or_default();
+        let hint = entry.source.default_grade();
+        if ui
+            .add(
+                egui::TextEdit::singleline(&mut name)
+                    .hint_text(hint)
+                    .desired_width(140.0),
+            )
+            .on_hover_text(tooltip)
+            .changed()
+        {
+            entry.grade = Some(name).filter(|n| !n.trim().is_empty());
+        }
+    });
+}
+
+/// The selected surface's grade, roughness and validity.
+pub fn surface_details_ui(ui: &mut Ui, slot: &mut SurfaceSlot, scene: &Scene) {
     ui.separator();
     ui.label(RichText::new(slot.label()).strong());
+    grade_ui(ui, &mut slot.entry);
     let surface = match &slot.status {
         SlotStatus::Loading => {
             load_progress_ui(ui, slot.load_progress.as_ref());

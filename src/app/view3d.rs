@@ -4,8 +4,9 @@
 //!
 //! The scene is rendered offscreen (its own colour texture and depth buffer) in `prepare`, then
 //! copied into egui's render pass in `paint`. Orbit: drag; pan: right-drag or shift-drag; zoom:
-//! scroll; the lamp: drag the lamp disk itself (the pointer is projected onto the sphere of lamp
-//! positions) or ctrl-drag anywhere (horizontal: azimuth, vertical: polar angle).
+//! scroll; the lamp: drag the lamp disk itself to sweep θ in the plane of incidence (the pointer is
+//! projected onto that plane), alt-drag it to move it over the sphere of lamp positions (θ and φ),
+//! or ctrl-drag anywhere (horizontal: azimuth, vertical: polar angle).
 //!
 //! Optional overlays: a sample of traced ray paths coloured by their number of bounces (a second
 //! pipeline with line topology), and the hemisphere of exit directions as a dome of translucent
@@ -157,11 +158,50 @@ pub fn lamp_angles_at(
         .acos()
         .to_degrees()
         .clamp(0.0, 89.9);
-    let phi = (point.y as f64)
-        .atan2(point.x as f64)
-        .to_degrees()
-        .rem_euclid(360.0);
+    let phi = wrap_azimuth((point.y as f64).atan2(point.x as f64).to_degrees());
     Some((theta, phi))
+}
+
+/// The lamp polar angle (degrees) that puts the lamp under the pointer while it stays in its plane
+/// of incidence (azimuth `phi_deg`): the eye ray through `ndc` meets that vertical plane, and the
+/// point's angle from the normal on the lamp's side is θ (clamped to 0..89.9; the far side of the
+/// normal gives 0). A ray along the plane gives None. Dragging by it sweeps θ alone, as a
+/// goniometer's arm does.
+pub fn lamp_theta_in_plane_at(
+    camera: &Camera,
+    aspect: f32,
+    ndc: [f32; 2],
+    phi_deg: f64,
+) -> Option<f64> {
+    let (origin, direction) = camera.ray_through(aspect, ndc)?;
+    let (sin_phi, cos_phi) = phi_deg.to_radians().sin_cos();
+    // The plane of incidence holds z and h = (cos phi, sin phi, 0); its normal is across it.
+    let across = Vec3::new(-sin_phi as f32, cos_phi as f32, 0.0);
+    let along = Vec3::new(cos_phi as f32, sin_phi as f32, 0.0);
+    let denominator = direction.dot(across);
+    if denominator.abs() < 1e-6 {
+        return None;
+    }
+    let t = -origin.dot(across) / denominator;
+    if t <= 0.0 {
+        return None;
+    }
+    let point = origin + direction * t;
+    let (u, w) = (point.dot(along) as f64, point.z as f64);
+    if !(u.is_finite() && w.is_finite()) {
+        return None;
+    }
+    Some(u.atan2(w).to_degrees().clamp(0.0, 89.9))
+}
+
+/// An azimuth in degrees brought to (-180, 180], so that it never jumps from 359.9 to 0 on screen.
+pub fn wrap_azimuth(phi_deg: f64) -> f64 {
+    let wrapped = (phi_deg + 180.0).rem_euclid(360.0) - 180.0;
+    if wrapped == -180.0 {
+        180.0
+    } else {
+        wrapped
+    }
 }
 
 /// The colour map of the mesh (five viridis stops, as in the shader), for the colour bar.
@@ -1032,24 +1072,33 @@ impl super::gonio_app::GonioApp {
         }
         let delta = response.drag_delta();
         if self.dragging_lamp && response.dragged_by(egui::PointerButton::Primary) {
-            if let (Some(pointer), Some((centre, _))) =
-                (response.interact_pointer_pos(), self.lamp_centre_view(mesh))
-            {
-                let radius = centre.length() as f32;
-                if let Some((theta, phi)) = lamp_angles_at(
-                    &self.camera,
-                    aspect,
-                    to_ndc(rect, pointer),
-                    radius,
-                    centre.as_vec3(),
-                ) {
+            let before = (self.scene.lamp_theta_deg, self.scene.lamp_phi_deg);
+            if let Some(pointer) = response.interact_pointer_pos() {
+                let ndc = to_ndc(rect, pointer);
+                if modifiers.alt {
+                    // Alt: the lamp follows the pointer over its sphere, azimuth included.
+                    if let Some((centre, _)) = self.lamp_centre_view(mesh) {
+                        let radius = centre.length() as f32;
+                        if let Some((theta, phi)) =
+                            lamp_angles_at(&self.camera, aspect, ndc, radius, centre.as_vec3())
+                        {
+                            self.scene.lamp_theta_deg = theta;
+                            self.scene.lamp_phi_deg = phi;
+                        }
+                    }
+                } else if let Some(theta) =
+                    lamp_theta_in_plane_at(&self.camera, aspect, ndc, self.scene.lamp_phi_deg)
+                {
                     self.scene.lamp_theta_deg = theta;
-                    self.scene.lamp_phi_deg = phi;
                 }
             }
+            if before != (self.scene.lamp_theta_deg, self.scene.lamp_phi_deg) {
+                // The side panel was drawn before this view in this frame: draw the next one at
+                // once, so that the slider, the overlay and the plot show the same angle.
+                ui.ctx().request_repaint();
+            }
         } else if response.dragged_by(egui::PointerButton::Primary) && modifiers.command {
-            self.scene.lamp_phi_deg =
-                (self.scene.lamp_phi_deg + delta.x as f64 * 0.5).rem_euclid(360.0);
+            self.scene.lamp_phi_deg = wrap_azimuth(self.scene.lamp_phi_deg + delta.x as f64 * 0.5);
             self.scene.lamp_theta_deg =
                 (self.scene.lamp_theta_deg - delta.y as f64 * 0.25).clamp(0.0, 89.9);
         } else if response.dragged_by(egui::PointerButton::Secondary)
@@ -1282,7 +1331,7 @@ impl super::gonio_app::GonioApp {
             text_colour,
         );
         let hint = format!(
-            "drag the lamp disk: move the lamp · drag: orbit · right/shift-drag: pan · scroll: zoom · ctrl-drag: lamp · {} x {} mesh points · z x{:.0}",
+            "drag the lamp disk: θ · alt-drag it: θ and φ · drag: orbit · right/shift-drag: pan · scroll: zoom · ctrl-drag: lamp · {} x {} mesh points · z x{:.0}",
             mesh.points_x, mesh.points_y, exaggeration
         );
         painter.text(
@@ -1357,7 +1406,25 @@ mod tests {
             assert!((t - theta).abs() < 0.05, "{t} vs {theta}");
             let dp = (p - phi).rem_euclid(360.0);
             assert!(dp.min(360.0 - dp) < 0.05, "{p} vs {phi}");
+            assert!((-180.0..=180.0).contains(&p), "{p}");
+            // Dragged in its plane of incidence, the lamp keeps its azimuth and finds its θ.
+            let in_plane = lamp_theta_in_plane_at(&camera, aspect, ndc, phi).unwrap();
+            assert!((in_plane - theta).abs() < 0.05, "{in_plane} vs {theta}");
         }
+        // A pointer off the lamp's sphere still gives a θ in the plane of incidence, and moving
+        // it up the screen raises the lamp towards the normal.
+        let low = camera
+            .project(aspect, crate::trace::direction(1.3, 0.0).as_vec3() * 3.0)
+            .unwrap();
+        let high = camera
+            .project(aspect, crate::trace::direction(0.4, 0.0).as_vec3() * 3.0)
+            .unwrap();
+        let t_low = lamp_theta_in_plane_at(&camera, aspect, low, 0.0).unwrap();
+        let t_high = lamp_theta_in_plane_at(&camera, aspect, high, 0.0).unwrap();
+        assert!(t_high < t_low, "{t_high} vs {t_low}");
+        assert_eq!(wrap_azimuth(350.0), -10.0);
+        assert_eq!(wrap_azimuth(-180.0), 180.0);
+        assert_eq!(wrap_azimuth(540.0), 180.0);
         // Far off the sphere: clamps to a valid lamp position.
         let (t, _) = lamp_angles_at(
             &camera,

@@ -79,8 +79,8 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         rays: args.rays,
         ..config.clone()
     };
-    // The median of the repetitions, like every other step (a single run on a shared machine
-    // moved by 10-30 % from one run to the next).
+    // The median of the repetitions, like every other step: a single run on a shared machine is
+    // not a measurement.
     let mut speeds = Vec::with_capacity(args.repeat);
     for _ in 0..args.repeat {
         speeds.push(trace(&field, &throughput)?.rays_per_second);

@@ -24,7 +24,8 @@ pub struct GoniometerArgs {
     /// Extinction coefficient k.
     #[arg(long, default_value_t = 0.0)]
     pub k: f64,
-    /// Bounce limit.
+    /// Bounce limit: light escapes after up to this many reflections, and what would reflect once
+    /// more counts as trapped (1: single scattering).
     #[arg(long, default_value_t = 100)]
     pub max_bounces: u32,
     /// Seed of the random choices.

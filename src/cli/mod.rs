@@ -105,10 +105,31 @@ fn end_quietly_when_the_output_closes() {
     }
 }
 
+/// Opens the desktop app.
+#[cfg(feature = "app")]
+fn run_app(args: AppArgs) -> anyhow::Result<()> {
+    crate::app::run(crate::app::LaunchOptions {
+        surface: args.surface,
+        theta: args.theta,
+        rays: args.rays,
+        screenshot: args.screenshot,
+    })
+}
+
+/// This build has no window: says how to get one.
+#[cfg(not(feature = "app"))]
+fn run_app(_: AppArgs) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "this gonio was built without the desktop app (cargo's --no-default-features); build it \
+         with the default features (`cargo run --release`, or `cargo install --path .`) to open \
+         the window, or use the sub-commands (`gonio --help`)"
+    )
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command.unwrap_or(Command::App(AppArgs::default())) {
-        Command::App(args) => crate::app::run(args),
+        Command::App(args) => run_app(args),
         Command::Stats(args) => stats::run(&args),
         Command::Synth(args) => synth::run(&args),
         Command::Convert(args) => {

@@ -21,7 +21,7 @@ const AZIMUTH_ORDER: usize = 48;
 
 /// Single-scattering albedo with R = 1, the Beckmann distribution of total rms slope `alpha` (= Sdq) and
 /// height-correlated Smith masking-shadowing, at incidence `theta_i` (rad from the normal): the energy
-/// leaving after one bounce (physics.md, table V5). 1 for alpha = 0 (a mirror), 0 at grazing incidence.
+/// leaving after one bounce (docs/physics.md, table V5). 1 for alpha = 0 (a mirror), 0 at grazing incidence.
 pub fn single_scattering_albedo(theta_i: f64, alpha: f64) -> f64 {
     directional_albedo(
         theta_i,

@@ -3,7 +3,7 @@
 //! I / I0 = rho(theta) exp(-(4 pi sigma cos theta / lambda)^2).
 //!
 //! The paper prints the exponent as exp((-4 pi sigma cos / lambda)^2), which would grow with roughness;
-//! the physical form (physics.md) has the minus sign outside the square. This is a wave-optics term (the
+//! the physical form (docs/physics.md) has the minus sign outside the square. This is a wave-optics term (the
 //! coherent, mirror-like part of the reflected field): a geometric-optics tracer cannot reproduce it, and
 //! it assumes sigma << lambda (see [`crate::optics::validity_report`]).
 

@@ -1,6 +1,6 @@
 //! Facet-model prediction of the tracer's indicatrix: the fraction of the incident energy whose exit
 //! direction lies in a cone of half-angle `aperture` around the viewing direction V(t) (the angular
-//! receptor of conventions.md; the paper's "fraction of the light scattered into Theta +- Delta theta").
+//! receptor of docs/conventions.md; the paper's "fraction of the light scattered into Theta +- Delta theta").
 //!
 //! I(t) = integral over the cone of f(L, o) cos_o d omega_o, with f the single-bounce facet BRDF
 //! (Beckmann, height-correlated Smith, Fresnel of the material). The cone is integrated in polar
@@ -116,7 +116,7 @@ pub fn energy_in_cone(
         (specular_azimuth - PI, specular_azimuth + PI, 1.0)
     };
 
-    // lobe widths of the reflected directions (physics.md V2): in plane sqrt2 alpha, out of plane sqrt2 alpha cos
+    // lobe widths of the reflected directions (docs/physics.md V2): in plane sqrt2 alpha, out of plane sqrt2 alpha cos
     let width_in = SQRT_2 * alpha;
     let width_out = (SQRT_2 * alpha * light.z).max(1e-9);
     let radial_breaks = breakpoints(0.0, half_angle, specular_offset, &[width_out, width_in]);

@@ -1,5 +1,5 @@
 //! Gloss units (GU): the signal relative to a smooth black-glass standard measured in the same geometry
-//! (conventions.md): GU = 100 x signal / R_Fresnel(theta, n_std), with R from Eq. (1).
+//! (docs/conventions.md): GU = 100 x signal / R_Fresnel(theta, n_std), with R from Eq. (1).
 //!
 //! TAPPI T480 / ISO 8254-1 (75 deg): n_std = 1.540. ISO 2813 / ASTM D523 (20, 60, 85 deg): n_std = 1.567
 //! (at 587.6 nm). A perfect mirror therefore reads 384.4 GU at TAPPI 75 deg and 2037.6 / 999.4 / 161.5 GU at

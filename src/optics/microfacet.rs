@@ -3,7 +3,7 @@
 //!
 //! Roughness: `alpha` is the *total* rms slope, ISO Sdq = 2 sigma / tau for a Gaussian autocorrelation
 //! sigma^2 exp(-r^2/tau^2) (the per-axis rms slope is alpha / sqrt 2). Directions are in the map frame,
-//! z up (conventions.md).
+//! z up (docs/conventions.md).
 
 use super::material::{Material, Polarisation};
 use super::special::not_positive;

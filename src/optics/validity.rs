@@ -1,5 +1,5 @@
 //! Which model can be trusted for a given surface and geometry: a validity report built from the rules of
-//! thumb of physics.md ("Where methods fail").
+//! thumb of docs/physics.md ("Where methods fail").
 //!
 //! * Geometric optics (the ray tracer, and the facet model): Tang & Buckius need sigma/lambda >= 1 and
 //!   tau/lambda >= 1 (the paper, sec. 3.C); the Kirchhoff-GO rules of thumb are (k sigma cos theta)^2 > 10,

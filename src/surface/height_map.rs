@@ -91,7 +91,7 @@ impl HeightMap {
     }
 
     /// Builds a map by evaluating `f(x, y)` at every grid point, with x, y measured from the map's centre
-    /// (conventions.md: point (i, j) sits at (i dx - x0, j dy - y0)).
+    /// (docs/conventions.md: point (i, j) sits at (i dx - x0, j dy - y0)).
     pub fn from_fn(
         nx: usize,
         ny: usize,

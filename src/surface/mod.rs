@@ -1,6 +1,6 @@
 //! Height maps: the measured (or synthesised) topography every later stage works on.
 //!
-//! Conventions (../shared/reference/conventions.md): x runs along columns (index `i`, spacing `dx`),
+//! Conventions (docs/conventions.md): x runs along columns (index `i`, spacing `dx`),
 //! y along rows (index `j`, spacing `dy`), z up; all lengths in metres. Masked (non-measured) points are
 //! stored as NaN and are never used as numbers.
 

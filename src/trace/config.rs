@@ -20,7 +20,8 @@ pub struct TraceConfig {
     /// Lambertian term. 0: surface reflection only (the paper's model).
     pub diffuse_albedo: f64,
     pub edges: EdgeMode,
-    /// Bounces after which a ray still on the surface counts as trapped.
+    /// The most reflections a ray makes: light escapes after up to this many, and what would reflect
+    /// once more counts as trapped (1 is single scattering).
     pub max_bounces: u32,
     /// Weight below which Russian roulette decides (without bias) whether a ray goes on.
     pub roulette_threshold: f64,

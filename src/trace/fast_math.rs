@@ -83,8 +83,8 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     }
     let (ay, ax) = (y.abs(), x.abs());
     // (ay - ax) / (ay + ax) and the comparisons stay finite below: inputs beyond 1e300 are scaled.
-    // (Two calls rather than one call on scaled inputs: the single call, with atan2 inlined or
-    // marked never to be, made the chunk loop 7-12 % slower on an Intel Xeon with AVX-512.)
+    // Two calls rather than one on scaled inputs: the single call does not inline well into the
+    // chunk loop (docs/performance.md).
     let base = if ay.max(ax) > 1e300 {
         atan_of_quotient(ay * 1e-10, ax * 1e-10)
     } else {

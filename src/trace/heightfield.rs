@@ -1,6 +1,6 @@
 //! The height map as a triangulated surface with a maximum-mipmap acceleration structure.
 //!
-//! Each cell `[i, i+1] x [j, j+1]` holds two planar facets (conventions.md):
+//! Each cell `[i, i+1] x [j, j+1]` holds two planar facets (docs/conventions.md):
 //! lower `(i,j)(i+1,j)(i+1,j+1)` where `u >= v` and upper `(i,j)(i+1,j+1)(i,j+1)` where `u <= v`
 //! (u, v the position inside the cell in cell units). The paper reconstructs the surface "using linear
 //! interpolation" between measured points; this is that surface.

@@ -216,8 +216,8 @@ impl Heightfield {
             if z_low > block_max {
                 below = Below::No;
             } else {
-                // (The same as in walk_step; a shared function for both made the loop 5-8 %
-                // slower.)
+                // Kept apart from walk_step: a shared function does not inline here
+                // (docs/performance.md).
                 match self.cell_test(
                     walk.direction,
                     o,
@@ -377,9 +377,8 @@ impl Heightfield {
         // A reflected ray that leaves the slab or the map before it leaves the blocks of its own
         // and those ahead of it (see local_maximum.rs) escapes at once when it climbs faster than
         // any facet there (it starts on the surface, so it stays above it), and otherwise once it
-        // is above their highest point. (Starting a lamp ray's walk where it comes down to the
-        // highest point around its entry, the same bound the other way, gives the same results
-        // but was slower: the walk's start waits for that division.) With periodic edges the
+        // is above their highest point. Lamp rays do not use the same bound the other way: their
+        // walk's start would wait for a division (docs/performance.md). With periodic edges the
         // bounds and the walk take the stored copy of the cell a reflected ray leaves: this many
         // whole periods from its origin.
         let facet_shift = match (PERIODIC, exclude) {

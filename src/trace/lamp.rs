@@ -1,10 +1,10 @@
 //! The virtual lamp (paper Section 4B, Eqs. 7-10): a disk of equally distributed points facing the map,
 //! each sending one ray along -L.
 //!
-//! Geometry (conventions.md): L = (sin theta cos phi, sin theta sin phi, cos theta) points towards the
+//! Geometry (docs/conventions.md): L = (sin theta cos phi, sin theta sin phi, cos theta) points towards the
 //! lamp; the disk of radius r is centred at c + d L with c = (0, 0, mean height), and faces c. Its spot
 //! on the map is an ellipse of semi-axes r and r / cos theta. The paper's Eqs. 8-9 swap the roles of
-//! theta and phi in print; conventions.md fixes the physical meaning used here.
+//! theta and phi in print; docs/conventions.md fixes the physical meaning used here.
 
 use glam::DVec3;
 use rand::Rng;
@@ -162,9 +162,10 @@ impl Lamp {
         field_x.min(field_y) / 3.0 * theta.cos().max(0.05)
     }
 
-    /// Ray `k` of `count` (origin relative to c, unit direction). `rng` is used for jitter and spread only.
+    /// Ray `k` of a lattice of `count` points over the disk (origin relative to c, unit direction).
+    /// `rng` is used for jitter and spread only.
     pub fn ray<R: Rng>(&self, k: usize, count: usize, rng: &mut R) -> (DVec3, DVec3) {
-        self.ray_in_frame(&self.frame(), k, count, rng)
+        self.ray_of_share(&self.frame(), &LatticeShare::whole(count), k, rng)
     }
 
     /// The lamp's axes, computed once for many rays.
@@ -177,32 +178,32 @@ impl Lamp {
         }
     }
 
-    /// [`Lamp::ray`] with precomputed axes.
-    pub fn ray_in_frame<R: Rng>(
+    /// Ray `k` of the lattice `share`, with precomputed axes.
+    pub fn ray_of_share<R: Rng>(
         &self,
         frame: &LampFrame,
+        share: &LatticeShare,
         k: usize,
-        count: usize,
         rng: &mut R,
     ) -> (DVec3, DVec3) {
-        self.ray_at_angle(frame, k, count, None, rng)
+        self.ray_at_angle(frame, share, k, None, rng)
     }
 
-    /// [`Lamp::ray_in_frame`] where the caller may pass (cos, sin) of the lattice angle
-    /// `k * GOLDEN_ANGLE` (used by Fibonacci sampling only), stepped by rotation from one ray of a
-    /// chunk to the next instead of a sine and cosine per ray.
+    /// [`Lamp::ray_of_share`] where the caller may pass (cos, sin) of the lattice angle
+    /// `share.rotation + k * GOLDEN_ANGLE` (used by Fibonacci sampling only), stepped by rotation
+    /// from one ray of a chunk to the next instead of a sine and cosine per ray.
     #[inline(always)]
     pub(crate) fn ray_at_angle<R: Rng>(
         &self,
         frame: &LampFrame,
+        share: &LatticeShare,
         k: usize,
-        count: usize,
         lattice_angle: Option<(f64, f64)>,
         rng: &mut R,
     ) -> (DVec3, DVec3) {
         let (l, a, b) = (frame.towards_lamp, frame.in_plane, frame.across);
         let (radial_offset, angle_offset) = match self.sampling {
-            LampSampling::Fibonacci => (0.5, 0.0),
+            LampSampling::Fibonacci => (share.radial_offset, 0.0),
             LampSampling::Jittered => (
                 rng.random::<f64>(),
                 (rng.random::<f64>() - 0.5) * GOLDEN_ANGLE,
@@ -216,8 +217,8 @@ impl Lamp {
             )
         } else {
             (
-                self.radius * ((k as f64 + radial_offset) / count.max(1) as f64).sqrt(),
-                k as f64 * GOLDEN_ANGLE + angle_offset,
+                self.radius * ((k as f64 + radial_offset) / share.count.max(1) as f64).sqrt(),
+                share.rotation + k as f64 * GOLDEN_ANGLE + angle_offset,
             )
         };
         let (cos_psi, sin_psi) = match (self.sampling, lattice_angle) {
@@ -238,6 +239,42 @@ impl Lamp {
             dir = (-l * cos_t + (a * az.cos() + b * az.sin()) * sin_t).normalize();
         }
         (origin, dir)
+    }
+}
+
+/// One chunk's lamp points: a whole lattice over the disk, so that any set of chunks samples the
+/// whole spot and a partial trace is an estimate of the full one, not of part of the spot.
+///
+/// Chunk c's `count` points k = 0..count lie at radius r sqrt((k + u_c) / count) and angle
+/// psi_c + k * golden angle: the sunflower lattice, shifted by u_c = frac(1/2 + c (phi - 1)) along
+/// its radial strata and turned by psi_c = 2 pi frac(c (sqrt 2 - 1)). Both shifts are additive
+/// sequences of irrationals, so the chunks' lattices interleave evenly for every number of
+/// chunks; chunk 0 is the plain lattice (u = 1/2, psi = 0). Jittered sampling draws u per point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatticeShare {
+    pub count: usize,
+    /// u_c, in [0, 1).
+    pub radial_offset: f64,
+    /// psi_c, radians.
+    pub rotation: f64,
+}
+
+impl LatticeShare {
+    /// The plain lattice of `count` points.
+    pub fn whole(count: usize) -> Self {
+        Self::of_chunk(0, count)
+    }
+
+    /// Chunk `chunk`'s lattice of `count` points.
+    pub fn of_chunk(chunk: usize, count: usize) -> Self {
+        const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_8;
+        const SILVER_FRACTION: f64 = std::f64::consts::SQRT_2 - 1.0;
+        let c = chunk as f64;
+        LatticeShare {
+            count,
+            radial_offset: (0.5 + c * GOLDEN_FRACTION).fract(),
+            rotation: 2.0 * PI * (c * SILVER_FRACTION).fract(),
+        }
     }
 }
 

@@ -1,5 +1,5 @@
 //! Masking measured on the map itself: the fraction of the microsurface, weighted by its area projected
-//! onto a direction, that is visible from that direction. This is the quantity Smith's G1 (physics.md V4)
+//! onto a direction, that is visible from that direction. This is the quantity Smith's G1 (docs/physics.md V4)
 //! predicts and the one light transport needs (a facet intercepts light in proportion to its projected
 //! area). It is measured by tracing a ray from random surface points facing the direction towards it.
 //!

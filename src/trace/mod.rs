@@ -20,7 +20,7 @@ mod tracer;
 
 pub use config::{TraceConfig, TraceError, MAX_BOUNCES, MAX_RAYS};
 pub use heightfield::{EdgeMode, Heightfield, HeightfieldError};
-pub use lamp::{direction, Lamp, LampSampling};
+pub use lamp::{direction, Lamp, LampSampling, LatticeShare};
 pub use masking::measure_masking;
 pub use paths::{trace_paths, RayPath, MAX_PATHS};
 pub use receptor::{DiskReceptor, HemisphereBins, HemisphereMap, Receptor, MAX_APERTURE_DEG};

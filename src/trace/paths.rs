@@ -6,7 +6,7 @@
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::{EdgeMode, Heightfield};
 use super::tally::Tally;
-use super::tracer::{checked_geometry, chunk_rng, trace_ray, PathEnd, CHUNK_RAYS};
+use super::tracer::{checked_geometry, chunk_rng, chunk_share, trace_ray, PathEnd};
 use glam::DVec3;
 
 /// Most paths one call returns (a drawing aid, not a measurement).
@@ -29,9 +29,9 @@ impl RayPath {
 }
 
 /// Traces `count` of the lamp's `config.rays` rays, evenly spread over the lamp disk, and returns
-/// their paths. Each sampled ray uses the random stream of the chunk it belongs to in the full
-/// trace, so for Fibonacci sampling without spread or roulette its path is exactly the one the full
-/// trace follows.
+/// their paths: points of the first chunk's lattice, which covers the whole disk. Each uses that
+/// chunk's random stream, so for Fibonacci sampling without spread or roulette its path is exactly
+/// the one the full trace follows.
 pub fn trace_paths(
     field: &Heightfield,
     config: &TraceConfig,
@@ -44,7 +44,9 @@ pub fn trace_paths(
         )));
     }
     let frame = config.lamp.frame();
-    let count = count.min(config.rays);
+    // Chunk 0's lattice covers the whole lamp disk: evenly spaced points of it keep the draw even.
+    let share = chunk_share(config.rays, 0);
+    let count = count.min(share.count);
     let mut tally = Tally::new(&geometry, config.max_bounces);
     let mut paths = Vec::with_capacity(count);
     let trace_one = match field.edges() {
@@ -52,13 +54,10 @@ pub fn trace_paths(
         EdgeMode::Periodic => trace_ray::<true>,
     };
     for sample in 0..count {
-        // Evenly spaced indices over the lamp's ray sequence (the Fibonacci lattice stays even).
-        let index = (sample * config.rays) / count.max(1);
-        let mut rng = chunk_rng(config.seed, index / CHUNK_RAYS);
+        let index = (sample * share.count) / count.max(1);
+        let mut rng = chunk_rng(config.seed, 0);
         let mut points = Vec::with_capacity(4);
-        let (origin, direction) = config
-            .lamp
-            .ray_in_frame(&frame, index, config.rays, &mut rng);
+        let (origin, direction) = config.lamp.ray_of_share(&frame, &share, index, &mut rng);
         let end = trace_one(
             field,
             config,

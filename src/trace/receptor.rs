@@ -1,6 +1,6 @@
 //! Receptors: what the virtual goniometer measures of the light leaving the map.
 //!
-//! - Angular receptor (far field, conventions.md): the indicatrix I(t) is the fraction of the incident
+//! - Angular receptor (far field, docs/conventions.md): the indicatrix I(t) is the fraction of the incident
 //!   energy leaving within a cone of half-angle `aperture` around V(t) = (-sin t cos phi, -sin t sin phi,
 //!   cos t); angular gloss is I(theta), the paper's "fraction of the light scattered into Theta +- Delta theta".
 //! - Disk receptor (the paper's virtual receptor): a disk of radius r_R at distance d_R from the map

@@ -1,7 +1,7 @@
 //! Mirror reflection at a facet (Snell's first law) weighted by Fresnel's equations (paper Eq. 1),
 //! with the complex index n + ik and polarisation tracked through the bounces.
 //!
-//! Unpolarised light follows the paper and conventions.md: each reflection multiplies the weight by the
+//! Unpolarised light follows the paper and docs/conventions.md: each reflection multiplies the weight by the
 //! unpolarised reflectance (|r_s|^2 + |r_p|^2) / 2 at the local angle. For s or p light, the complex
 //! electric field vector is carried along the ray and projected on each bounce's own s and p axes, so
 //! polarisation mixing between bounces (when successive planes of incidence differ) is exact.

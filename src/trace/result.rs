@@ -33,7 +33,7 @@ pub struct TraceResult {
     pub diffuse: f64,
     /// Energy leaving the footprint downwards (including lamp rays that missed the map).
     pub lost_side: f64,
-    /// Energy still on the surface at the bounce limit.
+    /// Energy that would have reflected once more than the bounce limit allows.
     pub trapped: f64,
     /// Energy fallen through masked points.
     pub through_holes: f64,

@@ -12,7 +12,7 @@
 use super::config::{TraceConfig, TraceError};
 use super::heightfield::{EdgeMode, Heightfield};
 use super::intersect::{FacetId, GridRay, Traversal};
-use super::lamp::{AngularOrder, GOLDEN_ANGLE};
+use super::lamp::{AngularOrder, LatticeShare, GOLDEN_ANGLE};
 use super::receptor::{HemisphereMap, ReceptorGeometry};
 use super::reflection::{material_amplitudes, reflect_about, Field, Polarisation};
 use super::result::{LobeStatistics, TraceResult};
@@ -43,10 +43,9 @@ pub(crate) fn chunk_rng(seed: u64, chunk: usize) -> Pcg64 {
 /// Traces `config.rays` rays over `field` and returns the full result.
 ///
 /// Nobody watches its progress, so it ignores `config.batch_rays` and `config.batch_seconds`: its
-/// batches are as large as [`UNREPORTED_BATCH_BYTES`] of chunk tallies allows (every batch ends
-/// with the threads waiting for its last chunk, and [`trace_progressive`]'s default batches cost
-/// two threads a few per cent that way). The result is the same to the last bit: chunks are
-/// summed in chunk order whatever the batches.
+/// batches are as large as [`UNREPORTED_BATCH_BYTES`] of chunk tallies allows, since every batch
+/// ends with the threads waiting for its last chunk. The result is the same to the last bit:
+/// chunks are summed in chunk order whatever the batches.
 pub fn trace(field: &Heightfield, config: &TraceConfig) -> Result<TraceResult, TraceError> {
     let geometry = checked_geometry(field, config)?;
     run_batches(
@@ -281,9 +280,7 @@ fn trace_chunk_edges<const PERIODIC: bool>(
 ) -> Tally {
     let mut rng = chunk_rng(config.seed, chunk);
     let mut tally = Tally::new(geometry, config.max_bounces);
-    let first = chunk * CHUNK_RAYS;
-    let last = (first + CHUNK_RAYS).min(config.rays);
-    let mut feed = LampFeed::new(config, first, last);
+    let mut feed = LampFeed::new(config, chunk);
     while let Some((origin, direction)) = feed.next_ray(&mut rng) {
         trace_ray::<PERIODIC>(
             field, config, geometry, origin, direction, &mut rng, &mut tally, None,
@@ -292,40 +289,36 @@ fn trace_chunk_edges<const PERIODIC: bool>(
     tally
 }
 
-/// The chunk's lamp rays, in the order of their angle on the lamp (see [`AngularOrder`]):
-/// consecutive rays land next to each other on the surface, so the cells one ray reads are still
-/// in the cache for the next (in lattice order they are a golden angle apart). The chunk holds the
-/// same rays in either order.
+/// The chunk's lamp rays: its own lattice over the whole disk ([`LatticeShare`]), in the order of
+/// the points' angles (see [`AngularOrder`]): consecutive rays land next to each other on the
+/// surface, so the cells one ray reads are still in the cache for the next (in lattice order they
+/// are a golden angle apart). The chunk holds the same rays in either order.
 struct LampFeed<'a> {
     lamp: &'a super::lamp::Lamp,
     frame: super::lamp::LampFrame,
-    rays: usize,
-    first: usize,
-    /// Rays in the chunk, rays fed so far, and the index in the chunk of the next.
-    count: usize,
+    share: LatticeShare,
+    /// Rays fed so far, and the lattice index of the next.
     fed: usize,
     next: usize,
     order: AngularOrder,
-    /// (sin, cos) of the Fibonacci lattice angle of the next ray, stepped by a rotation (no sine and
+    /// (sin, cos) of the lattice angle of the next ray, stepped by a rotation (no sine and
     /// cosine per ray): by the angle of the move [`AngularOrder::after`] takes.
     lattice: (f64, f64),
     rotations: [(f64, f64); 3],
 }
 
 impl<'a> LampFeed<'a> {
-    fn new(config: &'a TraceConfig, first: usize, last: usize) -> Self {
-        let count = last.saturating_sub(first);
-        let order = AngularOrder::new(count);
+    fn new(config: &'a TraceConfig, chunk: usize) -> Self {
+        let share = chunk_share(config.rays, chunk);
+        let order = AngularOrder::new(share.count);
         LampFeed {
             lamp: &config.lamp,
             frame: config.lamp.frame(),
-            rays: config.rays,
-            first,
-            count,
+            share,
             fed: 0,
             next: 0,
             order,
-            lattice: (first as f64 * GOLDEN_ANGLE).sin_cos(),
+            lattice: share.rotation.sin_cos(),
             rotations: order
                 .moves()
                 .map(|points| (points * GOLDEN_ANGLE).sin_cos()),
@@ -335,14 +328,14 @@ impl<'a> LampFeed<'a> {
     /// The next lamp ray (physical origin, unit direction), if the chunk has one left.
     #[inline(always)]
     fn next_ray(&mut self, rng: &mut Pcg64) -> Option<(DVec3, DVec3)> {
-        if self.fed >= self.count {
+        if self.fed >= self.share.count {
             return None;
         }
         let (sin_k, cos_k) = self.lattice;
         let ray = self.lamp.ray_at_angle(
             &self.frame,
-            self.first + self.next,
-            self.rays,
+            &self.share,
+            self.next,
             Some((cos_k, sin_k)),
             rng,
         );
@@ -358,6 +351,14 @@ impl<'a> LampFeed<'a> {
     }
 }
 
+/// The lamp points of chunk `chunk` of a trace of `rays` rays: [`CHUNK_RAYS`] of them (fewer in
+/// the last chunk), laid as a lattice over the whole disk.
+pub(crate) fn chunk_share(rays: usize, chunk: usize) -> LatticeShare {
+    let first = chunk * CHUNK_RAYS;
+    let count = (first + CHUNK_RAYS).min(rays).saturating_sub(first);
+    LatticeShare::of_chunk(chunk, count)
+}
+
 /// How one ray's path ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PathEnd {
@@ -367,7 +368,7 @@ pub enum PathEnd {
     LostSide,
     /// Fell through a masked point.
     ThroughHole,
-    /// Reached the bounce limit.
+    /// Would have reflected once more than the bounce limit allows.
     Trapped,
     /// Ended by Russian roulette.
     Extinguished,
@@ -435,6 +436,11 @@ impl LightPath {
         points: Option<&mut Vec<DVec3>>,
     ) -> Next {
         let end = match traversal {
+            // The limit's (N+1)-th reflection does not happen: what reaches it is trapped.
+            Traversal::Hit(_) if self.bounces >= config.max_bounces => {
+                tally.trapped += self.weight;
+                PathEnd::Trapped
+            }
             Traversal::Hit(hit) => {
                 self.bounces += 1;
                 if let Some(points) = points {
@@ -466,12 +472,7 @@ impl LightPath {
                 self.weight = new_weight;
                 self.direction = outgoing;
                 self.last_point = hit.point;
-                if self.bounces >= config.max_bounces {
-                    tally.trapped += self.weight;
-                    PathEnd::Trapped
-                } else if self.weight < config.roulette_threshold
-                    && !self.survives_roulette(config, rng)
-                {
+                if self.weight < config.roulette_threshold && !self.survives_roulette(config, rng) {
                     tally.roulette_killed += 1;
                     PathEnd::Extinguished
                 } else {

@@ -227,20 +227,24 @@ fn dragging_the_lamp_handle_moves_the_lamp_and_not_the_camera() {
         handle + egui::vec2(40.0, 30.0),
         egui::Modifiers::NONE,
     );
+    // A plain drag sweeps θ in the plane of incidence: the azimuth does not move.
     let moved = harness.state().scene().clone();
     assert!(
-        (moved.lamp_theta_deg - theta).abs() > 1.0 || (moved.lamp_phi_deg - phi).abs() > 1.0,
-        "the lamp moved: {theta},{phi} -> {},{}",
-        moved.lamp_theta_deg,
-        moved.lamp_phi_deg
+        (moved.lamp_theta_deg - theta).abs() > 1.0,
+        "the lamp moved: {theta} -> {}",
+        moved.lamp_theta_deg
     );
+    assert_eq!(moved.lamp_phi_deg, phi, "the azimuth stayed");
     assert_eq!(harness.state().camera(), camera, "the camera did not orbit");
-    // The handle follows the lamp: it is now near where the pointer let go.
+    // Alt-drag moves it freely: the handle follows the pointer to where it let go.
+    let (handle, _) = harness.state().lamp_handle().unwrap();
+    let target = handle + egui::vec2(30.0, 20.0);
+    drag(&mut harness, handle, target, egui::Modifiers::ALT);
     let (after, _) = harness.state().lamp_handle().unwrap();
-    assert!(
-        after.distance(handle + egui::vec2(40.0, 30.0)) < 12.0,
-        "{after:?}"
-    );
+    assert!(after.distance(target) < 12.0, "{after:?} vs {target:?}");
+    assert_ne!(harness.state().scene().lamp_phi_deg, phi);
+    let moved = harness.state().scene().clone();
+    assert!((-180.0..=180.0).contains(&moved.lamp_phi_deg));
 
     // A drag elsewhere orbits the camera and leaves the lamp alone...
     let elsewhere = handle + egui::vec2(-300.0, 60.0);
@@ -336,16 +340,18 @@ fn a_loading_surface_shows_its_stage_in_a_progress_bar() {
     assert!(progress.is_none() && loaded);
 }
 
+/// The dispersion (Table 3) is over repeat maps of one grade: maps of other grades at the same
+/// objective get lines of their own, never a pooled one.
 #[test]
-fn several_maps_of_one_objective_show_the_dispersion_of_their_gloss() {
+fn repeat_maps_of_a_grade_show_the_dispersion_of_their_gloss() {
     use gonio::app::dispersion::{dispersion_lines, DISPERSION_HEADING};
     use gonio::surface::synthesis::PaperGrade;
     let mut harness = harness();
     assert_eq!(harness.query_all_by_label(DISPERSION_HEADING).count(), 0);
-    // Adding the grade again gives new samples of it (the next free seeds), not the same map.
-    for _ in 0..2 {
+    // Adding a grade again gives new samples of it (the next free seeds), not the same map.
+    for grade in [PaperGrade::JetPlus, PaperGrade::JetPlus, PaperGrade::Coated] {
         harness.state_mut().add_synthetic(SurfaceSource::Synthetic {
-            grade: PaperGrade::JetPlus,
+            grade,
             magnification: 3,
             nx: 128,
             ny: 128,
@@ -359,17 +365,22 @@ fn several_maps_of_one_objective_show_the_dispersion_of_their_gloss() {
             .count()
             >= 1
     );
+    // One map of C: no line for it, and it is not pooled with JET+.
     harness.get_by_label(DISPERSION_HEADING);
-    harness.get_by_label("x50 · 3 surfaces");
-
+    harness.get_by_label("JET+ x50 · 3 maps");
     let slots: Vec<_> = harness.state().surfaces().iter().collect();
     let lines = dispersion_lines(&slots);
-    assert_eq!(lines.len(), 1);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert_eq!(lines[0].grade, PaperGrade::JetPlus.name());
+    let gloss_of = |grade: PaperGrade| -> Vec<f64> {
+        slots
+            .iter()
+            .filter(|s| s.entry.grade() == grade.name())
+            .map(|s| s.result.as_ref().unwrap().gloss)
+            .collect()
+    };
+    let gloss = gloss_of(PaperGrade::JetPlus);
     let spread = lines[0].spread;
-    let gloss: Vec<f64> = slots
-        .iter()
-        .map(|s| s.result.as_ref().unwrap().gloss)
-        .collect();
     let mean = gloss.iter().sum::<f64>() / 3.0;
     let std = (gloss.iter().map(|g| (g - mean).powi(2)).sum::<f64>() / 2.0).sqrt();
     assert_eq!(spread.count, 3);
@@ -377,6 +388,24 @@ fn several_maps_of_one_objective_show_the_dispersion_of_their_gloss() {
     assert!(spread.std > 0.0, "three different maps");
     assert!(spread.monte_carlo_dispersion > 0.0);
     harness.get_by_label(&format!("gloss {:.4} ± {:.4}", mean, std));
+
+    // A second map of C gives C its own line.
+    harness.state_mut().add_synthetic(SurfaceSource::Synthetic {
+        grade: PaperGrade::Coated,
+        magnification: 3,
+        nx: 128,
+        ny: 128,
+        seed: 1,
+    });
+    settle(&mut harness);
+    harness.get_by_label("C x50 · 2 maps");
+    harness.get_by_label("JET+ x50 · 3 maps");
+    let slots: Vec<_> = harness.state().surfaces().iter().collect();
+    let lines = dispersion_lines(&slots);
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    assert_eq!(lines[0].grade, PaperGrade::Coated.name());
+    assert_eq!(lines[0].spread.count, 2);
+    assert_eq!(lines[1].spread.count, 3);
 }
 
 /// The energy accounting is a table with one column per destination: its figures are the trace's
@@ -404,4 +433,54 @@ fn the_energy_table_shows_where_the_light_went() {
         "{:.4} · {:.4}",
         result.reflectance, result.lost_side
     ));
+}
+
+/// Settings in memory, as eframe keeps them between runs.
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+/// A screenshot run (`gonio app --screenshot ... --theta 60`) saves nothing, so the user's next
+/// start opens as the last interactive session left it; an interactive run saves its scene.
+#[test]
+fn a_screenshot_run_leaves_the_saved_settings_alone() {
+    use gonio::app::AppOptions;
+    let dir = tempfile::tempdir().unwrap();
+    let build = |screenshot: Option<std::path::PathBuf>| {
+        let mut scene = GonioApp::test_scene();
+        scene.lamp_theta_deg = 60.0;
+        Harness::builder()
+            .with_size([800.0, 600.0])
+            .build_eframe(move |cc| {
+                GonioApp::new(
+                    cc,
+                    AppOptions {
+                        scene: Some(scene),
+                        screenshot,
+                        view: None,
+                    },
+                )
+            })
+    };
+    let mut storage = MemoryStorage::default();
+    let batch = build(Some(dir.path().join("shot.png")));
+    batch.state().persist(&mut storage);
+    assert!(storage.0.is_empty(), "{:?}", storage.0.keys());
+    drop(batch);
+    let interactive = build(None);
+    interactive.state().persist(&mut storage);
+    let saved: gonio::app::Scene = eframe::get_value(&storage, "gonio-scene").unwrap();
+    assert_eq!(saved.lamp_theta_deg, 60.0);
 }

@@ -109,6 +109,9 @@ fn a_corrupt_file_shows_an_error_and_the_app_keeps_working() {
     assert!(errors[0].contains("truncated.al3d"));
     harness.get_by_label_contains("cannot load truncated.al3d");
     harness.get_by_label_contains("line 3");
+    // The readouts say the surface did not load instead of waiting for it.
+    harness.get_by_label_contains("not loaded: ");
+    assert!(!harness.state().is_busy());
 
     // Still working: the lamp slider retraces the good surface.
     let generation = harness.state().generation();

@@ -1,4 +1,4 @@
-//! The optics module against closed forms and the reference numbers of physics.md (V1-V5), plus the
+//! The optics module against closed forms and the reference numbers of docs/physics.md (V1-V5), plus the
 //! thresholds of its "Where methods fail" section.
 
 use glam::DVec3;
@@ -276,7 +276,7 @@ fn v3_facet_brdf_values() {
 
 #[test]
 fn v4_smith_masking_values() {
-    // physics.md V4 is first-hit masking measured on Gaussian maps; the Smith closed form agrees to ~1e-3
+    // docs/physics.md V4 is first-hit masking measured on Gaussian maps; the Smith closed form agrees to ~1e-3
     for (alpha, degrees, expected) in [
         (0.3, 75.0, 0.9625),
         (0.3, 80.0, 0.8799),

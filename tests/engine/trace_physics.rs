@@ -1,4 +1,4 @@
-//! The tracer against closed forms and physics.md (V1, V2, V4, V5, V6), energy conservation,
+//! The tracer against closed forms and docs/physics.md (V1, V2, V4, V5, V6), energy conservation,
 //! reciprocity, convergence and determinism.
 
 use gonio::optics::{self, ComplexIndex, Material, Polarisation};
@@ -270,6 +270,62 @@ fn v_grooves_follow_their_closed_form_paths() {
     }
 }
 
+/// A bounce limit of N lets light escape after up to N reflections and traps only what would
+/// reflect an (N+1)-th time.
+#[test]
+fn the_bounce_limit_counts_reflections_that_happen() {
+    let n = 1.5;
+    let r = |deg: f64| optics::fresnel_unpolarised(f64::cos(f64::to_radians(deg)), n);
+    // A flat map with limit 1 is Fresnel, with nothing trapped.
+    let flat = Heightfield::new(&flat_map(), EdgeMode::Periodic).unwrap();
+    for theta in [0.0, 45.0, 75.0] {
+        let mut c = config(theta, 500, EdgeMode::Periodic);
+        c.lamp.radius = 1e-6;
+        c.max_bounces = 1;
+        let result = trace(&flat, &c).unwrap();
+        let expected = r(theta);
+        assert!(
+            (result.reflectance - expected).abs() < 1e-9,
+            "theta {theta}: {} vs {expected}",
+            result.reflectance
+        );
+        assert_eq!(result.trapped, 0.0, "theta {theta}");
+    }
+    // 45-deg V-grooves at normal incidence: every path reflects exactly twice.
+    let grooves = Heightfield::new(&v_grooves(45.0, 8), EdgeMode::Clip).unwrap();
+    let groove_trace = |limit: u32| {
+        let mut c = config(0.0, 5000, EdgeMode::Clip);
+        c.lamp.radius = 20e-6;
+        c.receptor.view_min = f64::to_radians(-10.0);
+        c.receptor.view_max = f64::to_radians(10.0);
+        c.max_bounces = limit;
+        trace(&grooves, &c).unwrap()
+    };
+    // Limit 1: the first reflection happens (its energy R(45) goes on), the second does not.
+    let one = groove_trace(1);
+    assert!(one.reflectance < 0.005 * r(45.0), "{}", one.reflectance);
+    assert!(
+        (one.trapped - r(45.0)).abs() / r(45.0) < 5e-3,
+        "trapped {} vs R(45) {}",
+        one.trapped,
+        r(45.0)
+    );
+    // Limit 2: both reflections happen, R(45)^2 escapes and nothing is trapped.
+    let two = groove_trace(2);
+    let expected = r(45.0) * r(45.0);
+    assert!(
+        (two.reflectance - expected).abs() / expected < 5e-3,
+        "{} vs {expected}",
+        two.reflectance
+    );
+    assert!(two.trapped < 1e-3 * expected, "trapped {}", two.trapped);
+    // Energy closes at both limits.
+    for result in [&one, &two] {
+        let total = result.energy_total();
+        assert!((total - 1.0).abs() < 1e-9, "{total}");
+    }
+}
+
 #[test]
 fn sinusoid_single_bounce_matches_its_closed_form() {
     // z = A sin(2 pi x / lambda), normal incidence: each ray leaves at t = 2 atan(slope), once.
@@ -330,7 +386,7 @@ fn gaussian_for_alpha(alpha: f64, seed: u64) -> (Heightfield, f64) {
 
 #[test]
 fn small_slope_lobe_width_v2() {
-    // physics.md V2: std in plane = sqrt(2) alpha, out of plane = sqrt(2) alpha cos(theta_i).
+    // docs/physics.md V2: std in plane = sqrt(2) alpha, out of plane = sqrt(2) alpha cos(theta_i).
     let (field, alpha) = gaussian_for_alpha(0.01, 21);
     let mut c = config(75.0, 100_000, EdgeMode::Periodic);
     c.lamp.radius = 20e-6;
@@ -352,7 +408,7 @@ fn small_slope_lobe_width_v2() {
 
 #[test]
 fn masking_matches_smith_v4() {
-    // physics.md V4, at the map's own measured alpha, with the visible fraction weighted by area
+    // docs/physics.md V4, at the map's own measured alpha, with the visible fraction weighted by area
     // projected onto the direction (what Smith's G1 describes). Measured here: 0.5-1.2 % above Smith
     // for alpha 0.3 and 0.5 at 75-85 deg. (Weighted by microsurface area instead, the same maps come
     // out 2-10 % below: facets turned away from the direction are masked more often.)
@@ -426,7 +482,7 @@ fn mean_projected_area(map: &HeightMap, omega: glam::DVec3) -> f64 {
 
 #[test]
 fn single_and_multiple_scattering_match_v5_v6() {
-    // (alpha, theta, physics.md V6 fractions after 1 / 2 / 3+ bounces, mean bounces)
+    // (alpha, theta, docs/physics.md V6 fractions after 1 / 2 / 3+ bounces, mean bounces)
     let cases = [
         (0.3, 75.0, [0.902, 0.093, 0.005], 1.103),
         (0.5, 45.0, [0.874, 0.117, 0.009], 1.135),
@@ -453,7 +509,7 @@ fn single_and_multiple_scattering_match_v5_v6() {
         );
         let double = r.bounce_fractions.get(1).copied().unwrap_or(0.0);
         let more: f64 = r.bounce_fractions.iter().skip(2).sum();
-        // A real Gaussian map differs from Smith by a few per cent (physics.md); the table is at the
+        // A real Gaussian map differs from Smith by a few per cent (docs/physics.md); the table is at the
         // nominal alpha, so compare loosely there and tightly to the map's own Smith prediction above.
         assert!(
             (single - v6[0]).abs() < 0.05,
@@ -624,6 +680,49 @@ fn progressive_batches_and_cancellation() {
     });
     assert!(matches!(outcome, Err(TraceError::Cancelled)));
     assert_eq!(batches, 1);
+}
+
+/// Every partial result of a progressive trace estimates the whole lamp spot: it lies within a
+/// few of its own standard errors of the final result. The scenes are those where the spot's
+/// parts differ most: a spot whose rim misses a small map, and a rough map whose lamp rays fall
+/// on differently tilted regions.
+#[test]
+fn partial_results_estimate_the_whole_spot() {
+    let small = HeightMap::from_fn(40, 40, 1e-6, 1e-6, |_, _| 0.0).unwrap();
+    let small = Heightfield::new(&small, EdgeMode::Clip).unwrap();
+    let mut rim_lost = config(60.0, 100 * 2048, EdgeMode::Clip);
+    rim_lost.lamp.radius = 15e-6;
+    let (rough, _) = gaussian_for_alpha(0.3, 31);
+    let mut rough_config = config(75.0, 100 * 2048, EdgeMode::Periodic);
+    rough_config.lamp.radius = 25e-6;
+    for (name, field, mut c) in [("rim", small, rim_lost), ("rough", rough, rough_config)] {
+        c.batch_rays = 2048;
+        let mut partial = Vec::new();
+        let done = trace_progressive(&field, &c, &AtomicBool::new(false), |r| {
+            if !r.complete {
+                partial.push((r.rays, r.gloss, r.gloss_standard_error));
+            }
+        })
+        .unwrap();
+        assert!(partial.len() >= 10, "{name}: {} batches", partial.len());
+        if name == "rim" {
+            // A good share of the spot misses the map, so a partial trace of its centre would be
+            // far off.
+            assert!(
+                (0.2..0.8).contains(&done.missed_fraction),
+                "{}",
+                done.missed_fraction
+            );
+        }
+        for (rays, gloss, error) in partial {
+            assert!(error > 0.0, "{name} at {rays} rays");
+            assert!(
+                (gloss - done.gloss).abs() <= 4.0 * error,
+                "{name} at {rays} rays: {gloss} +- {error}, final {}",
+                done.gloss
+            );
+        }
+    }
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //!
 //! The correlation lengths are the paper's `L_c`: the lag at which the normalised ACF (Eq. (6)) has
 //! fallen to 1/e. The per-axis rms slope is `√2 Sq / Lc` and the total rms slope (Sdq) `2 Sq / Lc`
-//! for an isotropic surface (physics.md).
+//! for an isotropic surface (docs/physics.md).
 
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
