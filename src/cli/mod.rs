@@ -3,11 +3,13 @@
 //! Every sub-command prints a human table, or JSON on stdout with `--json`; errors go to stderr with
 //! a non-zero exit code.
 
+mod accuracy;
 mod bench;
 mod gloss_study;
 mod goniometer_args;
 mod input;
 mod model;
+mod progress;
 mod scales;
 mod stats;
 mod synth;
@@ -47,6 +49,8 @@ pub enum Command {
     Model(model::ModelArgs),
     /// Times loading, statistics and tracing on this machine.
     Bench(bench::BenchArgs),
+    /// Every method's gloss error against its cost on one map (the speed-accuracy chart).
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 /// Options of the desktop app.
@@ -148,5 +152,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Trace(args) => trace_command::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Accuracy(args) => accuracy::run(&args),
     }
 }

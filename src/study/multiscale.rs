@@ -36,6 +36,12 @@ pub enum StudyError {
     /// A roughness parameter could not be computed.
     #[error(transparent)]
     Roughness(#[from] RoughnessError),
+    /// A trace was refused or failed.
+    #[error(transparent)]
+    Trace(#[from] crate::trace::TraceError),
+    /// A map could not be prepared for tracing.
+    #[error(transparent)]
+    Heightfield(#[from] crate::trace::HeightfieldError),
     /// A map could not be read (the message names it and says why).
     #[error("{0}")]
     Input(String),

@@ -463,3 +463,63 @@ fn bench_reports_every_step_and_refuses_no_repetition() {
     assert_ne!(code, 0);
     assert!(err.contains("--repeat"), "{err}");
 }
+
+/// `gonio accuracy`: the JSON holds the reference, the machine and the points with their keys;
+/// `--out` writes the chart and the table; nothing but JSON reaches stdout.
+#[test]
+fn accuracy_writes_its_points_chart_and_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("map.x3p");
+    let map_s = map.display().to_string();
+    let (code, _, err) = gonio(&[
+        "synth", "gaussian", "--nx", "128", "--ny", "128", "--dx-um", "0.25", "--sq-um", "0.1",
+        "-o", &map_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let out = dir.path().join("charts");
+    let out_s = out.display().to_string();
+    let (code, stdout, err) = gonio(&[
+        "accuracy",
+        &map_s,
+        "--theta",
+        "60",
+        "--rays",
+        "5000",
+        "--reference-rays",
+        "50000",
+        "--ray-counts",
+        "1000,4000",
+        "--seeds",
+        "2",
+        "--repeat",
+        "1",
+        "--json",
+        "--out",
+        &out_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&stdout);
+    assert_eq!(v["reference"]["rays"], 50000);
+    assert!(v["machine"]["threads"].as_u64().unwrap() >= 1);
+    let points = v["points"].as_array().unwrap();
+    for key in [
+        "method",
+        "setting",
+        "rays",
+        "time_s",
+        "gloss",
+        "gloss_error",
+        "indicatrix_error",
+        "pareto",
+    ] {
+        assert!(points.iter().all(|p| p.get(key).is_some()), "{key}");
+    }
+    assert!(points.iter().any(|p| p["pareto"] == true));
+    assert!(out.join("speed-accuracy.png").is_file());
+    let csv = std::fs::read_to_string(out.join("speed-accuracy.csv")).unwrap();
+    assert_eq!(csv.lines().count(), points.len() + 1);
+    // Absurd settings are refused with a message, not a panic.
+    let (code, _, err) = gonio(&["accuracy", &map_s, "--seeds", "0"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("seeds"), "{err}");
+}

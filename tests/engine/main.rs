@@ -14,6 +14,7 @@ mod formats_text_and_gwy;
 mod formats_x3p;
 mod optics_reference;
 mod roughness_reference;
+mod speed_accuracy;
 mod study;
 mod synthesis;
 mod trace_physics;
