@@ -10,8 +10,8 @@
 //! rounded up to f32. A ray is skipped over a whole block when its lowest point over the block's span is
 //! above the block's maximum, so a ray only visits cells near the surface.
 
-use super::intersect::THIN_SLAB_CELLS;
-use super::local_maximum::{LocalMaximum, LOCAL_LEVEL};
+use super::local_maximum::LocalMaximum;
+use super::pyramid::{round_up_f32, Level, LOCAL_LEVEL, THIN_SLAB_CELLS};
 use crate::surface::HeightMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -73,46 +73,12 @@ pub struct Heightfield {
     pub(crate) local_maximum: Option<LocalMaximum>,
 }
 
-/// One level of the maximum mipmap inside [`Heightfield::pyramid`]: `width x height` blocks stored
-/// row-major with `stride = width + 1` values per row, plus one more row. The extra column and row
-/// hold -infinity (nothing there), so a traversal may look one block past the map's last one without
-/// a bounds test and a child index `2 i + 1` is always stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Level {
-    pub offset: usize,
-    pub width: usize,
-    pub height: usize,
-}
-
-impl Level {
-    /// Values per stored row: the blocks and the padding one.
-    #[inline(always)]
-    pub fn stride(&self) -> usize {
-        self.width + 1
-    }
-
-    /// Index of block (bx, by) in the pyramid.
-    #[inline(always)]
-    pub fn index(&self, bx: usize, by: usize) -> usize {
-        self.offset + by * self.stride() + bx
-    }
-}
-
 /// Errors raised when a map cannot be traced.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum HeightfieldError {
     /// Fewer than 2 x 2 points, or no valid cell.
     #[error("the map has no surface to trace: {0}")]
     NoSurface(String),
-}
-
-pub(crate) fn round_up_f32(value: f64) -> f32 {
-    let v = value as f32;
-    if (v as f64) < value {
-        v.next_up()
-    } else {
-        v
-    }
 }
 
 impl Heightfield {

@@ -15,7 +15,7 @@
 
 use super::fast_math::fast_floor;
 use super::heightfield::{EdgeMode, Heightfield};
-use super::local_maximum::LOCAL_LEVEL;
+use super::pyramid::LOCAL_LEVEL;
 use glam::DVec3;
 
 /// A ray in grid space.
@@ -49,15 +49,8 @@ pub(crate) struct SurfaceHit {
 }
 
 /// Paths through the slab that cross at most this many cells are walked cell by cell, on maps whose
-/// slab is thin (see [`THIN_SLAB_CELLS`]).
+/// slab is thin (see [`THIN_SLAB_CELLS`](super::pyramid::THIN_SLAB_CELLS)).
 const SHORT_WALK_CELLS: f64 = 32.0;
-
-/// A slab at most this many cell widths thick is thin: over a short path the ray's height changes
-/// little against the surface's, so the pyramid's blocks are seldom passed over and climbing and
-/// descending costs more than it saves (the paper's glossy grade at x50: about 4 cells). Over a
-/// thick slab (a rough grade: about 95) a short path is a steep ray, which climbs out of the
-/// surface's blocks at once: the hierarchy is cheaper there.
-pub(crate) const THIN_SLAB_CELLS: f64 = 16.0;
 
 /// How a traversal ended.
 #[derive(Debug, Clone, Copy)]

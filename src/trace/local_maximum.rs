@@ -26,11 +26,8 @@
 //! (The 3 x 3 blocks around the ray's own, which hold every direction's, are higher and steeper:
 //! the walk to their highest point took about 0.4 more cells.)
 
-use super::heightfield::{round_up_f32, Level};
+use super::pyramid::{round_up_f32, Level, LOCAL_LEVEL};
 use rayon::prelude::*;
-
-/// The pyramid level whose blocks are the neighbourhoods' units (8 x 8 cells).
-pub(crate) const LOCAL_LEVEL: usize = 3;
 
 /// What bounds the surface over a block and the three next to it in one quadrant's directions.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -12,6 +12,7 @@ mod lamp;
 mod local_maximum;
 mod masking;
 mod paths;
+mod pyramid;
 mod receptor;
 mod reflection;
 mod result;
