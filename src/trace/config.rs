@@ -1,5 +1,6 @@
 //! Everything that defines one virtual-goniometer measurement.
 
+use super::error::TraceError;
 use super::heightfield::EdgeMode;
 use super::lamp::Lamp;
 use super::receptor::Receptor;
@@ -58,17 +59,6 @@ impl Default for TraceConfig {
 /// Limits on request sizes (absurd parameters are refused, not attempted).
 pub const MAX_RAYS: usize = 2_000_000_000;
 pub const MAX_BOUNCES: u32 = 100_000;
-
-/// A parameter out of its physical or practical range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum TraceError {
-    #[error("invalid trace parameter: {0}")]
-    InvalidParameter(String),
-    #[error(transparent)]
-    Surface(#[from] super::heightfield::HeightfieldError),
-    #[error("the trace was cancelled")]
-    Cancelled,
-}
 
 fn check(ok: bool, what: impl FnOnce() -> String) -> Result<(), TraceError> {
     if ok {

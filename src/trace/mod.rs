@@ -5,6 +5,7 @@
 //! is collected into a [`TraceResult`].
 
 mod config;
+mod error;
 mod fast_math;
 mod heightfield;
 mod intersect;
@@ -19,7 +20,8 @@ mod result;
 mod tally;
 mod tracer;
 
-pub use config::{TraceConfig, TraceError, MAX_BOUNCES, MAX_RAYS};
+pub use config::{TraceConfig, MAX_BOUNCES, MAX_RAYS};
+pub use error::TraceError;
 pub use heightfield::{EdgeMode, Heightfield, HeightfieldError};
 pub use lamp::{direction, Lamp, LampSampling, LatticeShare};
 pub use masking::measure_masking;

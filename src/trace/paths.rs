@@ -3,7 +3,8 @@
 //! The paths are produced by the same bounce loop as [`super::trace`] (same lamp points, same
 //! Fresnel weights, same random streams), so what is drawn is what was counted.
 
-use super::config::{TraceConfig, TraceError};
+use super::config::TraceConfig;
+use super::error::TraceError;
 use super::heightfield::{EdgeMode, Heightfield};
 use super::tally::Tally;
 use super::tracer::{checked_geometry, chunk_rng, chunk_share, trace_ray, PathEnd};
@@ -39,9 +40,7 @@ pub fn trace_paths(
 ) -> Result<Vec<RayPath>, TraceError> {
     let geometry = checked_geometry(field, config)?;
     if count > MAX_PATHS {
-        return Err(TraceError::InvalidParameter(format!(
-            "at most {MAX_PATHS} ray paths can be drawn, {count} were asked for"
-        )));
+        return Err(TraceError::TooManyPaths { requested: count });
     }
     let frame = config.lamp.frame();
     // Chunk 0's lattice covers the whole lamp disk: evenly spaced points of it keep the draw even.

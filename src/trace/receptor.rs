@@ -7,7 +7,7 @@
 //!   centre along V(t), facing it; a ray counts when its exit line crosses the disk.
 //! - Hemisphere map: exit directions in equal-solid-angle bins (bands uniform in cos(polar) x azimuth).
 
-use super::config::TraceError;
+use super::error::TraceError;
 use super::fast_math::fast_ceil;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};

@@ -9,7 +9,8 @@
 //! seed and the chunk index, and chunk tallies are summed in chunk order: the same seed gives
 //! bit-identical results whatever the number of threads.
 
-use super::config::{TraceConfig, TraceError};
+use super::config::TraceConfig;
+use super::error::TraceError;
 use super::heightfield::{EdgeMode, Heightfield};
 use super::intersect::{FacetId, GridRay, Traversal};
 use super::lamp::{AngularOrder, LatticeShare, GOLDEN_ANGLE};
