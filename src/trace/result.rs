@@ -1,6 +1,8 @@
 //! What a trace returns: the indicatrix, gloss and the energy accounting.
 
-use super::receptor::HemisphereMap;
+use super::config::TraceConfig;
+use super::receptor::{HemisphereMap, ReceptorGeometry};
+use super::tally::Tally;
 use serde::{Deserialize, Serialize};
 
 /// Width of the exit lobe, from the weighted moments of the escaped directions.
@@ -99,5 +101,123 @@ impl TraceResult {
             + self.trapped
             + self.through_holes
             + self.absorbed
+    }
+}
+
+impl TraceResult {
+    /// The result of the rays in `tally`, traced for `config` into `geometry` in `elapsed_s`
+    /// seconds: the tally's weights as fractions of its ray count, with the Lambertian bulk term
+    /// added to the indicatrix, the gloss and the hemisphere map. `complete` is false for a
+    /// progress snapshot.
+    pub(crate) fn from_tally(
+        tally: &Tally,
+        config: &TraceConfig,
+        geometry: &ReceptorGeometry,
+        elapsed_s: f64,
+        complete: bool,
+    ) -> Self {
+        let n = tally.rays.max(1) as f64;
+        let scale = |v: &[f64]| v.iter().map(|x| x / n).collect::<Vec<f64>>();
+        // Lambertian bulk term: the fraction of a cosine emitter inside a cone of half-angle a around
+        // a direction at polar angle t is cos(t) sin^2(a) (cone above the horizon).
+        let sin2_a = config.receptor.aperture.sin().powi(2);
+        let diffuse = tally.diffuse / n;
+        let lambert = |t: f64| diffuse * t.cos().max(0.0) * sin2_a;
+        // The tally's cone arrays end in padding slots (see ReceptorGeometry::cone_start).
+        let views = geometry.view_angles.len();
+        let (all, single): (Vec<f64>, Vec<f64>) =
+            tally.cones[..views].iter().map(|c| (c[0], c[1])).unzip();
+        let mut indicatrix = scale(&all);
+        for (value, &t) in indicatrix.iter_mut().zip(&geometry.view_angles) {
+            *value += lambert(t);
+        }
+        let mut bounce_fractions = scale(&tally.escaped_by_bounces);
+        while bounce_fractions.len() > 1 && bounce_fractions.last() == Some(&0.0) {
+            bounce_fractions.pop();
+        }
+        let mut bounce_histogram = tally.bounce_histogram.clone();
+        while bounce_histogram.len() > 1 && bounce_histogram.last() == Some(&0) {
+            bounce_histogram.pop();
+        }
+        let lobe = if tally.lobe[0] > 0.0 {
+            let w = tally.lobe[0];
+            let mean_t = tally.lobe[1] / w;
+            let mean_psi = tally.lobe[3] / w;
+            LobeStatistics {
+                in_plane_mean_deg: (geometry.theta + mean_t).to_degrees(),
+                in_plane_std_deg: (tally.lobe[2] / w - mean_t * mean_t)
+                    .max(0.0)
+                    .sqrt()
+                    .to_degrees(),
+                out_of_plane_std_deg: (tally.lobe[4] / w - mean_psi * mean_psi)
+                    .max(0.0)
+                    .sqrt()
+                    .to_degrees(),
+            }
+        } else {
+            LobeStatistics::default()
+        };
+        let hemisphere = geometry.hemisphere.map(|bins| {
+            let mut energy = scale(&tally.hemisphere);
+            if diffuse > 0.0 {
+                for band in 0..bins.polar_bins {
+                    let mu_hi = 1.0 - band as f64 / bins.polar_bins as f64;
+                    let mu_lo = 1.0 - (band + 1) as f64 / bins.polar_bins as f64;
+                    let share = (mu_hi * mu_hi - mu_lo * mu_lo) / bins.azimuth_bins as f64;
+                    for s in 0..bins.azimuth_bins {
+                        energy[band * bins.azimuth_bins + s] += diffuse * share;
+                    }
+                }
+            }
+            HemisphereMap { bins, energy }
+        });
+        let disk = geometry.disk.is_some();
+        TraceResult {
+            rays: tally.rays,
+            requested_rays: config.rays as u64,
+            complete,
+            reflectance: tally.escaped / n + diffuse,
+            specular_reflectance: tally.escaped / n,
+            diffuse,
+            lost_side: tally.lost_side / n,
+            trapped: tally.trapped / n,
+            through_holes: tally.through_holes / n,
+            absorbed: tally.absorbed / n,
+            missed_fraction: tally.missed as f64 / n,
+            roulette_killed: tally.roulette_killed,
+            mean_bounces: if tally.escaped > 0.0 {
+                tally.bounce_weighted / tally.escaped
+            } else {
+                0.0
+            },
+            bounce_fractions,
+            bounce_histogram,
+            view_angles_deg: geometry
+                .view_angles
+                .iter()
+                .map(|t| t.to_degrees())
+                .collect(),
+            indicatrix,
+            single_scatter_indicatrix: scale(&single),
+            disk_indicatrix: disk.then(|| scale(&tally.disk_indicatrix)),
+            gloss: tally.gloss / n + lambert(geometry.theta),
+            gloss_standard_error: if tally.rays > 1 {
+                let mean = tally.gloss / n;
+                ((tally.gloss_squares / n - mean * mean).max(0.0) / (n - 1.0)).sqrt()
+            } else {
+                f64::NAN
+            },
+            receptor: disk.then(|| tally.disk_signal / n),
+            hemisphere,
+            lobe,
+            theta_deg: config.lamp.theta.to_degrees(),
+            aperture_deg: config.receptor.aperture.to_degrees(),
+            elapsed_s,
+            rays_per_second: if elapsed_s > 0.0 {
+                tally.rays as f64 / elapsed_s
+            } else {
+                0.0
+            },
+        }
     }
 }
