@@ -91,9 +91,33 @@ pub fn save_plot_png(
     path: &Path,
 ) -> Result<PathBuf, String> {
     let cropped = crop_to_rect(image, rect, pixels_per_point)?;
-    let bytes = super::screenshot::png_bytes(&cropped)?;
+    let bytes = png_bytes(&cropped)?;
     write_atomically(path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     Ok(path.to_path_buf())
+}
+
+/// Encodes an egui image as PNG bytes.
+pub fn png_bytes(image: &egui::ColorImage) -> Result<Vec<u8>, String> {
+    let [width, height] = image.size;
+    let raw: Vec<u8> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
+    let buffer = image::RgbaImage::from_raw(width as u32, height as u32, raw)
+        .ok_or_else(|| "screenshot has the wrong number of pixels".to_string())?;
+    let mut bytes = Vec::new();
+    buffer
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+/// Encodes `image` as PNG and writes it to `path` atomically.
+pub fn save_png(image: &egui::ColorImage, path: &std::path::Path) -> Result<PathBuf, String> {
+    png_bytes(image)
+        .and_then(|bytes| write_atomically(path, &bytes).map_err(|e| e.to_string()))
+        .map(|()| path.to_path_buf())
+        .map_err(|e| format!("cannot save the screenshot {}: {e}", path.display()))
 }
 
 #[cfg(test)]
