@@ -1,5 +1,6 @@
 //! The app's state machine: surfaces and curves being loaded, traces being run, and the small public
-//! API the egui_kittest tests drive it through. Drawing lives in `layout.rs` and the panels.
+//! API the egui_kittest tests drive it through; its `eframe::App` entry points. Drawing lives in
+//! `layout.rs`, the panels and `view3d`.
 
 use super::dialogs::{
     system_dialog, DialogBackend, DialogPurpose, DialogRequest, Dialogs, ParentWindow,
@@ -10,12 +11,13 @@ use super::measured::MeasuredCurve;
 use super::notifications::Notifications;
 use super::screenshot::ScreenshotTask;
 use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};
-use super::view3d::{Camera, View3d};
+use super::view3d::{Camera, OverlayCache, View3d};
 use super::worker::{TraceJob, TraceRequest, TraceWorker, WorkerMessage};
 use crate::surface::Levelling;
 use crate::trace::{RayPath, TraceConfig, TraceResult};
 use eframe::egui;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicU64;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -107,17 +109,13 @@ pub struct AppOptions {
 
 /// The desktop app.
 pub struct GonioApp {
+    /// What is traced; persisted.
     pub(crate) scene: Scene,
+    /// How it is shown; persisted.
     pub(crate) view: ViewSettings,
     pub(crate) surfaces: Vec<SurfaceSlot>,
     pub(crate) curves: Vec<CurveSlot>,
     pub(crate) notifications: Notifications,
-    pub(crate) worker: Option<TraceWorker>,
-    pub(crate) loader: Option<Loader>,
-    /// Reads scene files and writes every export.
-    pub(crate) files: Option<FileJobs>,
-    /// The open file dialog (on its own thread).
-    pub(crate) dialogs: Dialogs,
     /// Generation of the newest trace request.
     pub(crate) generation: u64,
     /// What the newest request traced (to notice changes): config, surfaces, ray paths asked.
@@ -126,30 +124,70 @@ pub struct GonioApp {
     /// Surface shown in the 3D view and the surface panel.
     pub(crate) selected: Option<u64>,
     pub(crate) camera: Camera,
-    pub(crate) view3d: Option<View3d>,
     pub(crate) screenshot: Option<ScreenshotTask>,
     next_id: u64,
     /// egui time for notifications posted outside a frame.
     pub(crate) now: f64,
+    pub(crate) runtime: Runtime,
+    pub(crate) frame_cache: FrameCache,
+    pub(crate) counters: Counters,
+}
+
+/// What the app runs with: its background threads, its window, its GPU, and whether it saves its
+/// settings. Made at start and never persisted.
+pub(crate) struct Runtime {
+    pub(crate) worker: Option<TraceWorker>,
+    pub(crate) loader: Option<Loader>,
+    /// Reads scene files and writes every export.
+    pub(crate) files: Option<FileJobs>,
+    /// The open file dialog (on its own thread).
+    pub(crate) dialogs: Dialogs,
     /// The egui context (for screenshot requests made outside a frame).
-    ctx: egui::Context,
+    pub(crate) ctx: egui::Context,
+    /// The app's window, for file dialogs to open over (None without a native window).
+    pub(crate) parent_window: Option<ParentWindow>,
+    /// The 3D view's pipelines (None without a wgpu render state).
+    pub(crate) view3d: Option<View3d>,
+    /// Whether the scene and view are saved for the next start: not in a screenshot run, which
+    /// must leave the user's next session as it was.
+    pub(crate) persists: bool,
+}
+
+/// What the last frames drew and the pointer was doing, kept for the next frame (and the tests):
+/// where things are on screen, the drag in progress, and the 3D overlay's vertices.
+#[derive(Default)]
+pub(crate) struct FrameCache {
     /// Where the indicatrix plot was drawn last frame (points).
     pub(crate) plot_rect: Option<egui::Rect>,
     /// The lamp handle's centre and radius on screen last frame (points), for hit-testing.
     pub(crate) lamp_handle: Option<(egui::Pos2, f32)>,
-    /// The 3D view's overlay vertices and what they show (rebuilt only when that changes).
-    pub(crate) overlay_cache: Option<super::view3d::OverlayCache>,
-    /// How many times they were built.
-    pub(crate) overlay_builds: u64,
-    /// The app's window, for file dialogs to open over (None without a native window).
-    pub(crate) parent_window: Option<ParentWindow>,
-    /// 3D passes drawn (shared with the render callbacks, which count them).
-    pub(crate) view3d_renders: Arc<std::sync::atomic::AtomicU64>,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
     pub(crate) dragging_lamp: bool,
-    /// Whether the scene and view are saved for the next start: not in a screenshot run, which
-    /// must leave the user's next session as it was.
-    persists: bool,
+    /// The 3D view's overlay vertices and what they show (rebuilt only when that changes).
+    pub(crate) overlay_cache: Option<OverlayCache>,
+}
+
+/// How often the 3D view did its work, for the tests that check it is not redone on every frame.
+#[derive(Default)]
+pub(crate) struct Counters {
+    /// Builds of the overlay's vertices.
+    pub(crate) overlay_builds: u64,
+    /// 3D passes drawn (shared with the render callbacks, which count them).
+    pub(crate) view3d_renders: Arc<AtomicU64>,
+}
+
+/// eframe's entry points: each frame notes the window (for file dialogs to open over) and is
+/// drawn by `frame_ui` (layout.rs); the scene and view are saved when eframe asks (see
+/// [`GonioApp::persist`]).
+impl eframe::App for GonioApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.runtime.parent_window = ParentWindow::of(frame);
+        self.frame_ui(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.persist(storage);
+    }
 }
 
 impl GonioApp {
@@ -171,8 +209,8 @@ impl GonioApp {
         let view3d = cc.wgpu_render_state.as_ref().map(View3d::new);
         let persists = options.screenshot.is_none();
         let mut app = Self::with_context(&cc.egui_ctx, scene, view, options.screenshot);
-        app.view3d = view3d;
-        app.persists = persists;
+        app.runtime.view3d = view3d;
+        app.runtime.persists = persists;
         app
     }
 
@@ -234,28 +272,26 @@ impl GonioApp {
             surfaces: Vec::new(),
             curves: Vec::new(),
             notifications,
-            worker,
-            loader,
-            files,
-            dialogs: Dialogs::new(Arc::new(system_dialog)),
             generation: 0,
             last_request: None,
             solo: None,
             selected: None,
             camera: Camera::default(),
-            view3d: None,
             screenshot: screenshot.map(ScreenshotTask::new),
             next_id: 1,
             now: 0.0,
-            ctx: ctx.clone(),
-            plot_rect: None,
-            lamp_handle: None,
-            dragging_lamp: false,
-            overlay_cache: None,
-            overlay_builds: 0,
-            parent_window: None,
-            view3d_renders: Arc::default(),
-            persists: true,
+            runtime: Runtime {
+                worker,
+                loader,
+                files,
+                dialogs: Dialogs::new(Arc::new(system_dialog)),
+                ctx: ctx.clone(),
+                parent_window: None,
+                view3d: None,
+                persists: true,
+            },
+            frame_cache: FrameCache::default(),
+            counters: Counters::default(),
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();
@@ -277,7 +313,7 @@ impl GonioApp {
     fn add_surface_entry(&mut self, entry: SurfaceEntry) -> u64 {
         let id = self.fresh_id();
         let levelling = self.scene.levelling;
-        if let Some(loader) = &self.loader {
+        if let Some(loader) = &self.runtime.loader {
             loader.request(LoadRequest::Surface {
                 slot: id,
                 source: entry.source.clone(),
@@ -308,7 +344,7 @@ impl GonioApp {
 
     fn add_curve_entry(&mut self, entry: CurveEntry) -> u64 {
         let id = self.fresh_id();
-        if let Some(loader) = &self.loader {
+        if let Some(loader) = &self.runtime.loader {
             loader.request(LoadRequest::Curve {
                 slot: id,
                 path: entry.path.clone(),
@@ -429,7 +465,7 @@ impl GonioApp {
 
     /// Where the indicatrix plot was drawn last frame (points).
     pub fn plot_rect(&self) -> Option<egui::Rect> {
-        self.plot_rect
+        self.frame_cache.plot_rect
     }
 
     /// The display options.
@@ -445,14 +481,14 @@ impl GonioApp {
     /// encodes and writes it (atomically) and answers with a notification.
     pub fn export_plot_png(&mut self, path: impl AsRef<Path>) -> Result<(), String> {
         let path = path.as_ref().to_path_buf();
-        let outcome = match (self.plot_rect, &self.files) {
+        let outcome = match (self.frame_cache.plot_rect, &self.runtime.files) {
             (None, _) => Err("the plot has not been drawn yet".to_string()),
             (_, None) => Err("the file thread is not running".to_string()),
             (Some(rect), Some(files)) => {
-                let pixels_per_point = self.ctx.pixels_per_point();
+                let pixels_per_point = self.runtime.ctx.pixels_per_point();
                 let sender = files.sender();
-                let repaint = self.ctx.clone();
-                self.ctx.request_screenshot(move |image| {
+                let repaint = self.runtime.ctx.clone();
+                self.runtime.ctx.request_screenshot(move |image| {
                     // The file thread has gone only when the app is closing.
                     let _ = sender.submit(FileJob::ExportPlotPng {
                         path,
@@ -481,7 +517,7 @@ impl GonioApp {
 
     /// Queues a job on the file thread; an error (no thread) becomes a notification.
     fn submit_file_job(&mut self, job: FileJob) -> Result<(), String> {
-        let outcome = match &self.files {
+        let outcome = match &self.runtime.files {
             Some(files) => files.submit(job),
             None => Err("the file thread is not running".to_string()),
         };
@@ -603,19 +639,34 @@ impl GonioApp {
     /// Handles loader and worker answers and sends a new trace request when the scene changed.
     pub(crate) fn pump(&mut self) {
         self.sync_scene_lists();
-        if let Some((purpose, path)) = self.dialogs.poll() {
+        if let Some((purpose, path)) = self.runtime.dialogs.poll() {
             self.handle_dialog_answer(purpose, path);
         }
-        let file_outcomes = self.files.as_ref().map(|f| f.poll()).unwrap_or_default();
+        let file_outcomes = self
+            .runtime
+            .files
+            .as_ref()
+            .map(|f| f.poll())
+            .unwrap_or_default();
         for outcome in file_outcomes {
             self.handle_file_outcome(outcome);
         }
-        let load_messages = self.loader.as_ref().map(|l| l.poll()).unwrap_or_default();
+        let load_messages = self
+            .runtime
+            .loader
+            .as_ref()
+            .map(|l| l.poll())
+            .unwrap_or_default();
         for message in load_messages {
             self.handle_load(message);
         }
         self.reload_for_levelling();
-        let worker_messages = self.worker.as_ref().map(|w| w.poll()).unwrap_or_default();
+        let worker_messages = self
+            .runtime
+            .worker
+            .as_ref()
+            .map(|w| w.poll())
+            .unwrap_or_default();
         for message in worker_messages {
             self.handle_worker(message);
         }
@@ -625,19 +676,23 @@ impl GonioApp {
 
     /// Shows a file dialog on its own thread; the answer is handled by a later frame.
     pub(crate) fn ask(&mut self, request: DialogRequest) {
-        if let Err(e) = self.dialogs.show(&self.ctx, request, self.parent_window) {
+        if let Err(e) =
+            self.runtime
+                .dialogs
+                .show(&self.runtime.ctx, request, self.runtime.parent_window)
+        {
             self.notifications.error(e, self.now);
         }
     }
 
     /// Replaces the system's file dialog (tests script the user's answers).
     pub fn set_dialog_backend(&mut self, backend: DialogBackend) {
-        self.dialogs = Dialogs::new(backend);
+        self.runtime.dialogs = Dialogs::new(backend);
     }
 
     /// Whether a file dialog is open.
     pub fn is_dialog_open(&self) -> bool {
-        self.dialogs.is_open()
+        self.runtime.dialogs.is_open()
     }
 
     fn handle_dialog_answer(&mut self, purpose: DialogPurpose, path: PathBuf) {
@@ -672,7 +727,9 @@ impl GonioApp {
     fn reload_for_levelling(&mut self) {
         let levelling = self.scene.levelling;
         let edges = self.scene.edges;
-        let Some(loader) = &self.loader else { return };
+        let Some(loader) = &self.runtime.loader else {
+            return;
+        };
         for slot in &mut self.surfaces {
             if slot.levelling != levelling && !matches!(slot.status, SlotStatus::Loading) {
                 slot.levelling = levelling;
@@ -850,7 +907,9 @@ impl GonioApp {
                 return;
             }
         };
-        let Some(worker) = &self.worker else { return };
+        let Some(worker) = &self.runtime.worker else {
+            return;
+        };
         self.generation += 1;
         let generation = self.generation;
         for slot in &mut self.surfaces {
@@ -896,7 +955,9 @@ impl GonioApp {
         let Some((Ok(config), _)) = &self.last_request else {
             return;
         };
-        let Some(worker) = &self.worker else { return };
+        let Some(worker) = &self.runtime.worker else {
+            return;
+        };
         let generation = self.generation;
         let wanted = Some((generation, paths));
         let solo = self.solo;
@@ -938,8 +999,12 @@ impl GonioApp {
                 .curves
                 .iter()
                 .any(|c| c.curve.is_none() && c.error.is_none())
-            || self.loader.as_ref().is_some_and(|l| l.pending() > 0)
-            || self.files.as_ref().is_some_and(|f| f.pending() > 0);
+            || self
+                .runtime
+                .loader
+                .as_ref()
+                .is_some_and(|l| l.pending() > 0)
+            || self.runtime.files.as_ref().is_some_and(|f| f.pending() > 0);
         let tracing = self.surfaces.iter().any(|s| {
             self.is_shown(s)
                 && s.loaded().is_some()
@@ -948,7 +1013,8 @@ impl GonioApp {
                     && s.result.as_ref().is_some_and(|r| r.complete))
         });
         let paths = self.wanted_paths();
-        let traced = matches!(&self.last_request, Some((Ok(_), _))) && self.worker.is_some();
+        let traced =
+            matches!(&self.last_request, Some((Ok(_), _))) && self.runtime.worker.is_some();
         let sampling_paths = paths > 0
             && traced
             && self.surfaces.iter().any(|s| {
@@ -1000,13 +1066,13 @@ impl GonioApp {
     }
     /// Whether the 3D view has a GPU to draw with.
     pub fn has_3d_view(&self) -> bool {
-        self.view3d.is_some()
+        self.runtime.view3d.is_some()
     }
 
     /// Saves the scene and view settings to eframe storage for the next start (nothing in a
     /// screenshot run).
     pub fn persist(&self, storage: &mut dyn eframe::Storage) {
-        if self.persists {
+        if self.runtime.persists {
             eframe::set_value(storage, SCENE_KEY, &self.scene);
             eframe::set_value(storage, VIEW_KEY, &self.view);
         }

@@ -60,7 +60,7 @@ impl GonioApp {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
                 // One file dialog at a time: the others wait until it closes.
-                let free = !self.dialogs.is_open();
+                let free = !self.runtime.dialogs.is_open();
                 if ui
                     .add_enabled(free, egui::Button::new("Open height map…"))
                     .clicked()
@@ -139,9 +139,9 @@ impl GonioApp {
             if let Some(slot) = loading {
                 ui.label("loading");
                 super::surface_panel::load_progress_ui(ui, slot.load_progress.as_ref());
-            } else if self.dialogs.is_open() {
+            } else if self.runtime.dialogs.is_open() {
                 ui.label("a file dialog is open");
-            } else if self.files.as_ref().is_some_and(|f| f.pending() > 0) {
+            } else if self.runtime.files.as_ref().is_some_and(|f| f.pending() > 0) {
                 ui.spinner();
                 ui.label("reading or writing a file…");
             } else if self.is_busy() {
@@ -239,7 +239,7 @@ impl GonioApp {
                 &self.curves,
                 &shown,
             );
-            self.plot_rect = output.plot_rect;
+            self.frame_cache.plot_rect = output.plot_rect;
             if let Some(index) = output.set_reference {
                 self.set_reference(index);
             }
@@ -267,16 +267,5 @@ impl GonioApp {
             }
             self.screenshot = None;
         }
-    }
-}
-
-impl eframe::App for GonioApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.parent_window = super::dialogs::ParentWindow::of(frame);
-        self.frame_ui(ui);
-    }
-
-    fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        self.persist(storage);
     }
 }

@@ -29,7 +29,7 @@ pub const HEMISPHERE_LABEL: &str = "Exit hemisphere";
 impl GonioApp {
     /// Where the lamp handle was drawn last frame: centre and radius in points.
     pub fn lamp_handle(&self) -> Option<(egui::Pos2, f32)> {
-        self.lamp_handle
+        self.frame_cache.lamp_handle
     }
 
     /// The 3D view's camera.
@@ -55,7 +55,7 @@ impl GonioApp {
     ) {
         let aspect = rect.width() / rect.height().max(1.0);
         // Where the lamp is on screen (hit-test area of the handle).
-        self.lamp_handle = self.lamp_centre_view(mesh).and_then(|(centre, radius)| {
+        self.frame_cache.lamp_handle = self.lamp_centre_view(mesh).and_then(|(centre, radius)| {
             let centre32 = centre.as_vec3();
             let ndc = self.camera.project(aspect, centre32)?;
             let position = from_ndc(rect, ndc);
@@ -73,7 +73,7 @@ impl GonioApp {
             Some((position, rim.max(LAMP_HANDLE_MIN_RADIUS)))
         });
         let on_handle = |pos: Option<egui::Pos2>| -> bool {
-            match (pos, self.lamp_handle) {
+            match (pos, self.frame_cache.lamp_handle) {
                 (Some(pos), Some((centre, radius))) => pos.distance(centre) <= radius,
                 _ => false,
             }
@@ -84,19 +84,19 @@ impl GonioApp {
             && !modifiers.shift
         {
             let origin = ui.input(|i| i.pointer.press_origin());
-            self.dragging_lamp = on_handle(origin);
+            self.frame_cache.dragging_lamp = on_handle(origin);
         }
         if !response.dragged() && !response.drag_started() {
-            self.dragging_lamp = false;
+            self.frame_cache.dragging_lamp = false;
         }
         let hover = response.hover_pos();
-        if self.dragging_lamp {
+        if self.frame_cache.dragging_lamp {
             ui.ctx().set_cursor_icon(egui::CursorIcon::Grabbing);
         } else if response.hovered() && on_handle(hover) {
             ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
         }
         let delta = response.drag_delta();
-        if self.dragging_lamp && response.dragged_by(egui::PointerButton::Primary) {
+        if self.frame_cache.dragging_lamp && response.dragged_by(egui::PointerButton::Primary) {
             let before = (self.scene.lamp_theta_deg, self.scene.lamp_phi_deg);
             if let Some(pointer) = response.interact_pointer_pos() {
                 let ndc = to_ndc(rect, pointer);
@@ -176,11 +176,16 @@ impl GonioApp {
     /// The overlay's vertices for `key`: the cached ones while it is unchanged, else built anew
     /// (lamp, beam, receptor and outline lines, the ray paths, the exit dome).
     fn overlay_vertices(&mut self, key: OverlayKey) -> &OverlayCache {
-        if self.overlay_cache.as_ref().is_some_and(|c| c.key != key) {
-            self.overlay_cache = None;
+        if self
+            .frame_cache
+            .overlay_cache
+            .as_ref()
+            .is_some_and(|c| c.key != key)
+        {
+            self.frame_cache.overlay_cache = None;
         }
-        let (surfaces, builds) = (&self.surfaces, &mut self.overlay_builds);
-        self.overlay_cache.get_or_insert_with(|| {
+        let (surfaces, builds) = (&self.surfaces, &mut self.counters.overlay_builds);
+        self.frame_cache.overlay_cache.get_or_insert_with(|| {
             let mut lines = overlay_lines(&key.set_up, &key.mesh);
             if let Some(paths) = &key.paths {
                 lines.extend(path_lines(paths, &key.mesh, key.exaggeration));
@@ -204,13 +209,13 @@ impl GonioApp {
 
     /// How many times the 3D view's overlay vertices were built (they are cached between changes).
     pub fn overlay_builds(&self) -> u64 {
-        self.overlay_builds
+        self.counters.overlay_builds
     }
 
     /// How many times the 3D view's offscreen pass was drawn: only when the mesh, camera, light,
     /// exaggeration, overlay or size changed, not on every frame egui paints.
     pub fn view3d_renders(&self) -> u64 {
-        self.view3d_renders.load(Ordering::Relaxed)
+        self.counters.view3d_renders.load(Ordering::Relaxed)
     }
 
     /// The 3D view of the selected surface, `height` points tall.
@@ -240,12 +245,12 @@ impl GonioApp {
                 egui::FontId::proportional(14.0),
                 egui::Color32::GRAY,
             );
-            self.lamp_handle = None;
+            self.frame_cache.lamp_handle = None;
             return;
         };
         self.view3d_interaction(ui, rect, &response, &mesh);
         let exaggeration = mesh.auto_exaggeration * self.view.z_exaggeration;
-        if self.view3d.is_some() {
+        if self.runtime.view3d.is_some() {
             let pixels_per_point = ui.ctx().pixels_per_point();
             let size_px = [
                 (rect.width() * pixels_per_point).round().max(1.0) as u32,
@@ -277,7 +282,7 @@ impl GonioApp {
                 triangles,
                 mesh: mesh.clone(),
                 size_px,
-                renders: Arc::clone(&self.view3d_renders),
+                renders: Arc::clone(&self.counters.view3d_renders),
             };
             painter.add(egui_wgpu::Callback::new_paint_callback(rect, callback));
         } else {
@@ -291,9 +296,9 @@ impl GonioApp {
             );
         }
         // The lamp handle: a ring around the lamp disk, brighter when it can be grabbed.
-        if let Some((centre, radius)) = self.lamp_handle {
+        if let Some((centre, radius)) = self.frame_cache.lamp_handle {
             if rect.contains(centre) {
-                let hot = self.dragging_lamp
+                let hot = self.frame_cache.dragging_lamp
                     || response
                         .hover_pos()
                         .is_some_and(|p| p.distance(centre) <= radius);
