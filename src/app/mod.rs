@@ -21,7 +21,6 @@ pub mod normalise;
 pub mod notifications;
 pub mod plots;
 pub mod screenshot;
-pub mod side_loss;
 pub mod spectra;
 pub mod state;
 pub mod surface_panel;

@@ -2,9 +2,9 @@
 
 use super::gonio_app::{CurveSlot, SurfaceSlot};
 use super::normalise::PeakInputs;
-use super::side_loss::side_loss_warning;
 use super::state::{Normalisation, Scene, ViewSettings};
 use crate::optics::gloss_units_at;
+use crate::trace::warnings::trace_warnings;
 use crate::trace::TraceResult;
 use eframe::egui;
 use egui::{Color32, Ui};
@@ -408,9 +408,7 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                 let (Some(result), Some(surface)) = (&slot.result, slot.loaded()) else {
                     continue;
                 };
-                if let Some(text) =
-                    side_loss_warning(result.missed_fraction, &scene.lamp(), &surface.map)
-                {
+                for text in trace_warnings(result, &scene.lamp(), &surface.map) {
                     ui.horizontal_wrapped(|ui| {
                         ui.colored_label(colour(slot.entry.colour), slot.label());
                         ui.colored_label(Color32::from_rgb(230, 160, 60), text);

@@ -3,6 +3,7 @@
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, InputOptions, LevelArg};
 use crate::optics::{gloss_units_at, Material, Polarisation};
+use crate::trace::warnings::trace_warnings;
 use crate::trace::{
     trace, DiskReceptor, EdgeMode, Heightfield, Lamp, LampSampling, TraceConfig, TraceResult,
 };
@@ -88,6 +89,8 @@ pub struct TraceReport {
     pub absorbed: f64,
     pub diffuse: f64,
     pub missed_fraction: f64,
+    /// Of `missed_fraction`, the lamp rays that started below the map's mean plane.
+    pub below_plane_fraction: f64,
     pub mean_bounces: f64,
     pub bounce_fractions: Vec<f64>,
     pub bounce_histogram: Vec<u64>,
@@ -106,6 +109,9 @@ pub struct TraceReport {
     pub build_s: f64,
     pub elapsed_s: f64,
     pub rays_per_second: f64,
+    /// What did not go as a goniometer would (light below the plane, past the map), with what to
+    /// change: sentences.
+    pub warnings: Vec<String>,
 }
 
 /// The trace configuration from the command line, for a map of the given size.
@@ -158,6 +164,7 @@ fn report(
     config: &TraceConfig,
     result: &TraceResult,
     build_s: f64,
+    warnings: Vec<String>,
 ) -> TraceReport {
     let (gu, standard) = gloss_units_at(result.gloss, config.lamp.theta.to_degrees());
     TraceReport {
@@ -174,6 +181,7 @@ fn report(
         absorbed: result.absorbed,
         diffuse: result.diffuse,
         missed_fraction: result.missed_fraction,
+        below_plane_fraction: result.below_plane_fraction,
         mean_bounces: result.mean_bounces,
         bounce_fractions: result.bounce_fractions.clone(),
         bounce_histogram: result.bounce_histogram.clone(),
@@ -189,6 +197,7 @@ fn report(
         build_s,
         elapsed_s: result.elapsed_s,
         rays_per_second: result.rays_per_second,
+        warnings,
     }
 }
 
@@ -209,6 +218,7 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
             &config,
             &result,
             build_s,
+            trace_warnings(&result, &config.lamp, &map),
         ))
     };
     let report = match args.threads {
@@ -275,5 +285,8 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
         report.rays_per_second / 1e6,
         report.build_s * 1e3
     );
+    for warning in &report.warnings {
+        println!("  warning: {warning}");
+    }
     Ok(())
 }

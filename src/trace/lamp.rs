@@ -242,34 +242,36 @@ impl Lamp {
     }
 }
 
-/// One chunk's lamp points: a whole lattice over the disk, so that any set of chunks samples the
-/// whole spot and a partial trace is an estimate of the full one, not of part of the spot.
+/// One group's lamp points: a whole lattice over the disk, so that any set of whole groups samples
+/// the whole spot and a partial trace is an estimate of the full one, not of part of the spot.
+/// The tracer deals a trace's rays into groups of [`crate::trace::GROUP_RAYS`] (the last one
+/// smaller), and each group into chunks of consecutive points, which lie in a thin annulus.
 ///
-/// Chunk c's `count` points k = 0..count lie at radius r sqrt((k + u_c) / count) and angle
-/// psi_c + k * golden angle: the sunflower lattice, shifted by u_c = frac(1/2 + c (phi - 1)) along
-/// its radial strata and turned by psi_c = 2 pi frac(c (sqrt 2 - 1)). Both shifts are additive
-/// sequences of irrationals, so the chunks' lattices interleave evenly for every number of
-/// chunks; chunk 0 is the plain lattice (u = 1/2, psi = 0). Jittered sampling draws u per point.
+/// Group g's `count` points k = 0..count lie at radius r sqrt((k + u_g) / count) and angle
+/// psi_g + k * golden angle: the sunflower lattice, shifted by u_g = frac(1/2 + g (phi - 1)) along
+/// its radial strata and turned by psi_g = 2 pi frac(g (sqrt 2 - 1)). Both shifts are additive
+/// sequences of irrationals, so the groups' lattices interleave evenly for every number of
+/// groups; group 0 is the plain lattice (u = 1/2, psi = 0). Jittered sampling draws u per point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LatticeShare {
     pub count: usize,
-    /// u_c, in [0, 1).
+    /// u_g, in [0, 1).
     pub radial_offset: f64,
-    /// psi_c, radians.
+    /// psi_g, radians.
     pub rotation: f64,
 }
 
 impl LatticeShare {
     /// The plain lattice of `count` points.
     pub fn whole(count: usize) -> Self {
-        Self::of_chunk(0, count)
+        Self::of_group(0, count)
     }
 
-    /// Chunk `chunk`'s lattice of `count` points.
-    pub fn of_chunk(chunk: usize, count: usize) -> Self {
+    /// Group `group`'s lattice of `count` points.
+    pub fn of_group(group: usize, count: usize) -> Self {
         const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_8;
         const SILVER_FRACTION: f64 = std::f64::consts::SQRT_2 - 1.0;
-        let c = chunk as f64;
+        let c = group as f64;
         LatticeShare {
             count,
             radial_offset: (0.5 + c * GOLDEN_FRACTION).fract(),

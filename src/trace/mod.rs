@@ -19,6 +19,7 @@ mod reflection;
 mod result;
 mod tally;
 mod tracer;
+pub mod warnings;
 
 pub use config::{TraceConfig, MAX_BOUNCES, MAX_RAYS};
 pub use error::TraceError;
@@ -29,4 +30,4 @@ pub use paths::{trace_paths, RayPath, MAX_PATHS};
 pub use receptor::{DiskReceptor, HemisphereBins, HemisphereMap, Receptor, MAX_APERTURE_DEG};
 pub use reflection::{fresnel_amplitudes, material_amplitudes, reflect, Polarisation};
 pub use result::{LobeStatistics, TraceResult};
-pub use tracer::{trace, trace_progressive, PathEnd, CHUNK_RAYS};
+pub use tracer::{trace, trace_progressive, PathEnd, CHUNK_RAYS, GROUP_RAYS};

@@ -7,7 +7,7 @@ use super::config::TraceConfig;
 use super::error::TraceError;
 use super::heightfield::{EdgeMode, Heightfield};
 use super::tally::Tally;
-use super::tracer::{checked_geometry, chunk_rng, chunk_share, trace_ray, PathEnd};
+use super::tracer::{checked_geometry, chunk_rng, group_share, trace_ray, PathEnd, CHUNK_RAYS};
 use glam::DVec3;
 
 /// Most paths one call returns (a drawing aid, not a measurement).
@@ -30,9 +30,9 @@ impl RayPath {
 }
 
 /// Traces `count` of the lamp's `config.rays` rays, evenly spread over the lamp disk, and returns
-/// their paths: points of the first chunk's lattice, which covers the whole disk. Each uses that
-/// chunk's random stream, so for Fibonacci sampling without spread or roulette its path is exactly
-/// the one the full trace follows.
+/// their paths: points of the first group's lattice, which covers the whole disk. Each uses the
+/// random stream of its chunk, so for Fibonacci sampling without spread or roulette its path is
+/// exactly the one the full trace follows.
 pub fn trace_paths(
     field: &Heightfield,
     config: &TraceConfig,
@@ -43,8 +43,9 @@ pub fn trace_paths(
         return Err(TraceError::TooManyPaths { requested: count });
     }
     let frame = config.lamp.frame();
-    // Chunk 0's lattice covers the whole lamp disk: evenly spaced points of it keep the draw even.
-    let share = chunk_share(config.rays, 0);
+    // The first group's lattice covers the whole lamp disk: evenly spaced points of it keep the
+    // draw even.
+    let share = group_share(config.rays, 0);
     let count = count.min(share.count);
     let mut tally = Tally::new(&geometry, config.max_bounces);
     let mut paths = Vec::with_capacity(count);
@@ -54,7 +55,7 @@ pub fn trace_paths(
     };
     for sample in 0..count {
         let index = (sample * share.count) / count.max(1);
-        let mut rng = chunk_rng(config.seed, 0);
+        let mut rng = chunk_rng(config.seed, index / CHUNK_RAYS);
         let mut points = Vec::with_capacity(4);
         let (origin, direction) = config.lamp.ray_of_share(&frame, &share, index, &mut rng);
         let end = trace_one(

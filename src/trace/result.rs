@@ -22,8 +22,9 @@ pub struct LobeStatistics {
 /// up to the (unbiased) Russian-roulette noise; with a perfect mirror `absorbed = diffuse = 0`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TraceResult {
-    /// Rays traced so far, and asked for.
+    /// Rays traced so far.
     pub rays: u64,
+    /// Rays asked for.
     pub requested_rays: u64,
     /// False for a progress snapshot.
     pub complete: bool,
@@ -43,6 +44,11 @@ pub struct TraceResult {
     pub absorbed: f64,
     /// Fraction of lamp rays that never touched the map (part of `lost_side`).
     pub missed_fraction: f64,
+    /// Fraction of lamp rays that started below the map's mean plane and never touched it (part
+    /// of `missed_fraction`): near grazing incidence a lamp disk of radius r at distance d
+    /// reaches below the plane when r > d cot(theta).
+    #[serde(default)]
+    pub below_plane_fraction: f64,
     pub roulette_killed: u64,
     /// Mean number of bounces of the escaped light (energy-weighted).
     pub mean_bounces: f64,
@@ -184,6 +190,7 @@ impl TraceResult {
             through_holes: tally.through_holes / n,
             absorbed: tally.absorbed / n,
             missed_fraction: tally.missed as f64 / n,
+            below_plane_fraction: tally.below_plane as f64 / n,
             roulette_killed: tally.roulette_killed,
             mean_bounces: if tally.escaped > 0.0 {
                 tally.bounce_weighted / tally.escaped

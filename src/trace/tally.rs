@@ -16,6 +16,8 @@ pub(crate) struct Tally {
     pub absorbed: f64,
     pub diffuse: f64,
     pub missed: u64,
+    /// Of `missed`, the lamp rays that started below the mean plane.
+    pub below_plane: u64,
     pub roulette_killed: u64,
     /// Escaped energy by bounce count (index = bounces - 1).
     pub escaped_by_bounces: Vec<f64>,
@@ -150,6 +152,7 @@ impl Tally {
         self.absorbed += other.absorbed;
         self.diffuse += other.diffuse;
         self.missed += other.missed;
+        self.below_plane += other.below_plane;
         self.roulette_killed += other.roulette_killed;
         self.bounce_weighted += other.bounce_weighted;
         self.gloss += other.gloss;

@@ -44,8 +44,8 @@ pub(crate) fn chunk_rng(seed: u64, chunk: usize) -> Pcg64 {
 /// Traces `config.rays` rays over `field` and returns the full result.
 ///
 /// Nobody watches its progress, so it ignores `config.batch_rays` and `config.batch_seconds`: its
-/// batches are as large as [`UNREPORTED_BATCH_BYTES`] of chunk tallies allows, since every batch
-/// ends with the threads waiting for its last chunk. The result is the same to the last bit:
+/// batches hold as many chunk tallies as fit in 16 MiB (and at least one chunk per thread), since
+/// every batch ends with the threads waiting for its last chunk. The result is the same to the last bit:
 /// chunks are summed in chunk order whatever the batches.
 pub fn trace(field: &Heightfield, config: &TraceConfig) -> Result<TraceResult, TraceError> {
     let geometry = checked_geometry(field, config)?;
@@ -126,7 +126,7 @@ fn run_batches(
 ) -> Result<TraceResult, TraceError> {
     let chunks = config.rays.div_ceil(CHUNK_RAYS);
     let (mut chunks_per_batch, reported) = match batches {
-        Batches::Reported => (config.batch_rays.div_ceil(CHUNK_RAYS).max(1), true),
+        Batches::Reported => (whole_groups(config.batch_rays.div_ceil(CHUNK_RAYS)), true),
         Batches::Unreported(chunks) => (chunks.max(1), false),
     };
     let started = Instant::now();
@@ -146,11 +146,11 @@ fn run_batches(
             total.merge(t);
         }
         if reported && config.batch_seconds > 0.0 {
-            chunks_per_batch = next_batch_chunks(
+            chunks_per_batch = whole_groups(next_batch_chunks(
                 end - next,
                 batch_started.elapsed().as_secs_f64(),
                 config.batch_seconds,
-            );
+            ));
         }
         next = end;
         if !reported && next < chunks {
@@ -175,6 +175,12 @@ fn run_batches(
         started.elapsed().as_secs_f64(),
         true,
     ))
+}
+
+/// `chunks` rounded up to whole groups (at least one): a reported batch ends where a group does,
+/// so that every partial result samples the whole lamp disk.
+fn whole_groups(chunks: usize) -> usize {
+    chunks.max(1).div_ceil(GROUP_CHUNKS) * GROUP_CHUNKS
 }
 
 /// Chunks in the next batch so that it takes about `target_s`, from the last batch's speed; grows
@@ -290,15 +296,19 @@ fn trace_chunk_edges<const PERIODIC: bool>(
     tally
 }
 
-/// The chunk's lamp rays: its own lattice over the whole disk ([`LatticeShare`]), in the order of
-/// the points' angles (see [`AngularOrder`]): consecutive rays land next to each other on the
-/// surface, so the cells one ray reads are still in the cache for the next (in lattice order they
-/// are a golden angle apart). The chunk holds the same rays in either order.
+/// The chunk's lamp rays: a run of consecutive points of its group's lattice ([`LatticeShare`]),
+/// which lie in a thin annulus of the disk, in the order of their angles (see [`AngularOrder`]):
+/// consecutive rays land next to each other on the surface, so the cells one ray reads are still
+/// in the cache for the next (in lattice order they are a golden angle apart). The chunk holds the
+/// same rays in either order.
 struct LampFeed<'a> {
     lamp: &'a super::lamp::Lamp,
     frame: super::lamp::LampFrame,
     share: LatticeShare,
-    /// Rays fed so far, and the lattice index of the next.
+    /// The chunk's first lattice point and its number of points.
+    first: usize,
+    count: usize,
+    /// Rays fed so far, and the index in the chunk of the next.
     fed: usize,
     next: usize,
     order: AngularOrder,
@@ -310,16 +320,18 @@ struct LampFeed<'a> {
 
 impl<'a> LampFeed<'a> {
     fn new(config: &'a TraceConfig, chunk: usize) -> Self {
-        let share = chunk_share(config.rays, chunk);
-        let order = AngularOrder::new(share.count);
+        let (share, points) = chunk_points(config.rays, chunk);
+        let order = AngularOrder::new(points.len());
         LampFeed {
             lamp: &config.lamp,
             frame: config.lamp.frame(),
             share,
+            first: points.start,
+            count: points.len(),
             fed: 0,
             next: 0,
             order,
-            lattice: share.rotation.sin_cos(),
+            lattice: (share.rotation + points.start as f64 * GOLDEN_ANGLE).sin_cos(),
             rotations: order
                 .moves()
                 .map(|points| (points * GOLDEN_ANGLE).sin_cos()),
@@ -329,14 +341,14 @@ impl<'a> LampFeed<'a> {
     /// The next lamp ray (physical origin, unit direction), if the chunk has one left.
     #[inline(always)]
     fn next_ray(&mut self, rng: &mut Pcg64) -> Option<(DVec3, DVec3)> {
-        if self.fed >= self.share.count {
+        if self.fed >= self.count {
             return None;
         }
         let (sin_k, cos_k) = self.lattice;
         let ray = self.lamp.ray_at_angle(
             &self.frame,
             &self.share,
-            self.next,
+            self.first + self.next,
             Some((cos_k, sin_k)),
             rng,
         );
@@ -352,12 +364,27 @@ impl<'a> LampFeed<'a> {
     }
 }
 
-/// The lamp points of chunk `chunk` of a trace of `rays` rays: [`CHUNK_RAYS`] of them (fewer in
-/// the last chunk), laid as a lattice over the whole disk.
-pub(crate) fn chunk_share(rays: usize, chunk: usize) -> LatticeShare {
-    let first = chunk * CHUNK_RAYS;
-    let count = (first + CHUNK_RAYS).min(rays).saturating_sub(first);
-    LatticeShare::of_chunk(chunk, count)
+/// Chunks per group of lamp rays: each group is a whole lattice over the lamp disk (see
+/// [`LatticeShare`]), so the progressive trace reports after whole groups only.
+pub const GROUP_CHUNKS: usize = 256;
+
+/// Rays per group of lamp rays.
+pub const GROUP_RAYS: usize = GROUP_CHUNKS * CHUNK_RAYS;
+
+/// The lattice of group `group` of a trace of `rays` rays: [`GROUP_RAYS`] points (fewer in the last
+/// group) over the whole disk.
+pub(crate) fn group_share(rays: usize, group: usize) -> LatticeShare {
+    let first = group * GROUP_RAYS;
+    let count = (first + GROUP_RAYS).min(rays).saturating_sub(first);
+    LatticeShare::of_group(group, count)
+}
+
+/// Chunk `chunk`'s lamp points: its group's lattice and the run of its points it traces.
+pub(crate) fn chunk_points(rays: usize, chunk: usize) -> (LatticeShare, std::ops::Range<usize>) {
+    let share = group_share(rays, chunk / GROUP_CHUNKS);
+    let first = (chunk % GROUP_CHUNKS) * CHUNK_RAYS;
+    let end = (first + CHUNK_RAYS).min(share.count);
+    (share, first.min(end)..end)
 }
 
 /// How one ray's path ended.
@@ -384,6 +411,8 @@ pub(crate) struct LightPath {
     weight: f64,
     bounces: u32,
     last_point: DVec3,
+    /// The lamp ray started below the mean plane (a lamp disk reaching under the map).
+    from_below: bool,
 }
 
 /// What follows a segment of a light path.
@@ -412,6 +441,7 @@ impl LightPath {
             weight: 1.0,
             bounces: 0,
             last_point: DVec3::ZERO,
+            from_below: origin.z < 0.0,
         };
         let ray = GridRay {
             origin: field.to_grid(origin),
@@ -488,6 +518,7 @@ impl LightPath {
                 if self.bounces == 0 {
                     // Passed beside the map without touching it.
                     tally.missed += 1;
+                    tally.below_plane += u64::from(self.from_below);
                     tally.lost_side += self.weight;
                     PathEnd::LostSide
                 } else {
@@ -504,6 +535,7 @@ impl LightPath {
             Traversal::LostSide => {
                 if self.bounces == 0 {
                     tally.missed += 1;
+                    tally.below_plane += u64::from(self.from_below);
                 }
                 tally.lost_side += self.weight;
                 PathEnd::LostSide
@@ -577,6 +609,62 @@ pub(crate) fn trace_ray<const PERIODIC: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The chunks of a group feed each point of the group's lattice once, where the lattice puts
+    /// it (the stepped rotation stays within rounding of the direct sine and cosine); the chunks
+    /// of a group share its lattice and split it into consecutive runs, and the groups cover the
+    /// trace's rays.
+    #[test]
+    fn the_chunks_feed_every_point_of_their_group_lattice_once() {
+        use crate::trace::Lamp;
+        use rand::SeedableRng;
+        let by_position = |a: &DVec3, b: &DVec3| {
+            a.x.total_cmp(&b.x)
+                .then(a.y.total_cmp(&b.y))
+                .then(a.z.total_cmp(&b.z))
+        };
+        for rays in [1, 2047, 2048, 2048 + 700, GROUP_RAYS + 3000] {
+            let config = TraceConfig {
+                rays,
+                lamp: Lamp {
+                    radius: 1.0,
+                    distance: 10.0,
+                    ..Lamp::default()
+                },
+                ..TraceConfig::default()
+            };
+            let chunks = rays.div_ceil(CHUNK_RAYS);
+            let frame = config.lamp.frame();
+            let mut rng = Pcg64::seed_from_u64(1);
+            let mut total = 0;
+            for group in 0..rays.div_ceil(GROUP_RAYS) {
+                let share = group_share(rays, group);
+                total += share.count;
+                let mut covered = 0;
+                for chunk in group * GROUP_CHUNKS..((group + 1) * GROUP_CHUNKS).min(chunks) {
+                    let (chunk_share, points) = chunk_points(rays, chunk);
+                    assert_eq!(chunk_share, share);
+                    assert_eq!(points.start, covered, "rays {rays} chunk {chunk}");
+                    covered = points.end;
+                    let mut expected: Vec<DVec3> = points
+                        .clone()
+                        .map(|k| config.lamp.ray_of_share(&frame, &share, k, &mut rng).0)
+                        .collect();
+                    let mut feed = LampFeed::new(&config, chunk);
+                    let mut fed: Vec<DVec3> =
+                        std::iter::from_fn(|| feed.next_ray(&mut rng).map(|r| r.0)).collect();
+                    assert_eq!(fed.len(), points.len(), "rays {rays} chunk {chunk}");
+                    expected.sort_by(by_position);
+                    fed.sort_by(by_position);
+                    for (a, b) in fed.iter().zip(&expected) {
+                        assert!((*a - *b).length() < 1e-9, "rays {rays} chunk {chunk}");
+                    }
+                }
+                assert_eq!(covered, share.count, "rays {rays} group {group}");
+            }
+            assert_eq!(total, rays);
+        }
+    }
     use crate::surface::synthesis::{gaussian, GaussianSpec};
     use crate::trace::{EdgeMode, HemisphereBins, Lamp, Polarisation};
 

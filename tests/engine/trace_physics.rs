@@ -6,7 +6,7 @@ use gonio::surface::synthesis::{gaussian, GaussianSpec};
 use gonio::surface::HeightMap;
 use gonio::trace::{
     measure_masking, trace, trace_progressive, EdgeMode, Heightfield, Lamp, LampSampling, Receptor,
-    TraceConfig, TraceError,
+    TraceConfig, TraceError, GROUP_RAYS,
 };
 use std::sync::atomic::AtomicBool;
 
@@ -658,16 +658,16 @@ fn same_seed_same_result_whatever_the_threads() {
 #[test]
 fn progressive_batches_and_cancellation() {
     let (field, _) = gaussian_for_alpha(0.3, 23);
-    let mut c = config(75.0, 20_000, EdgeMode::Periodic);
+    let mut c = config(75.0, 3 * GROUP_RAYS + 5000, EdgeMode::Periodic);
     c.batch_rays = 4096;
     let mut seen = Vec::new();
     let final_result = trace_progressive(&field, &c, &AtomicBool::new(false), |r| {
         seen.push((r.rays, r.complete))
     })
     .unwrap();
-    assert!(seen.len() >= 4);
+    assert_eq!(seen.len(), 4, "a report per group: {seen:?}");
     assert!(seen.windows(2).all(|w| w[0].0 < w[1].0));
-    assert_eq!(seen.last(), Some(&(20_000, true)));
+    assert_eq!(seen.last(), Some(&(3 * GROUP_RAYS as u64 + 5000, true)));
     let mut plain = trace(&field, &c).unwrap();
     plain.elapsed_s = final_result.elapsed_s;
     plain.rays_per_second = final_result.rays_per_second;
@@ -690,13 +690,15 @@ fn progressive_batches_and_cancellation() {
 fn partial_results_estimate_the_whole_spot() {
     let small = HeightMap::from_fn(40, 40, 1e-6, 1e-6, |_, _| 0.0).unwrap();
     let small = Heightfield::new(&small, EdgeMode::Clip).unwrap();
-    let mut rim_lost = config(60.0, 100 * 2048, EdgeMode::Clip);
+    let rays = 6 * GROUP_RAYS;
+    let mut rim_lost = config(60.0, rays, EdgeMode::Clip);
     rim_lost.lamp.radius = 15e-6;
     let (rough, _) = gaussian_for_alpha(0.3, 31);
-    let mut rough_config = config(75.0, 100 * 2048, EdgeMode::Periodic);
+    let mut rough_config = config(75.0, rays, EdgeMode::Periodic);
     rough_config.lamp.radius = 25e-6;
     for (name, field, mut c) in [("rim", small, rim_lost), ("rough", rough, rough_config)] {
-        c.batch_rays = 2048;
+        // One group per batch: the smallest batch that reports.
+        c.batch_rays = 1;
         let mut partial = Vec::new();
         let done = trace_progressive(&field, &c, &AtomicBool::new(false), |r| {
             if !r.complete {
@@ -704,7 +706,11 @@ fn partial_results_estimate_the_whole_spot() {
             }
         })
         .unwrap();
-        assert!(partial.len() >= 10, "{name}: {} batches", partial.len());
+        assert_eq!(
+            partial.len(),
+            5,
+            "{name}: one report per group but the last"
+        );
         if name == "rim" {
             // A good share of the spot misses the map, so a partial trace of its centre would be
             // far off.
@@ -728,25 +734,23 @@ fn partial_results_estimate_the_whole_spot() {
 #[test]
 fn timed_batches_change_the_pace_not_the_result() {
     let (field, _) = gaussian_for_alpha(0.3, 29);
-    let mut c = config(75.0, 60_000, EdgeMode::Periodic);
-    c.batch_rays = 2048;
+    let mut c = config(75.0, 4 * GROUP_RAYS, EdgeMode::Periodic);
+    c.batch_rays = 1;
     let plain = trace(&field, &c).unwrap();
-    // A tiny target keeps every batch at the minimum (one chunk per worker thread); a large one
-    // lets the batches grow (at most fourfold each time).
+    // A tiny target keeps every batch at the minimum (one group of rays, a whole lattice over
+    // the lamp); a large one lets the batches grow (at most fourfold each time).
     for (target, expect_many) in [(1e-9, true), (1000.0, false)] {
         c.batch_seconds = target;
         let mut seen = Vec::new();
         let timed =
             trace_progressive(&field, &c, &AtomicBool::new(false), |r| seen.push(r.rays)).unwrap();
-        let threads = rayon::current_num_threads() as u64;
         let steps: Vec<u64> = seen.windows(2).map(|w| w[1] - w[0]).collect();
+        // Every report ends on a group's end.
+        assert!(seen.iter().all(|&r| r % GROUP_RAYS as u64 == 0), "{seen:?}");
         if expect_many {
-            assert!(
-                steps.iter().rev().skip(1).all(|&s| s <= threads * 2048),
-                "{steps:?}"
-            );
+            assert!(steps.iter().all(|&s| s == GROUP_RAYS as u64), "{steps:?}");
         } else {
-            assert!(seen.len() <= 5, "batches grew: {seen:?}");
+            assert!(seen.len() <= 2, "batches grew: {seen:?}");
         }
         let mut timed = timed;
         timed.elapsed_s = plain.elapsed_s;
@@ -791,5 +795,47 @@ fn absurd_parameters_are_refused() {
             matches!(trace(&field, &c), Err(TraceError::InvalidParameter(_))),
             "{c:?}"
         );
+    }
+}
+
+/// Near grazing incidence the lamp disk reaches below the mean plane when r > d cot(theta): the
+/// share of its rays that start there is the disk's segment beyond the chord at h = d cot(theta),
+/// (acos(h/r) - (h/r) sqrt(1 - (h/r)^2)) / pi, reported apart (and warned about) instead of
+/// passing unnoticed among the rays lost through the side.
+#[test]
+fn a_lamp_reaching_below_the_plane_is_reported_as_such() {
+    use gonio::trace::warnings::trace_warnings;
+    let map = HeightMap::from_fn(400, 400, 1e-6, 1e-6, |_, _| 0.0).unwrap();
+    let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+    for theta in [75.0, 88.0, 89.0, 89.5] {
+        let mut c = config(theta, 20_000, EdgeMode::Clip);
+        c.lamp.radius = 25e-6;
+        c.lamp.distance = 1000e-6;
+        let result = trace(&field, &c).unwrap();
+        let h = c.lamp.distance / f64::tan(f64::to_radians(theta)) / c.lamp.radius;
+        let expected = if h >= 1.0 {
+            0.0
+        } else {
+            (h.acos() - h * (1.0 - h * h).sqrt()) / std::f64::consts::PI
+        };
+        assert!(
+            (result.below_plane_fraction - expected).abs() < 2e-3,
+            "theta {theta}: {} vs {expected}",
+            result.below_plane_fraction
+        );
+        assert!(result.missed_fraction >= result.below_plane_fraction);
+        let warnings = trace_warnings(&result, &c.lamp, &map);
+        assert_eq!(
+            warnings
+                .iter()
+                .any(|w| w.contains("below the map's mean plane")),
+            expected > 1e-3,
+            "theta {theta}: {warnings:?}"
+        );
+        // A lamp far enough away clears the plane: nothing starts below it.
+        c.lamp.distance = 1.1 * c.lamp.radius * f64::tan(f64::to_radians(theta));
+        c.lamp.distance = c.lamp.distance.max(1000e-6);
+        let farther = trace(&field, &c).unwrap();
+        assert_eq!(farther.below_plane_fraction, 0.0, "theta {theta}");
     }
 }
