@@ -214,7 +214,8 @@ impl GonioApp {
         app
     }
 
-    /// The app on a small, quick scene for tests: a 128 x 128 synthetic JET+ x50 map and 8192 rays.
+    /// The app for tests on `scene` (usually [`GonioApp::test_scene`]): no persisted settings,
+    /// the default display options without the facet model's curve and the timings.
     pub fn new_for_test(cc: &eframe::CreationContext<'_>, scene: Scene) -> Self {
         let mut app = Self::new(
             cc,
@@ -472,6 +473,7 @@ impl GonioApp {
     pub fn view(&self) -> &ViewSettings {
         &self.view
     }
+    /// The display options, to change.
     pub fn view_mut(&mut self) -> &mut ViewSettings {
         &mut self.view
     }

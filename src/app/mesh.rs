@@ -46,13 +46,15 @@ pub struct MeshData {
     pub points_y: usize,
     /// Metres per view unit (half the larger side of the map).
     pub metres_per_unit: f64,
-    /// Half extents of the map in view units.
+    /// Half extent of the map along x, view units.
     pub half_x: f32,
+    /// Half extent of the map along y, view units.
     pub half_y: f32,
     /// Mean height of the map, metres (view z = (height - mean) / metres_per_unit).
     pub mean_height_m: f64,
-    /// Lowest and highest height, metres relative to the mean (for the colour bar).
+    /// Lowest height, metres relative to the mean (the colour bar's bottom).
     pub height_min_m: f64,
+    /// Highest height, metres relative to the mean (the colour bar's top).
     pub height_max_m: f64,
     /// z exaggeration that makes the full height range a quarter of the map width.
     pub auto_exaggeration: f32,

@@ -3,8 +3,8 @@
 //! predicted indicatrix, gloss units and a validity report.
 //!
 //! One model per file: [`fresnel`](fresnel_unpolarised) (Eq. 1, complex index), [`Material`] (what the
-//! tracer evaluates per hit), [`chinmayanadam`] (Eq. 2), [`beckmann_davies_specular`] (Eq. 3), the
-//! microfacet BRDF ([`microfacet_brdf`]), [`single_scattering_albedo`], [`facet_indicatrix`],
+//! tracer evaluates per hit), [`chinmayanadam()`] (Eq. 2), [`beckmann_davies_specular`] (Eq. 3), the
+//! microfacet BRDF ([`microfacet_brdf`]), [`single_scattering_albedo`], [`facet_indicatrix()`],
 //! [`GlossStandard`] and [`validity_report`]. Angles are radians unless a name says `_deg`; lengths metres;
 //! roughness `alpha` is the total rms slope Sdq = 2 sigma / tau (docs/conventions.md).
 

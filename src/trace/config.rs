@@ -56,8 +56,9 @@ impl Default for TraceConfig {
     }
 }
 
-/// Limits on request sizes (absurd parameters are refused, not attempted).
+/// The most rays a request may ask for (absurd parameters are refused, not attempted).
 pub const MAX_RAYS: usize = 2_000_000_000;
+/// The highest bounce limit a request may set.
 pub const MAX_BOUNCES: u32 = 100_000;
 
 fn check(ok: bool, what: impl FnOnce() -> String) -> Result<(), TraceError> {

@@ -32,31 +32,40 @@ pub enum EdgeMode {
 /// A height map prepared for ray tracing.
 #[derive(Debug, Clone)]
 pub struct Heightfield {
-    /// Cells along x and y (points - 1 for clip, points for periodic).
+    /// Cells along x (points - 1 for clip, points for periodic).
     pub(crate) cells_x: usize,
+    /// Cells along y (as along x).
     pub(crate) cells_y: usize,
+    /// Point spacing along x, metres.
     pub(crate) dx: f64,
+    /// Point spacing along y, metres.
     pub(crate) dy: f64,
-    /// Half the map's extent along x and y (physical x = grid x * dx - half_x).
+    /// Half the map's extent along x (physical x = grid x * dx - half_x).
     pub(crate) half_x: f64,
+    /// Half the map's extent along y (physical y = grid y * dy - half_y).
     pub(crate) half_y: f64,
-    /// 1 / dx and 1 / dy (grid-space directions are multiplied, not divided).
+    /// 1 / dx (grid-space directions are multiplied, not divided).
     pub(crate) inv_dx: f64,
+    /// 1 / dy.
     pub(crate) inv_dy: f64,
     /// Heights relative to the mean height, metres, NaN where masked; row-major with `z_stride` values
     /// per row. In periodic mode one more column and row repeat the first ones, so the four corners of
     /// every cell are at `base`, `base + 1`, `base + z_stride` and `base + z_stride + 1`.
     pub(crate) z: Vec<f64>,
+    /// Values per row of `z`.
     pub(crate) z_stride: usize,
     /// Mean height of the map that was subtracted (the lamp aims at c = (0, 0, mean height)).
     pub(crate) mean_height: f64,
-    /// Lowest and highest valid height (relative to the mean).
+    /// Lowest valid height (relative to the mean).
     pub(crate) z_min: f64,
+    /// Highest valid height (relative to the mean).
     pub(crate) z_max: f64,
-    /// The slab rays are clipped to: [z_min, z_max] widened by a margin, so that a flat map is a slab
-    /// of non-zero thickness.
+    /// Bottom of the slab rays are clipped to: [z_min, z_max] widened by a margin, so that a flat
+    /// map is a slab of non-zero thickness.
     pub(crate) slab_min: f64,
+    /// Top of that slab.
     pub(crate) slab_max: f64,
+    /// The edge mode the field was built for.
     pub(crate) edges: EdgeMode,
     /// The block maxima of every level, one after the other (see [`Level`]).
     pub(crate) pyramid: Vec<f32>,

@@ -478,7 +478,6 @@ impl Heightfield {
     /// One node of a traversal: skips it when the ray passes over its block, descends into the child
     /// holding the ray, or tests the facets of a cell; then moves to the next node. Returns how the
     /// ray ended, or None while it goes on.
-    #[inline(always)]
     ///
     /// `CELLS` walks a short path cell by cell: the walk stays at level 0 (it neither climbs nor
     /// descends). It tests the same cells with the same ray intervals as the hierarchical walk: a
@@ -487,6 +486,7 @@ impl Heightfield {
     /// and node borders are cell borders, crossed at a parameter computed by the same expression;
     /// so both end alike, to the last bit. Where the path crosses few cells, climbing and
     /// descending saves no visits and each visit costs more.
+    #[inline(always)]
     pub(crate) fn walk_step<const PERIODIC: bool, const CELLS: bool>(
         &self,
         walk: &mut Walk,

@@ -9,7 +9,7 @@ use gonio::app::controls::LAMP_POLAR_LABEL;
 use gonio::app::notifications::Level;
 use gonio::app::GonioApp;
 
-/// Lets the background threads finish, then draws a few frames.
+/// The viewing angle of the indicatrix's highest value (the first one on a tie).
 fn peak_angle(points: &[f64], angles: &[f64]) -> f64 {
     let (index, _) = points
         .iter()

@@ -14,7 +14,7 @@ use crate::surface::{format_length, HeightMap, SurfaceError};
 
 /// A periodic isotropic surface with ACF `exp(-r/Lc)`, `Lc = spec.lc_x_m` (`spec.lc_y_m` is not
 /// used), scaled to Sq exactly `spec.sq_m`. Same method (circulant embedding) and caveats as
-/// [`super::gaussian`].
+/// [`super::gaussian()`].
 pub fn exponential(spec: &GaussianSpec) -> Result<HeightMap, SurfaceError> {
     check_grid(spec.nx, spec.ny, spec.dx, spec.dx)?;
     non_negative("Sq", spec.sq_m)?;

@@ -14,7 +14,7 @@ use super::metadata::synthetic_metadata;
 use super::spectral::{check_grid, field_from_acf, non_negative, positive, rescale_to_sq};
 use crate::surface::{format_length, format_length_pair, HeightMap, SurfaceError};
 
-/// Parameters of a Gaussian (or, for [`super::exponential`], exponential) random surface.
+/// Parameters of a Gaussian (or, for [`super::exponential()`], exponential) random surface.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GaussianSpec {
     /// Points along x (columns).

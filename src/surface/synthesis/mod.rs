@@ -8,9 +8,10 @@
 //! libm implementations; parallel loops never change the result). Every map is marked
 //! `metadata.synthetic = true` and its title contains the word "synthetic".
 //!
-//! The random generators ([`gaussian`], [`exponential`], [`fractal`]) produce periodic maps on their
-//! own grid, so their spectra and autocorrelations are exact; the paper model ([`paper`]) is cut from a
-//! larger grid, so it is not periodic and holds partial long wavelengths like a real measurement.
+//! The random generators ([`gaussian()`], [`exponential()`], [`fractal()`]) produce periodic maps on
+//! their own grid, so their spectra and autocorrelations are exact; the paper model ([`paper()`]) is
+//! cut from a larger grid, so it is not periodic and holds partial long wavelengths like a real
+//! measurement.
 
 mod exponential;
 mod fibres;
