@@ -140,7 +140,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
          gloss is I(θ): the paper's 'fraction of the light scattered into Θ ± Δθ'. A wider cone \
          collects more of a rough surface's blurred lobe.",
     );
-    ui.checkbox(&mut scene.disk_receptor, "Disk receptor (the paper's)")
+    ui.checkbox(&mut scene.disk_receptor, "Disk receptor (reference study)")
         .on_hover_text(
             "Also measure with the paper's virtual receptor: a disk of radius r_R at distance d_R \
              facing the map along V(t). Unlike the angular cone it depends on where each ray \
@@ -212,7 +212,10 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         1000.0..=2_000_000.0,
         "Rays",
         "",
-        "Number of lamp rays (the paper: 50 000). Monte Carlo noise on gloss falls as 1/√N.",
+        "Number of lamp rays (the reference study, Vernhes et al. 2008: 50 000). Monte Carlo noise \
+         on gloss falls as 1/√N. The app traces at most 2 000 000 rays per surface (a larger \
+         typed value is cut to it, so that a change still retraces in seconds); `gonio trace` \
+         takes more.",
     );
     scene.rays = rays.round().max(1.0) as usize;
     let mut bounces = scene.max_bounces as f64;
@@ -233,7 +236,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         "Edges",
         &mut scene.edges,
         &[
-            (EdgeMode::Clip, "Clip (paper)"),
+            (EdgeMode::Clip, "Clip (reference study)"),
             (EdgeMode::Periodic, "Periodic"),
         ],
         "Clip: the map is all there is; light leaving its sides downwards is lost (the \
