@@ -363,7 +363,9 @@ impl Scene {
     }
 }
 
-/// Chunks of [`CHUNK_RAYS`] rays in the first progress batch.
+/// Chunks of [`CHUNK_RAYS`] rays asked for in the first progress batch: the tracer rounds a batch
+/// up to a whole group of lamp rays ([`crate::trace::GROUP_RAYS`]), so the first plot comes after
+/// the first group, an estimate over the whole lamp spot.
 pub const FIRST_BATCH_CHUNKS: usize = 2;
 /// Target duration of each later progress batch, seconds.
 pub const BATCH_SECONDS: f64 = 0.05;

@@ -400,8 +400,8 @@ mod tests {
             let _ = wakes.lock().unwrap().send(after);
         })
         .unwrap();
-        let mut job = flat_job(3, 5 * 2048);
-        job.config.batch_seconds = 0.0; // one chunk per batch: five results
+        let mut job = flat_job(3, 4 * crate::trace::GROUP_RAYS);
+        job.config.batch_seconds = 0.0; // one group of lamp rays per batch: four results
         worker.submit(TraceRequest {
             generation: 1,
             jobs: vec![job],
@@ -559,9 +559,10 @@ mod tests {
     #[test]
     fn the_apps_trace_config_reports_a_small_first_batch_then_batches_by_time() {
         let worker = TraceWorker::spawn(|_| {}).unwrap();
-        let mut job = flat_job(5, 60_000);
+        let rays = 2 * crate::trace::GROUP_RAYS + 1000;
+        let mut job = flat_job(5, rays);
         let scene = crate::app::state::Scene {
-            rays: 60_000,
+            rays,
             lamp_radius_um: 2.0,
             disk_receptor: false,
             ..Default::default()
@@ -580,12 +581,14 @@ mod tests {
                 _ => {}
             }
         }
+        // The smallest batch that reports is one group of lamp rays (a whole lattice over the
+        // lamp, so that the first plot estimates the whole spot).
         assert_eq!(
             reports.first().copied(),
-            Some((crate::app::state::FIRST_BATCH_CHUNKS * crate::trace::CHUNK_RAYS) as u64),
-            "the plot appears after a small first batch"
+            Some(crate::trace::GROUP_RAYS as u64),
+            "the plot appears after the first group of rays"
         );
         assert!(reports.windows(2).all(|w| w[1] >= w[0]));
-        assert_eq!(reports.last().copied(), Some(60_000));
+        assert_eq!(reports.last().copied(), Some(rays as u64));
     }
 }

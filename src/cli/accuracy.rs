@@ -1,7 +1,7 @@
 //! `gonio accuracy FILE`: every method's gloss error against its cost on one map and geometry, the
 //! chart of one against the other (`--out DIR`) and its Pareto front.
 
-use super::input::print_json;
+use super::input::{print_json, with_threads};
 use super::progress::progress_bar;
 use super::trace_command::{config_from_args, TraceArgs};
 use crate::study::chart::{speed_accuracy_chart, speed_accuracy_csv};
@@ -57,23 +57,11 @@ pub fn run(args: &AccuracyArgs) -> anyhow::Result<()> {
     options.validate()?;
     let bar = progress_bar(planned_traces(&options) as u64, "speed against accuracy");
     let work = || {
-        speed_accuracy(&map, &config, &options, &mut |done| {
+        Ok(speed_accuracy(&map, &config, &options, &mut |done| {
             bar.set_position(done as u64)
-        })
+        })?)
     };
-    let report: AccuracyReport = match trace_args.threads {
-        Some(threads) => {
-            anyhow::ensure!(
-                (1..=1024).contains(&threads),
-                "--threads must be between 1 and 1024"
-            );
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()?
-                .install(work)?
-        }
-        None => work()?,
-    };
+    let report: AccuracyReport = with_threads(trace_args.threads, work)?;
     bar.finish_and_clear();
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)

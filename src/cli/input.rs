@@ -69,3 +69,24 @@ pub fn print_json(value: &impl serde::Serialize) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(value)?);
     Ok(())
 }
+
+/// Runs `work` on a pool of `threads` worker threads (`--threads`, 1 to 1024), or on the default
+/// pool (all cores) when none is asked for.
+pub fn with_threads<T: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> anyhow::Result<T> + Send,
+) -> anyhow::Result<T> {
+    match threads {
+        Some(threads) => {
+            anyhow::ensure!(
+                (1..=1024).contains(&threads),
+                "--threads must be between 1 and 1024"
+            );
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()?
+                .install(work)
+        }
+        None => work(),
+    }
+}

@@ -1,7 +1,7 @@
 //! `gonio trace FILE`: the virtual goniometer on a height map.
 
 use super::goniometer_args::GoniometerArgs;
-use super::input::{print_json, InputOptions, LevelArg};
+use super::input::{print_json, with_threads, InputOptions, LevelArg};
 use crate::optics::{gloss_units_at, Material, Polarisation};
 use crate::trace::warnings::trace_warnings;
 use crate::trace::{
@@ -221,19 +221,7 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
             trace_warnings(&result, &config.lamp, &map),
         ))
     };
-    let report = match args.threads {
-        Some(threads) => {
-            anyhow::ensure!(
-                (1..=1024).contains(&threads),
-                "--threads must be between 1 and 1024"
-            );
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()?
-                .install(work)?
-        }
-        None => work()?,
-    };
+    let report = with_threads(args.threads, work)?;
     if args.json {
         return print_json(&report);
     }

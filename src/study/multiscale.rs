@@ -261,8 +261,9 @@ pub(crate) fn group_maps(maps: &[MapInfo]) -> Vec<MapGroup> {
     listed.into_iter().map(|(_, group)| group).collect()
 }
 
-/// Groups `maps` as [`group_maps`] and summarises each group; rows run from the largest field
-/// (coarsest step) to the smallest, as the paper's x5 … x100.
+/// Groups `maps` by objective (`metadata.magnification`) or, where it is unknown, by spacing, and
+/// summarises each group; rows run from the largest field (coarsest step) to the smallest, as the
+/// paper's x5 … x100.
 pub fn magnification_table(maps: &[HeightMap]) -> Result<Vec<MagnificationRow>, StudyError> {
     if maps.is_empty() {
         return Err(StudyError::NoMaps);

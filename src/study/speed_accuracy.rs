@@ -83,7 +83,7 @@ impl AccuracyOptions {
         if self.decimations.iter().any(|&f| !(2..=64).contains(&f)) {
             return bad("decimation factors must be between 2 and 64".into());
         }
-        if self.bounce_limits.iter().any(|&b| b == 0) {
+        if self.bounce_limits.contains(&0) {
             return bad("bounce limits must be at least 1".into());
         }
         if self
@@ -208,7 +208,8 @@ pub fn speed_accuracy(
     };
     let (reference, reference_s) = timed(|| trace(&field, &reference_config))?;
     tick(on_trace);
-    if !(reference.gloss > 0.0) {
+    // Also refuses a NaN gloss.
+    if reference.gloss.is_nan() || reference.gloss <= 0.0 {
         return Err(StudyError::InvalidParameter(
             "the reference trace sends no light into the gloss cone: its relative errors are \
              undefined (is the receptor at the specular angle, and does the lamp reach the map?)"
@@ -231,92 +232,98 @@ pub fn speed_accuracy(
         ..config.clone()
     };
     let on_all_threads = |field: &Heightfield, trial: &TraceConfig| timed(|| trace(field, trial));
-    let mut measure =
-        |method: &str,
-         setting: String,
-         field: &Heightfield,
-         prepare_s: f64,
-         trial: &TraceConfig,
-         draws: usize,
-         run: &dyn Fn(&Heightfield, &TraceConfig) -> Result<(TraceResult, f64), StudyError>,
-         on_trace: &mut dyn FnMut(usize)|
-         -> Result<AccuracyPoint, StudyError> {
-            let mut results = Vec::with_capacity(draws);
-            let mut times = Vec::with_capacity(draws * options.repeat);
-            for draw in 0..draws {
-                let seeded = TraceConfig {
-                    seed: config.seed.wrapping_add(draw as u64),
-                    ..trial.clone()
-                };
-                let mut result = None;
-                for _ in 0..options.repeat {
-                    let (traced, seconds) = run(field, &seeded)?;
-                    times.push(seconds);
-                    result = Some(traced);
-                    tick(on_trace);
-                }
-                results.extend(result);
+    let mut measure = |trial: &Trial<'_>,
+                       run: &TraceRunner<'_>,
+                       on_trace: &mut dyn FnMut(usize)|
+     -> Result<AccuracyPoint, StudyError> {
+        let mut results = Vec::with_capacity(trial.draws);
+        let mut times = Vec::with_capacity(trial.draws * options.repeat);
+        for draw in 0..trial.draws {
+            let seeded = TraceConfig {
+                seed: config.seed.wrapping_add(draw as u64),
+                ..trial.config.clone()
+            };
+            let mut result = None;
+            for _ in 0..options.repeat {
+                let (traced, seconds) = run(trial.field, &seeded)?;
+                times.push(seconds);
+                result = Some(traced);
+                tick(on_trace);
             }
-            Ok(comparison.point(method, setting, &results, median(&mut times), prepare_s))
-        };
+            results.extend(result);
+        }
+        Ok(comparison.point(
+            trial.method,
+            trial.setting.clone(),
+            &results,
+            median(&mut times),
+            trial.prepare_s,
+        ))
+    };
 
-    for &rays in &options.ray_counts {
-        let trial = randomised(rays);
-        points.push(measure(
-            "trace",
-            format!("{rays} rays"),
-            &field,
-            build_s,
-            &trial,
-            options.seeds,
-            &on_all_threads,
-            on_trace,
-        )?);
+    // The decimated maps' heightfields, made (and timed) first: the trials borrow them.
+    let mut coarse_fields = Vec::new();
+    for &factor in &options.decimations {
+        if map.nx() / factor < 2 || map.ny() / factor < 2 {
+            continue;
+        }
+        let (coarse_field, prepare_s) = timed(|| -> Result<Heightfield, StudyError> {
+            let coarse = map.decimate(factor)?;
+            Ok(Heightfield::new(&coarse, config.edges)?)
+        })?;
+        coarse_fields.push((factor, coarse_field, prepare_s));
     }
+    let on_map = |method: &'static str, setting: String, config: TraceConfig, draws: usize| Trial {
+        method,
+        setting,
+        field: &field,
+        prepare_s: build_s,
+        config,
+        draws,
+    };
+    let mut trials: Vec<Trial<'_>> = options
+        .ray_counts
+        .iter()
+        .map(|&rays| {
+            on_map(
+                "trace",
+                format!("{rays} rays"),
+                randomised(rays),
+                options.seeds,
+            )
+        })
+        .collect();
     let base = randomised(options.setting_rays);
-    let full_limit = config.max_bounces;
-    for &limit in options.bounce_limits.iter().filter(|&&b| b < full_limit) {
-        let trial = TraceConfig {
-            max_bounces: limit,
-            ..base.clone()
-        };
+    for &limit in options
+        .bounce_limits
+        .iter()
+        .filter(|&&b| b < config.max_bounces)
+    {
         let method = if limit == 1 {
             "single_scatter"
         } else {
             "bounce_limited"
         };
-        points.push(measure(
+        let trial = TraceConfig {
+            max_bounces: limit,
+            ..base.clone()
+        };
+        trials.push(on_map(
             method,
             format!("limit {limit}"),
-            &field,
-            build_s,
-            &trial,
+            trial,
             options.seeds,
-            &on_all_threads,
-            on_trace,
-        )?);
+        ));
     }
-    for &factor in &options.decimations {
-        if map.nx() / factor < 2 || map.ny() / factor < 2 {
-            continue;
-        }
-        let ((coarse, coarse_field), prepare_s) =
-            timed(|| -> Result<(HeightMap, Heightfield), StudyError> {
-                let coarse = map.decimate(factor)?;
-                let field = Heightfield::new(&coarse, config.edges)?;
-                Ok((coarse, field))
-            })?;
-        drop(coarse);
-        points.push(measure(
-            "decimated",
-            format!("x{factor}"),
-            &coarse_field,
-            prepare_s,
-            &base,
-            options.seeds,
-            &on_all_threads,
-            on_trace,
-        )?);
+    for (factor, coarse_field, prepare_s) in &coarse_fields {
+        trials.push(Trial {
+            method: "decimated",
+            setting: format!("x{factor}"),
+            field: coarse_field,
+            prepare_s: *prepare_s,
+            config: base.clone(),
+            draws: options.seeds,
+        });
     }
     for &step in &options.receptor_steps_deg {
         let trial = TraceConfig {
@@ -326,16 +333,12 @@ pub fn speed_accuracy(
             },
             ..base.clone()
         };
-        points.push(measure(
+        trials.push(on_map(
             "receptor_step",
             format!("{step} deg"),
-            &field,
-            build_s,
-            &trial,
+            trial,
             options.seeds,
-            &on_all_threads,
-            on_trace,
-        )?);
+        ));
     }
     let random = TraceConfig {
         lamp: crate::trace::Lamp {
@@ -344,35 +347,31 @@ pub fn speed_accuracy(
         },
         ..base.clone()
     };
-    points.push(measure(
+    let rays = options.setting_rays;
+    trials.push(on_map(
         "lamp_sampling",
-        format!("random, {} rays", options.setting_rays),
-        &field,
-        build_s,
-        &random,
+        format!("random, {rays} rays"),
+        random,
         options.seeds,
-        &on_all_threads,
-        on_trace,
-    )?);
+    ));
     // The deterministic lattice is one draw: its error is what it is at this count.
     let lattice = TraceConfig {
-        rays: options.setting_rays,
+        rays,
         lamp: crate::trace::Lamp {
             sampling: LampSampling::Fibonacci,
             ..config.lamp
         },
         ..config.clone()
     };
-    points.push(measure(
+    trials.push(on_map(
         "lamp_sampling",
-        format!("lattice, {} rays", options.setting_rays),
-        &field,
-        build_s,
-        &lattice,
+        format!("lattice, {rays} rays"),
+        lattice.clone(),
         1,
-        &on_all_threads,
-        on_trace,
-    )?);
+    ));
+    for trial in &trials {
+        points.push(measure(trial, &on_all_threads, on_trace)?);
+    }
     // One thread against all: the same draws, so the same numbers; only the time differs.
     let threads = rayon::current_num_threads();
     for count in [1, threads.max(2)] {
@@ -383,16 +382,9 @@ pub fn speed_accuracy(
         let on_the_pool = |field: &Heightfield, trial: &TraceConfig| {
             pool.install(|| timed(|| trace(field, trial)))
         };
-        points.push(measure(
-            "threads",
-            format!("{count} thread{}", if count == 1 { "" } else { "s" }),
-            &field,
-            build_s,
-            &lattice,
-            1,
-            &on_the_pool,
-            on_trace,
-        )?);
+        let setting = format!("{count} thread{}", if count == 1 { "" } else { "s" });
+        let trial = on_map("threads", setting, lattice.clone(), 1);
+        points.push(measure(&trial, &on_the_pool, on_trace)?);
     }
 
     // The analytic models, timed over the same repetitions.
@@ -479,6 +471,21 @@ pub fn flat_indicatrix(config: &TraceConfig, view_angles_deg: &[f64]) -> Vec<f64
             }
         })
         .collect()
+}
+
+/// Traces one configuration on one heightfield and times it (on all threads, or on a pool).
+type TraceRunner<'a> =
+    dyn Fn(&Heightfield, &TraceConfig) -> Result<(TraceResult, f64), StudyError> + 'a;
+
+/// One traced point to measure: a method at one setting, on a heightfield.
+struct Trial<'f> {
+    method: &'static str,
+    setting: String,
+    field: &'f Heightfield,
+    prepare_s: f64,
+    config: TraceConfig,
+    /// Independent draws (seeds).
+    draws: usize,
 }
 
 /// Compares results with the reference.
