@@ -7,7 +7,7 @@ use super::dialogs::{
 };
 use super::file_jobs::{FileJob, FileJobs, FileOutcome};
 use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
-use super::measured::MeasuredCurve;
+use crate::formats::MeasuredCurve;
 use super::notifications::Notifications;
 use super::screenshot::ScreenshotTask;
 use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};

@@ -3,7 +3,7 @@
 //! measured-curve CSV files, so the UI thread never touches a file. Each stage is reported as it
 //! starts, for the progress bar.
 
-use super::measured::{parse_measured_csv, MeasuredCurve};
+use crate::formats::{parse_measured_csv, MeasuredCurve};
 use super::mesh::{build_mesh, MeshData};
 use super::spectra::{surface_spectra, SurfaceSpectra};
 use super::state::SurfaceSource;

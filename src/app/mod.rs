@@ -15,7 +15,6 @@ pub mod file_jobs;
 mod gonio_app;
 mod layout;
 pub mod loader;
-pub mod measured;
 pub mod mesh;
 pub mod normalise;
 pub mod notifications;

@@ -10,8 +10,10 @@ mod goniometer_args;
 mod input;
 mod model;
 mod progress;
+mod representative;
 mod scales;
 mod stats;
+mod study;
 mod synth;
 mod trace_command;
 
@@ -43,6 +45,12 @@ pub enum Command {
     Scales(scales::ScalesArgs),
     /// The virtual gloss per objective and its dispersion over maps (Tables 2 and 3).
     Gloss(gloss_study::GlossArgs),
+    /// Several grades at several objectives as one study: Tables 2 and 3, R² and ranking against
+    /// the goniometer (`--demo`: the synthetic grades against the paper's published values).
+    Study(study::StudyArgs),
+    /// The representative surface for gloss: the window size and step at which the virtual gloss
+    /// stops depending on the measured field.
+    Representative(representative::RepresentativeArgs),
     /// Ray traces the virtual goniometer on a height map.
     Trace(trace_command::TraceArgs),
     /// Analytic predictions (Fresnel, Beckmann-Davies, facet model) and the validity report.
@@ -149,6 +157,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Scales(args) => scales::run(&args),
         Command::Gloss(args) => gloss_study::run(&args),
+        Command::Study(args) => study::run(&args),
+        Command::Representative(args) => representative::run(&args),
         Command::Trace(args) => trace_command::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Bench(args) => bench::run(&args),

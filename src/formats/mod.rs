@@ -13,6 +13,7 @@ mod gwy;
 mod gwyddion_ascii;
 mod height_image;
 mod limits;
+mod measured_curve;
 mod sdf;
 mod sur;
 mod x3p;
@@ -23,6 +24,7 @@ pub use atomic_write::write_atomically;
 pub use binary_reader::BinaryReader;
 pub use error::FormatError;
 pub use limits::Limits;
+pub use measured_curve::{parse_measured_csv, MeasuredCurve, MeasuredCurveError};
 pub use x3p_writer::{write_x3p, x3p_bytes};
 
 use crate::surface::HeightMap;

@@ -28,7 +28,7 @@ pub const CHART_SIZE: (u32, u32) = (1200, 800);
 const FONT: &str = "gonio-sans";
 
 /// The bundled font, registered with plotters once.
-fn font() -> &'static str {
+pub(crate) fn font() -> &'static str {
     static REGISTER: Once = Once::new();
     REGISTER.call_once(|| {
         // The bytes are a valid TrueType font (a test draws with it).
@@ -46,6 +46,18 @@ fn render(
     path: &Path,
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
 ) -> Result<(), ChartError> {
+    let png = render_png(draw)?;
+    crate::formats::write_atomically(path, &png).map_err(|e| ChartError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Draws into an RGB buffer of [`CHART_SIZE`] with `draw` and encodes it as PNG: a study renders
+/// all its charts before it writes any.
+pub(crate) fn render_png(
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
+) -> Result<Vec<u8>, ChartError> {
     let (width, height) = CHART_SIZE;
     let mut pixels = vec![255u8; (width * height * 3) as usize];
     {
@@ -56,17 +68,17 @@ fn render(
         root.present()
             .map_err(|e| ChartError::Drawing(e.to_string()))?;
     }
-    let write_error = |message: String| ChartError::Write {
-        path: path.display().to_string(),
+    let encode_error = |message: String| ChartError::Write {
+        path: "(memory)".into(),
         message,
     };
     let image = image::RgbImage::from_raw(width, height, pixels)
-        .ok_or_else(|| write_error("the pixel buffer has the wrong size".into()))?;
+        .ok_or_else(|| encode_error("the pixel buffer has the wrong size".into()))?;
     let mut png = Vec::new();
     image
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .map_err(|e| write_error(e.to_string()))?;
-    crate::formats::write_atomically(path, &png).map_err(|e| write_error(e.to_string()))
+        .map_err(|e| encode_error(e.to_string()))?;
+    Ok(png)
 }
 
 /// The colour of each method, the same in every chart.

@@ -48,6 +48,23 @@ impl Default for GlossStudyOptions {
     }
 }
 
+impl GlossStudyOptions {
+    /// Checks the trace set-up and a fixed lamp radius.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        self.config
+            .validate()
+            .map_err(|e| StudyError::InvalidParameter(e.to_string()))?;
+        if let LampRadius::Fixed(radius) = self.lamp_radius {
+            if !(radius.is_finite() && radius > 0.0) {
+                return Err(StudyError::InvalidParameter(format!(
+                    "lamp radius {radius} m must be positive"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// One traced map.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MapGloss {
@@ -190,91 +207,137 @@ pub fn gloss_study_loading<'a>(
     if infos.is_empty() {
         return Err(StudyError::NoMaps);
     }
-    options
-        .config
-        .validate()
-        .map_err(|e| StudyError::InvalidParameter(e.to_string()))?;
-    if let LampRadius::Fixed(radius) = options.lamp_radius {
-        if !(radius.is_finite() && radius > 0.0) {
-            return Err(StudyError::InvalidParameter(format!(
-                "lamp radius {radius} m must be positive"
-            )));
-        }
-    }
-    let theta_deg = options.config.lamp.theta.to_degrees();
+    options.validate()?;
     let mut done = 0;
-    let mut rows = Vec::new();
-    for group in group_maps(infos) {
-        let members: Vec<&MapInfo> = group.indices.iter().map(|&k| &infos[k]).collect();
-        let n = members.len() as f64;
-        let spacing_m = members.iter().map(|m| m.dx).sum::<f64>() / n;
-        let smallest = |side: fn(&MapInfo) -> f64| {
-            members
-                .iter()
-                .map(|m| side(m))
-                .fold(f64::INFINITY, f64::min)
-        };
-        let field = (smallest(|m| m.field_m().0), smallest(|m| m.field_m().1));
-        let objective = paper_objective(group.magnification, spacing_m);
-        let (lamp_radius_m, lamp_radius_rule) =
-            lamp_radius_for(options.lamp_radius, objective, field, &options.config.lamp);
-        let mut config = options.config.clone();
-        config.lamp.radius = lamp_radius_m;
-        let mut traced = Vec::with_capacity(members.len());
-        for &index in &group.indices {
-            let map = load(index)?;
-            let failed = |e: &dyn std::fmt::Display| {
-                StudyError::InvalidParameter(format!("map {}: {e}", index + 1))
-            };
-            let field = Heightfield::new(&map, config.edges).map_err(|e| failed(&e))?;
-            drop(map);
-            let result = trace(&field, &config).map_err(|e| failed(&e))?;
-            let (peak, peak_angle_deg) = peak_of(&result.indicatrix, &result.view_angles_deg);
-            traced.push(MapGloss {
-                index,
-                gloss: result.gloss,
-                gloss_standard_error: result.gloss_standard_error,
-                gloss_units: gloss_units_at(result.gloss, theta_deg).0,
-                peak,
-                peak_angle_deg,
-                reflectance: result.reflectance,
-                lost_side: result.lost_side,
-            });
-            done += 1;
-            on_map(done, infos.len());
-        }
-        let spread = gloss_dispersion(
-            &traced
-                .iter()
-                .map(|m| (m.gloss, m.gloss_standard_error))
-                .collect::<Vec<_>>(),
-        );
-        let (gloss_mean, gloss_std) = (spread.mean, spread.std);
-        let (peak_mean, peak_std) = mean_std(traced.iter().map(|m| m.peak));
-        let (lost_side_mean, _) = mean_std(traced.iter().map(|m| m.lost_side));
-        let (gloss_units_mean, gloss_standard) = gloss_units_at(gloss_mean, theta_deg);
-        rows.push(GlossRow {
-            label: group.label,
-            magnification: group.magnification,
-            spacing_m,
-            count: traced.len(),
-            lamp_radius_m,
-            lamp_radius_rule,
-            gloss_mean,
-            gloss_std,
-            gloss_dispersion: spread.dispersion,
-            monte_carlo_dispersion: spread.monte_carlo_dispersion,
-            gloss_units_mean,
-            gloss_standard,
-            peak_mean,
-            peak_std,
-            peak_dispersion: ratio(peak_std, peak_mean),
-            lost_side_mean,
-            relative_peak: None,
-            maps: traced,
-        });
+    let total = infos.len();
+    group_maps(infos)
+        .into_iter()
+        .map(|group| {
+            trace_group(
+                group.label,
+                group.magnification,
+                &group.indices,
+                infos,
+                &mut load,
+                options,
+                || {
+                    done += 1;
+                    on_map(done, total);
+                },
+            )
+        })
+        .collect()
+}
+
+/// Traces the maps `indices` (described by `infos`, loaded by `load`) as one group, labelled
+/// `label`, with the lamp of objective `magnification` (or of their spacing) by the rule of
+/// `options`, and summarises them: the gloss of one grade at one objective, the unit of Tables 2
+/// and 3. `on_map()` is called after each map. [`gloss_study`] groups maps by their files'
+/// objectives; [`super::grade_study`] by a study's manifest.
+pub fn trace_group<'a>(
+    label: String,
+    magnification: Option<f64>,
+    indices: &[usize],
+    infos: &[MapInfo],
+    mut load: impl FnMut(usize) -> Result<Cow<'a, HeightMap>, StudyError>,
+    options: &GlossStudyOptions,
+    mut on_map: impl FnMut(),
+) -> Result<GlossRow, StudyError> {
+    if indices.is_empty() {
+        return Err(StudyError::NoMaps);
     }
-    Ok(rows)
+    options.validate()?;
+    let members: Vec<&MapInfo> = indices.iter().map(|&k| &infos[k]).collect();
+    let spacing_m = members.iter().map(|m| m.dx).sum::<f64>() / members.len() as f64;
+    let smallest = |side: fn(&MapInfo) -> f64| {
+        members
+            .iter()
+            .map(|m| side(m))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let field = (smallest(|m| m.field_m().0), smallest(|m| m.field_m().1));
+    let lamp = group_lamp(options, magnification, spacing_m, field);
+    let mut config = options.config.clone();
+    config.lamp.radius = lamp.0;
+    let mut traced = Vec::with_capacity(members.len());
+    for &index in indices {
+        traced.push(trace_map(&*load(index)?, index, &config)?);
+        on_map();
+    }
+    Ok(summarise_group(label, magnification, spacing_m, lamp, traced, &config))
+}
+
+/// The lamp radius (metres) of a group of maps at objective `magnification` (or of spacing
+/// `spacing_m` when it is unknown) whose smallest field is `field` (metres along x and y), by the
+/// rule of `options`, and the rule's words.
+pub fn group_lamp(
+    options: &GlossStudyOptions,
+    magnification: Option<f64>,
+    spacing_m: f64,
+    field: (f64, f64),
+) -> (f64, String) {
+    let objective = paper_objective(magnification, spacing_m);
+    lamp_radius_for(options.lamp_radius, objective, field, &options.config.lamp)
+}
+
+/// Traces one (levelled) map, the `index`-th of its study, with `config`.
+pub fn trace_map(map: &HeightMap, index: usize, config: &TraceConfig) -> Result<MapGloss, StudyError> {
+    let failed =
+        |e: &dyn std::fmt::Display| StudyError::InvalidParameter(format!("map {}: {e}", index + 1));
+    let field = Heightfield::new(map, config.edges).map_err(|e| failed(&e))?;
+    let result = trace(&field, config).map_err(|e| failed(&e))?;
+    let (peak, peak_angle_deg) = peak_of(&result.indicatrix, &result.view_angles_deg);
+    Ok(MapGloss {
+        index,
+        gloss: result.gloss,
+        gloss_standard_error: result.gloss_standard_error,
+        gloss_units: gloss_units_at(result.gloss, config.lamp.theta.to_degrees()).0,
+        peak,
+        peak_angle_deg,
+        reflectance: result.reflectance,
+        lost_side: result.lost_side,
+    })
+}
+
+/// The row of a group from its traced maps: means, spreads and dispersions (Table 3).
+pub fn summarise_group(
+    label: String,
+    magnification: Option<f64>,
+    spacing_m: f64,
+    (lamp_radius_m, lamp_radius_rule): (f64, String),
+    traced: Vec<MapGloss>,
+    config: &TraceConfig,
+) -> GlossRow {
+    let theta_deg = config.lamp.theta.to_degrees();
+    let spread = gloss_dispersion(
+        &traced
+            .iter()
+            .map(|m| (m.gloss, m.gloss_standard_error))
+            .collect::<Vec<_>>(),
+    );
+    let (peak_mean, peak_std) = mean_std(traced.iter().map(|m| m.peak));
+    let (lost_side_mean, _) = mean_std(traced.iter().map(|m| m.lost_side));
+    let (gloss_units_mean, gloss_standard) = gloss_units_at(spread.mean, theta_deg);
+    GlossRow {
+        label,
+        magnification,
+        spacing_m,
+        count: traced.len(),
+        lamp_radius_m,
+        lamp_radius_rule,
+        gloss_mean: spread.mean,
+        gloss_std: spread.std,
+        gloss_dispersion: spread.dispersion,
+        monte_carlo_dispersion: spread.monte_carlo_dispersion,
+        gloss_units_mean,
+        gloss_standard,
+        peak_mean,
+        peak_std,
+        peak_dispersion: ratio(peak_std, peak_mean),
+        lost_side_mean,
+        relative_peak: None,
+        maps: traced,
+    }
 }
 
 /// Mean, spread and dispersion of the gloss of several maps of one grade and objective.
@@ -304,7 +367,7 @@ pub fn gloss_dispersion(values: &[(f64, f64)]) -> GlossDispersion {
     }
 }
 
-fn ratio(numerator: f64, denominator: f64) -> f64 {
+pub(crate) fn ratio(numerator: f64, denominator: f64) -> f64 {
     if denominator > 0.0 {
         numerator / denominator
     } else {

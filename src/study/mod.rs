@@ -1,16 +1,24 @@
 //! Studies across scales and grades: the paper's objectives ([`MAGNIFICATIONS`]), the Sq / Lc
 //! study per magnification and per window size ([`multiscale`], Section 4A, Fig. 2) and the paper's
 //! published per-grade data ([`grades`]) and the virtual gloss per objective with its dispersion
-//! ([`gloss`], Section 4C, Tables 2 and 3), and every method's error against its cost
+//! ([`gloss`], Section 4C, Tables 2 and 3), a study of several grades as one unit against the
+//! goniometer's values ([`grade_study`], described by a [`manifest`], with the synthetic
+//! [`demo`] and the [`agreement`] statistics), and every method's error against its cost
 //! ([`speed_accuracy`]).
 
+pub mod agreement;
 pub mod benchmark;
 pub mod chart;
+pub mod demo;
 pub mod gloss;
+pub mod grade_study;
 pub mod grades;
 mod magnification;
+pub mod manifest;
 pub mod multiscale;
+pub mod representative;
 pub mod speed_accuracy;
+pub mod study_chart;
 
 pub use crate::surface::synthesis::PaperGrade;
 pub use magnification::{Magnification, MAGNIFICATIONS, PAPER_NX, PAPER_NY};

@@ -51,6 +51,13 @@ pub enum StudyError {
     /// A study option is out of its range.
     #[error("invalid study parameter: {0}")]
     InvalidParameter(String),
+    /// A study's manifest, folder or table of measured values is wrong (the message names the
+    /// entry).
+    #[error("{path}: {message}")]
+    Manifest { path: String, message: String },
+    /// The study was cancelled before it ended.
+    #[error("the study was cancelled")]
+    Cancelled,
     /// Every window of every size failed the roughness analysis.
     #[error("no window of the map could be analysed (first failure: {0})")]
     NoUsableWindow(String),

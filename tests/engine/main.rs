@@ -12,6 +12,7 @@ mod formats_sdf;
 mod formats_sur;
 mod formats_text_and_gwy;
 mod formats_x3p;
+mod grade_study;
 mod optics_reference;
 mod roughness_reference;
 mod speed_accuracy;

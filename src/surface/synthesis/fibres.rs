@@ -281,22 +281,33 @@ impl Fibre {
             }
             let local = j - first_row;
             let row = &mut rows[local * nx..(local + 1) * nx];
-            for (i, h) in row
-                .iter_mut()
-                .enumerate()
-                .take(i_hi as usize + 1)
-                .skip(i_lo as usize)
-            {
+            let (first, last) = (i_lo as usize, i_hi as usize);
+            // Across the fibre u moves by a fixed step per point, so exp(-u²) follows a two-term
+            // product recurrence (two multiplications a point instead of an exp), restarted from
+            // an exact exp every RESTART points to keep rounding at a few ulp.
+            const RESTART: usize = 128;
+            let u_step = -self.sin * d * inverse_width;
+            let ratio_step = (-2.0 * u_step * u_step).exp();
+            let inner = self.half_length - CUTOFF * self.half_width;
+            let (mut profile, mut ratio) = (0.0, 0.0);
+            for (k, h) in row[first..=last].iter_mut().enumerate() {
+                let i = first + k;
                 let x = i as f64 * d - self.centre_x;
+                if k % RESTART == 0 {
+                    let u = (-self.sin * x + self.cos * y) * inverse_width;
+                    profile = (-(u * u)).exp();
+                    ratio = (-(2.0 * u * u_step + u_step * u_step)).exp();
+                }
                 let v = self.cos * x + self.sin * y;
-                let u = (-self.sin * x + self.cos * y) * inverse_width;
-                let along_profile = if v.abs() < self.half_length - CUTOFF * self.half_width {
+                let along_profile = if v.abs() < inner {
                     1.0
                 } else {
                     0.5 * (erf((v + self.half_length) * inverse_width)
                         - erf((v - self.half_length) * inverse_width))
                 };
-                *h += self.amplitude * along_profile * (-(u * u)).exp();
+                *h += self.amplitude * along_profile * profile;
+                profile *= ratio;
+                ratio *= ratio_step;
             }
         }
     }
@@ -328,6 +339,10 @@ fn orientation_average_sinc2(x: f64) -> f64 {
 /// The error function, |error| < 1.2e-7 (Numerical Recipes' erfc Chebyshev fit).
 fn erf(x: f64) -> f64 {
     let z = x.abs();
+    // 1 - erf(6) < 3e-17: below the fit's error, and exp would underflow further out.
+    if z > 6.0 {
+        return x.signum();
+    }
     let t = 1.0 / (1.0 + 0.5 * z);
     let tail = t
         * (-z * z - 1.265_512_23

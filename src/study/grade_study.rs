@@ -1,0 +1,545 @@
+//! A grade study as one unit (paper Section 4C, Tables 2 and 3): several grades, each measured at
+//! several objectives with several maps, traced with one geometry, each grade's maximum indicatrix
+//! normalised to the reference grade's at the same objective (Table 2), its gloss dispersion over
+//! maps (Table 3), and, where the goniometer's values are known, how well the simulation predicts
+//! and ranks them ([`super::agreement`]).
+//!
+//! A study is described by a [`StudyPlan`] (from a manifest or a folder, [`super::manifest`], or the
+//! synthetic demonstration, [`super::demo`]); [`run_study`] traces it. Each cell (one grade at one
+//! objective) is traced as [`super::gloss::trace_group`] traces a group of `gonio gloss`, with the
+//! lamp chosen from the cell's first map; the maps of a cell are read and traced in parallel, so
+//! reading one map overlaps with tracing another.
+
+use super::agreement::{mean_confidence_interval, r_squared_identity, ranking_matches, spearman};
+use super::gloss::{group_lamp, ratio, summarise_group, trace_map, GlossRow, GlossStudyOptions};
+use super::magnification::Magnification;
+use super::multiscale::{MapInfo, StudyError};
+use crate::formats::ReadOptions;
+use crate::surface::synthesis::{paper, PaperGrade};
+use crate::surface::{HeightMap, Levelling};
+use rayon::prelude::*;
+use serde::ser::{SerializeMap, Serializer};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Where one map of a study comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MapSource {
+    /// A height map file, read with the study's [`ReadOptions`].
+    File(PathBuf),
+    /// A map of the synthetic paper model ([`paper`]).
+    Synthetic {
+        grade: PaperGrade,
+        objective: Magnification,
+        nx: usize,
+        ny: usize,
+        seed: u64,
+    },
+}
+
+impl MapSource {
+    /// The file's path, or a description of the synthetic map.
+    pub fn name(&self) -> String {
+        match self {
+            MapSource::File(path) => path.display().to_string(),
+            MapSource::Synthetic {
+                grade,
+                objective,
+                nx,
+                ny,
+                seed,
+            } => format!(
+                "synthetic {} {} {nx}x{ny} seed {seed}",
+                grade.name(),
+                objective.label
+            ),
+        }
+    }
+
+    /// The map, levelled by its least-squares mean plane (as the paper's parameters are).
+    pub fn load(&self, read: &ReadOptions) -> Result<HeightMap, StudyError> {
+        let failed = |e: &dyn std::fmt::Display| StudyError::Input(format!("{}: {e}", self.name()));
+        let map = match self {
+            MapSource::File(path) => crate::formats::load(path, read).map_err(|e| failed(&e))?,
+            MapSource::Synthetic {
+                grade,
+                objective,
+                nx,
+                ny,
+                seed,
+            } => paper(*grade, objective, *nx, *ny, *seed).map_err(|e| failed(&e))?,
+        };
+        map.apply_levelling(Levelling::Plane)
+            .map_err(|e| failed(&e))
+    }
+}
+
+/// One grade at one objective: the maps to trace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellPlan {
+    /// The objective's label ("x50"), or any label the study gives a set of maps.
+    pub label: String,
+    /// The objective's magnification when the label names one of the paper's ("x50" → 50).
+    pub magnification: Option<f64>,
+    pub maps: Vec<MapSource>,
+}
+
+/// One grade of a study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GradePlan {
+    pub name: String,
+    pub cells: Vec<CellPlan>,
+    /// The goniometer's maximum indicatrix normalised to the reference grade's (Table 2's first
+    /// column), when measured.
+    pub measured: Option<f64>,
+}
+
+/// Everything a study traces.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyPlan {
+    pub grades: Vec<GradePlan>,
+    /// The grade every maximum is normalised to (the paper's is JET+).
+    pub reference_grade: String,
+    pub options: GlossStudyOptions,
+    /// Where the measured values come from (a file, or the published paper), for the report.
+    pub measured_source: Option<String>,
+    /// The grades are the synthetic model's, not measured papers.
+    pub synthetic: bool,
+    /// A map that cannot be read is skipped with a warning instead of ending the study.
+    pub skip_unreadable: bool,
+}
+
+impl StudyPlan {
+    /// The objectives of the study in order: the paper's by magnification (x5 … x100), then other
+    /// labels in the order they first appear.
+    pub fn labels(&self) -> Vec<(String, Option<f64>)> {
+        let mut labels: Vec<(String, Option<f64>)> = Vec::new();
+        for cell in self.grades.iter().flat_map(|g| &g.cells) {
+            if !labels.iter().any(|(l, _)| *l == cell.label) {
+                labels.push((cell.label.clone(), cell.magnification));
+            }
+        }
+        // Known objectives first, by magnification; a stable sort keeps the others in order.
+        labels.sort_by(|a, b| match (a.1, b.1) {
+            (Some(x), Some(y)) => x.total_cmp(&y),
+            (Some(_), None) => std::cmp::Ordering::Less,
+            (None, Some(_)) => std::cmp::Ordering::Greater,
+            (None, None) => std::cmp::Ordering::Equal,
+        });
+        labels
+    }
+
+    /// Checks the plan before anything is traced: grades named once, the reference among them, no
+    /// empty cell, every objective of every grade also measured on the reference grade (Table 2
+    /// normalises at the same objective), measured values positive and finite.
+    pub fn validate(&self) -> Result<(), StudyError> {
+        let invalid = |message: String| Err(StudyError::InvalidParameter(message));
+        if self.grades.is_empty() {
+            return Err(StudyError::NoMaps);
+        }
+        self.options.validate()?;
+        for (k, grade) in self.grades.iter().enumerate() {
+            if self.grades[..k].iter().any(|g| g.name == grade.name) {
+                return invalid(format!("grade {:?} is listed twice", grade.name));
+            }
+            if grade.cells.is_empty() {
+                return invalid(format!("grade {:?} has no maps", grade.name));
+            }
+            for (j, cell) in grade.cells.iter().enumerate() {
+                if cell.maps.is_empty() {
+                    return invalid(format!(
+                        "grade {:?} at {}: no maps",
+                        grade.name, cell.label
+                    ));
+                }
+                if grade.cells[..j].iter().any(|c| c.label == cell.label) {
+                    return invalid(format!(
+                        "grade {:?}: objective {} is listed twice",
+                        grade.name, cell.label
+                    ));
+                }
+            }
+            if let Some(value) = grade.measured {
+                if !(value.is_finite() && value > 0.0) {
+                    return invalid(format!(
+                        "grade {:?}: the measured maximum {value} must be positive",
+                        grade.name
+                    ));
+                }
+            }
+        }
+        let Some(reference) = self.reference() else {
+            return invalid(format!(
+                "the reference grade {:?} is not among the grades ({})",
+                self.reference_grade,
+                self.grades
+                    .iter()
+                    .map(|g| g.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        };
+        for grade in &self.grades {
+            for cell in &grade.cells {
+                if !reference.cells.iter().any(|c| c.label == cell.label) {
+                    return invalid(format!(
+                        "grade {:?} has maps at {} but the reference grade {:?} has none there: \
+                         its maxima cannot be normalised (Table 2 divides by the reference's at \
+                         the same objective)",
+                        grade.name, cell.label, reference.name
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn reference(&self) -> Option<&GradePlan> {
+        self.grades.iter().find(|g| g.name == self.reference_grade)
+    }
+
+    /// Maps in the whole study.
+    pub fn map_count(&self) -> usize {
+        self.grades
+            .iter()
+            .flat_map(|g| &g.cells)
+            .map(|c| c.maps.len())
+            .sum()
+    }
+}
+
+/// One grade at one objective, traced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GradeCell {
+    pub count: usize,
+    /// The maps traced, in order (file paths or synthetic descriptions).
+    pub files: Vec<String>,
+    pub spacing_m: f64,
+    pub lamp_radius_m: f64,
+    pub lamp_radius_rule: String,
+    /// Angular gloss I(θ) over the maps: mean, sample standard deviation and the 95 % confidence
+    /// interval of the mean (Student's t; null for one map).
+    pub gloss_mean: f64,
+    pub gloss_std: f64,
+    pub gloss_mean_ci95: Option<[f64; 2]>,
+    /// The maximum of the indicatrix over the maps: mean, standard deviation, interval.
+    pub max_indicatrix_mean: f64,
+    pub max_indicatrix_std: f64,
+    pub max_indicatrix_mean_ci95: Option<[f64; 2]>,
+    /// max_indicatrix_mean over the reference grade's at the same objective (Table 2).
+    pub max_indicatrix_normalised: f64,
+    /// The goniometer's normalised maximum of this grade, when measured (Table 2's first column).
+    pub measured_max_indicatrix_normalised: Option<f64>,
+    /// gloss_std / gloss_mean (Table 3).
+    pub dispersion: f64,
+    /// The maps' mean Monte-Carlo standard error of the gloss over gloss_mean: the dispersion the
+    /// ray count alone would give.
+    pub monte_carlo_dispersion: f64,
+    /// (monte_carlo_dispersion / dispersion)², at most 1: the share of the variance over maps that
+    /// the ray count explains; the rest comes from the surfaces.
+    pub monte_carlo_share: f64,
+    /// Mean share of the lamp's energy lost through the side of the maps.
+    pub lost_side_mean: f64,
+    /// Per map, as `gonio gloss` reports it.
+    pub maps: Vec<super::gloss::MapGloss>,
+}
+
+/// One objective of a study: every grade traced at it, and the agreement with the measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MagnificationResult {
+    pub label: String,
+    pub magnification: Option<f64>,
+    /// R² of the simulated normalised maxima against the measured ones for the line y = x (null
+    /// with fewer than two measured grades).
+    pub r2: Option<f64>,
+    /// Whether the simulation ranks the measured grades as the goniometer does (grades the
+    /// goniometer cannot tell apart may come in any order; null with fewer than two).
+    pub ranking_matches: Option<bool>,
+    /// Spearman's rank correlation of the same pairs.
+    pub rank_correlation: Option<f64>,
+    /// Grades with a measured value at this objective (the pairs behind r2 and the ranking).
+    pub measured_grades: usize,
+    /// Per grade, in the study's order, keyed by grade name.
+    #[serde(serialize_with = "serialize_ordered")]
+    pub grades: Vec<(String, GradeCell)>,
+}
+
+impl MagnificationResult {
+    /// The cell of `grade`, if it was traced at this objective.
+    pub fn grade(&self, grade: &str) -> Option<&GradeCell> {
+        self.grades.iter().find(|(g, _)| g == grade).map(|(_, c)| c)
+    }
+}
+
+/// A map skipped because it could not be read.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SkippedMap {
+    pub grade: String,
+    pub label: String,
+    pub file: String,
+    pub reason: String,
+}
+
+/// What a study found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StudyReport {
+    /// The grades are the synthetic model's (`gonio study --demo`), not measured papers.
+    pub synthetic: bool,
+    pub grades: Vec<String>,
+    pub reference_grade: String,
+    pub theta_deg: f64,
+    pub aperture_deg: f64,
+    pub rays_per_map: usize,
+    /// Where the measured values come from.
+    pub measured_source: Option<String>,
+    /// The measured normalised maximum per grade (Table 2's goniometer column), null where absent.
+    #[serde(serialize_with = "serialize_ordered")]
+    pub measured: Vec<(String, Option<f64>)>,
+    pub magnifications: Vec<MagnificationResult>,
+    pub skipped: Vec<SkippedMap>,
+    pub maps_traced: usize,
+}
+
+/// Serialises `(key, value)` pairs as a JSON object in their order.
+fn serialize_ordered<S: Serializer, V: Serialize>(
+    pairs: &[(String, V)],
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    let mut map = serializer.serialize_map(Some(pairs.len()))?;
+    for (key, value) in pairs {
+        map.serialize_entry(key, value)?;
+    }
+    map.end()
+}
+
+/// How far a study has got, for a progress bar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StudyProgress {
+    pub maps_done: usize,
+    pub maps_total: usize,
+}
+
+/// Traces every cell of `plan` (maps read with `read`) and compares with the measured values.
+/// `progress` is called after each map (from any thread); when it returns false the study stops
+/// with [`StudyError::Cancelled`].
+pub fn run_study(
+    plan: &StudyPlan,
+    read: &ReadOptions,
+    progress: &(dyn Fn(StudyProgress) -> bool + Sync),
+) -> Result<StudyReport, StudyError> {
+    plan.validate()?;
+    let total = plan.map_count();
+    let done = AtomicUsize::new(0);
+    let cancelled = AtomicBool::new(false);
+    let skipped = Mutex::new(Vec::new());
+    let on_map = || {
+        let maps_done = done.fetch_add(1, Ordering::Relaxed) + 1;
+        if !progress(StudyProgress {
+            maps_done,
+            maps_total: total,
+        }) {
+            cancelled.store(true, Ordering::Relaxed);
+        }
+    };
+    let mut traced: Vec<Vec<Option<GlossRow>>> = Vec::with_capacity(plan.grades.len());
+    let mut files: Vec<Vec<Vec<String>>> = Vec::with_capacity(plan.grades.len());
+    for grade in &plan.grades {
+        let mut rows = Vec::with_capacity(grade.cells.len());
+        let mut names = Vec::with_capacity(grade.cells.len());
+        for cell in &grade.cells {
+            let (row, traced_names) = trace_cell(plan, grade, cell, read, &on_map, &cancelled, &skipped)?;
+            rows.push(row);
+            names.push(traced_names);
+        }
+        traced.push(rows);
+        files.push(names);
+    }
+    let skipped = skipped.into_inner().unwrap_or_else(|e| e.into_inner());
+    let reference_index = plan
+        .grades
+        .iter()
+        .position(|g| g.name == plan.reference_grade)
+        .ok_or_else(|| StudyError::InvalidParameter("no reference grade".into()))?;
+    let mut magnifications = Vec::new();
+    for (label, magnification) in plan.labels() {
+        let cell_of = |g: usize| {
+            plan.grades[g]
+                .cells
+                .iter()
+                .position(|c| c.label == label)
+                .and_then(|k| traced[g][k].as_ref().map(|row| (k, row)))
+        };
+        let Some((_, reference_row)) = cell_of(reference_index) else {
+            return Err(StudyError::InvalidParameter(format!(
+                "every map of the reference grade {:?} at {label} was skipped: nothing to \
+                 normalise to",
+                plan.reference_grade
+            )));
+        };
+        let reference_peak = reference_row.peak_mean;
+        let mut grades = Vec::new();
+        for (g, grade) in plan.grades.iter().enumerate() {
+            let Some((k, row)) = cell_of(g) else { continue };
+            grades.push((
+                grade.name.clone(),
+                grade_cell(row, files[g][k].clone(), reference_peak, grade.measured),
+            ));
+        }
+        let pairs: Vec<(f64, f64)> = grades
+            .iter()
+            .filter_map(|(_, c)| {
+                c.measured_max_indicatrix_normalised
+                    .map(|m| (c.max_indicatrix_normalised, m))
+            })
+            .collect();
+        magnifications.push(MagnificationResult {
+            label,
+            magnification,
+            r2: r_squared_identity(&pairs),
+            ranking_matches: ranking_matches(&pairs),
+            rank_correlation: spearman(&pairs),
+            measured_grades: pairs.len(),
+            grades,
+        });
+    }
+    Ok(StudyReport {
+        synthetic: plan.synthetic,
+        grades: plan.grades.iter().map(|g| g.name.clone()).collect(),
+        reference_grade: plan.reference_grade.clone(),
+        theta_deg: plan.options.config.lamp.theta.to_degrees(),
+        aperture_deg: plan.options.config.receptor.aperture.to_degrees(),
+        rays_per_map: plan.options.config.rays,
+        measured_source: plan.measured_source.clone(),
+        measured: plan
+            .grades
+            .iter()
+            .map(|g| (g.name.clone(), g.measured))
+            .collect(),
+        magnifications,
+        maps_traced: done.load(Ordering::Relaxed) - skipped.len(),
+        skipped,
+    })
+}
+
+/// Traces one cell: every map read in parallel, the lamp from the first readable one, then every
+/// map traced in parallel. None when every map was skipped; the names of the maps traced.
+fn trace_cell(
+    plan: &StudyPlan,
+    grade: &GradePlan,
+    cell: &CellPlan,
+    read: &ReadOptions,
+    on_map: &(dyn Fn() + Sync),
+    cancelled: &AtomicBool,
+    skipped: &Mutex<Vec<SkippedMap>>,
+) -> Result<(Option<GlossRow>, Vec<String>), StudyError> {
+    let skip = |source: &MapSource, error: StudyError| -> Result<(), StudyError> {
+        if !plan.skip_unreadable {
+            return Err(error);
+        }
+        let mut list = skipped.lock().unwrap_or_else(|e| e.into_inner());
+        list.push(SkippedMap {
+            grade: grade.name.clone(),
+            label: cell.label.clone(),
+            file: source.name(),
+            reason: error.to_string(),
+        });
+        Ok(())
+    };
+    // Every map of the cell is read in parallel (for a study of files, reading is most of the
+    // work); the first that reads sets the cell's lamp; then all are traced in parallel.
+    let loaded: Vec<Option<HeightMap>> = cell
+        .maps
+        .par_iter()
+        .map(|source| {
+            if cancelled.load(Ordering::Relaxed) {
+                return Err(StudyError::Cancelled);
+            }
+            match source.load(read) {
+                Ok(map) => Ok(Some(map)),
+                Err(error) => {
+                    skip(source, error)?;
+                    on_map();
+                    Ok(None)
+                }
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    let Some(first) = loaded.iter().flatten().next() else {
+        return Ok((None, Vec::new()));
+    };
+    let info = MapInfo::of(first);
+    let lamp = group_lamp(&plan.options, cell.magnification, info.dx, info.field_m());
+    let mut config = plan.options.config.clone();
+    config.lamp.radius = lamp.0;
+    let traced: Vec<Option<super::gloss::MapGloss>> = loaded
+        .into_par_iter()
+        .enumerate()
+        .map(|(index, map)| {
+            if cancelled.load(Ordering::Relaxed) {
+                return Err(StudyError::Cancelled);
+            }
+            let Some(map) = map else { return Ok(None) };
+            let outcome = trace_map(&map, index, &config);
+            drop(map);
+            on_map();
+            outcome.map(Some)
+        })
+        .collect::<Result<_, _>>()?;
+    let mut maps = Vec::with_capacity(traced.len());
+    let mut names = Vec::with_capacity(traced.len());
+    for (source, map) in cell.maps.iter().zip(traced) {
+        if let Some(map) = map {
+            maps.push(map);
+            names.push(source.name());
+        }
+    }
+    let row = summarise_group(
+        cell.label.clone(),
+        cell.magnification,
+        info.dx,
+        lamp,
+        maps,
+        &config,
+    );
+    Ok((Some(row), names))
+}
+
+fn grade_cell(
+    row: &GlossRow,
+    files: Vec<String>,
+    reference_peak: f64,
+    measured: Option<f64>,
+) -> GradeCell {
+    let interval = |values: Vec<f64>| mean_confidence_interval(&values).map(|(a, b)| [a, b]);
+    let share = ratio(row.monte_carlo_dispersion, row.gloss_dispersion);
+    GradeCell {
+        count: row.count,
+        files,
+        spacing_m: row.spacing_m,
+        lamp_radius_m: row.lamp_radius_m,
+        lamp_radius_rule: row.lamp_radius_rule.clone(),
+        gloss_mean: row.gloss_mean,
+        gloss_std: row.gloss_std,
+        gloss_mean_ci95: interval(row.maps.iter().map(|m| m.gloss).collect()),
+        max_indicatrix_mean: row.peak_mean,
+        max_indicatrix_std: row.peak_std,
+        max_indicatrix_mean_ci95: interval(row.maps.iter().map(|m| m.peak).collect()),
+        max_indicatrix_normalised: ratio(row.peak_mean, reference_peak),
+        measured_max_indicatrix_normalised: measured,
+        dispersion: row.gloss_dispersion,
+        monte_carlo_dispersion: row.monte_carlo_dispersion,
+        // One map has no spread to share out.
+        monte_carlo_share: if row.count < 2 {
+            f64::NAN
+        } else if share.is_finite() {
+            (share * share).min(1.0)
+        } else {
+            // Maps that all give the same gloss: whatever spread there is, is Monte Carlo.
+            1.0
+        },
+        lost_side_mean: row.lost_side_mean,
+        maps: row.maps.clone(),
+    }
+}
