@@ -7,12 +7,12 @@ use super::dialogs::{
 };
 use super::file_jobs::{FileJob, FileJobs, FileOutcome};
 use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
-use crate::formats::MeasuredCurve;
 use super::notifications::Notifications;
 use super::screenshot::ScreenshotTask;
 use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};
 use super::view3d::{Camera, OverlayCache, View3d};
 use super::worker::{TraceJob, TraceRequest, TraceWorker, WorkerMessage};
+use crate::formats::MeasuredCurve;
 use crate::surface::Levelling;
 use crate::trace::{RayPath, TraceConfig, TraceResult};
 use eframe::egui;

@@ -3,11 +3,11 @@
 //! measured-curve CSV files, so the UI thread never touches a file. Each stage is reported as it
 //! starts, for the progress bar.
 
-use crate::formats::{parse_measured_csv, MeasuredCurve};
 use super::mesh::{build_mesh, MeshData};
 use super::spectra::{surface_spectra, SurfaceSpectra};
 use super::state::SurfaceSource;
 use crate::formats::{load, ReadOptions};
+use crate::formats::{parse_measured_csv, MeasuredCurve};
 use crate::roughness::{roughness_report, RoughnessReport};
 use crate::study::MAGNIFICATIONS;
 use crate::surface::synthesis::paper;

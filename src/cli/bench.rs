@@ -188,7 +188,10 @@ const PAPER_SCALE_FILES: usize = 20;
 
 /// One run each of the demonstration, the representative study of `map` and a study of the
 /// paper's scale whose maps are X3P files in `dir`.
-fn time_studies(map: &crate::surface::HeightMap, dir: &std::path::Path) -> anyhow::Result<StudyTimes> {
+fn time_studies(
+    map: &crate::surface::HeightMap,
+    dir: &std::path::Path,
+) -> anyhow::Result<StudyTimes> {
     use crate::study::demo::{demo_plan, DEMO_MAPS, DEMO_ROWS};
     use crate::study::gloss::GlossStudyOptions;
     use crate::study::grade_study::{run_study, CellPlan, GradePlan, MapSource, StudyPlan};

@@ -64,7 +64,10 @@ pub fn run(args: &RepresentativeArgs) -> anyhow::Result<()> {
         }
         let table = writer.into_inner().map_err(|e| e.into_error())?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        for (name, bytes) in [("representative.png", &chart), ("representative.csv", &table)] {
+        for (name, bytes) in [
+            ("representative.png", &chart),
+            ("representative.csv", &table),
+        ] {
             let path = dir.join(name);
             write_atomically(&path, bytes)
                 .with_context(|| format!("cannot write {}", path.display()))?;
@@ -84,7 +87,17 @@ pub fn run(args: &RepresentativeArgs) -> anyhow::Result<()> {
     );
     println!(
         "{:>10} {:>5} {:>9} {:>9} {:>6} {:>9} {:>9} {:>10} {:>9} {:>9} {:>9}",
-        "window", "step", "spacing", "lamp", "count", "gloss", "std", "dispersion", "(MC)", "Sq", "Lc"
+        "window",
+        "step",
+        "spacing",
+        "lamp",
+        "count",
+        "gloss",
+        "std",
+        "dispersion",
+        "(MC)",
+        "Sq",
+        "Lc"
     );
     for r in &report.windows {
         println!(

@@ -8,7 +8,9 @@ use crate::formats::write_atomically;
 use crate::study::demo::{demo_plan, DEMO_MAPS, DEMO_ROWS};
 use crate::study::gloss::{GlossStudyOptions, LampRadius};
 use crate::study::grade_study::{run_study, StudyPlan, StudyReport};
-use crate::study::manifest::{plan_from_folder, plan_from_manifest, read_measured_table, set_measured};
+use crate::study::manifest::{
+    plan_from_folder, plan_from_manifest, read_measured_table, set_measured,
+};
 use crate::study::study_chart::{study_charts, study_tables_csv};
 use crate::surface::format_length;
 use anyhow::Context;
@@ -99,9 +101,11 @@ impl StudyArgs {
                 );
                 demo_plan(self.demo_maps, DEMO_ROWS, GlossStudyOptions::default())
             }
-            Some(path) if path.is_dir() => {
-                plan_from_folder(path, self.reference.as_deref(), GlossStudyOptions::default())?
-            }
+            Some(path) if path.is_dir() => plan_from_folder(
+                path,
+                self.reference.as_deref(),
+                GlossStudyOptions::default(),
+            )?,
             Some(path) => {
                 anyhow::ensure!(
                     self.reference.is_none(),
@@ -145,11 +149,16 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
     // Everything is rendered before anything is written: a failure leaves no partial output.
     let tables = study_tables_csv(&report).context("cannot write the tables")?;
     let outputs = match &args.out {
-        Some(dir) => Some((dir, study_charts(&report)?, serde_json::to_vec_pretty(&report)?)),
+        Some(dir) => Some((
+            dir,
+            study_charts(&report)?,
+            serde_json::to_vec_pretty(&report)?,
+        )),
         None => None,
     };
     if let Some(path) = &args.csv {
-        write_atomically(path, &tables).with_context(|| format!("cannot write {}", path.display()))?;
+        write_atomically(path, &tables)
+            .with_context(|| format!("cannot write {}", path.display()))?;
     }
     if let Some((dir, charts, json)) = outputs {
         write_outputs(dir, &charts, &tables, &json)?;
@@ -174,7 +183,8 @@ fn write_outputs(
     files.push(("study.json", json));
     for (name, bytes) in files {
         let path = dir.join(name);
-        write_atomically(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
+        write_atomically(&path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())
@@ -216,7 +226,15 @@ fn print_report(report: &StudyReport) {
         );
         println!(
             "  {:<18} {:>4} {:>9} {:>21} {:>10} {:>8} {:>10} {:>9} {:>9}",
-            "grade", "maps", "gloss", "95% interval", "dispersion", "MC share", "max norm.", "measured", "lamp"
+            "grade",
+            "maps",
+            "gloss",
+            "95% interval",
+            "dispersion",
+            "MC share",
+            "max norm.",
+            "measured",
+            "lamp"
         );
         for (grade, c) in &m.grades {
             let interval = c

@@ -80,7 +80,11 @@ fn ranks(values: &[f64]) -> Vec<f64> {
 fn pearson(a: &[f64], b: &[f64]) -> Option<f64> {
     let n = a.len() as f64;
     let (mean_a, mean_b) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let covariance: f64 = a.iter().zip(b).map(|(x, y)| (x - mean_a) * (y - mean_b)).sum();
+    let covariance: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - mean_a) * (y - mean_b))
+        .sum();
     let spread_a: f64 = a.iter().map(|x| (x - mean_a).powi(2)).sum();
     let spread_b: f64 = b.iter().map(|y| (y - mean_b).powi(2)).sum();
     (spread_a > 0.0 && spread_b > 0.0).then(|| covariance / (spread_a * spread_b).sqrt())
@@ -201,8 +205,16 @@ mod tests {
         assert!((lo - (3.0 - half)).abs() < 1e-12 && (hi - (3.0 + half)).abs() < 1e-12);
         assert_eq!(mean_confidence_interval(&[1.0]), None);
         // The expansion continues the table smoothly and tends to the normal quantile.
-        assert!((student_t_975(31) - 2.0395).abs() < 2e-4, "{}", student_t_975(31));
-        assert!((student_t_975(60) - 2.0003).abs() < 2e-4, "{}", student_t_975(60));
+        assert!(
+            (student_t_975(31) - 2.0395).abs() < 2e-4,
+            "{}",
+            student_t_975(31)
+        );
+        assert!(
+            (student_t_975(60) - 2.0003).abs() < 2e-4,
+            "{}",
+            student_t_975(60)
+        );
         assert!((student_t_975(120) - 1.9799).abs() < 1e-4);
         assert!((student_t_975(100_000) - 1.96).abs() < 1e-3);
     }

@@ -264,7 +264,14 @@ pub fn trace_group<'a>(
         traced.push(trace_map(&*load(index)?, index, &config)?);
         on_map();
     }
-    Ok(summarise_group(label, magnification, spacing_m, lamp, traced, &config))
+    Ok(summarise_group(
+        label,
+        magnification,
+        spacing_m,
+        lamp,
+        traced,
+        &config,
+    ))
 }
 
 /// The lamp radius (metres) of a group of maps at objective `magnification` (or of spacing
@@ -281,7 +288,11 @@ pub fn group_lamp(
 }
 
 /// Traces one (levelled) map, the `index`-th of its study, with `config`.
-pub fn trace_map(map: &HeightMap, index: usize, config: &TraceConfig) -> Result<MapGloss, StudyError> {
+pub fn trace_map(
+    map: &HeightMap,
+    index: usize,
+    config: &TraceConfig,
+) -> Result<MapGloss, StudyError> {
     let failed =
         |e: &dyn std::fmt::Display| StudyError::InvalidParameter(format!("map {}: {e}", index + 1));
     let field = Heightfield::new(map, config.edges).map_err(|e| failed(&e))?;

@@ -149,10 +149,7 @@ impl StudyPlan {
             }
             for (j, cell) in grade.cells.iter().enumerate() {
                 if cell.maps.is_empty() {
-                    return invalid(format!(
-                        "grade {:?} at {}: no maps",
-                        grade.name, cell.label
-                    ));
+                    return invalid(format!("grade {:?} at {}: no maps", grade.name, cell.label));
                 }
                 if grade.cells[..j].iter().any(|c| c.label == cell.label) {
                     return invalid(format!(
@@ -349,7 +346,8 @@ pub fn run_study(
         let mut rows = Vec::with_capacity(grade.cells.len());
         let mut names = Vec::with_capacity(grade.cells.len());
         for cell in &grade.cells {
-            let (row, traced_names) = trace_cell(plan, grade, cell, read, &on_map, &cancelled, &skipped)?;
+            let (row, traced_names) =
+                trace_cell(plan, grade, cell, read, &on_map, &cancelled, &skipped)?;
             rows.push(row);
             names.push(traced_names);
         }

@@ -96,11 +96,9 @@ impl Geometry {
             (Some(radius), _) => LampRadius::Fixed(radius * 1e-6),
             (None, "paper") => LampRadius::Paper,
             (None, "fitted") => LampRadius::Fitted,
-            (None, other) => {
-                return Err(format!(
-                    "geometry: lamp {other:?} is not \"paper\" or \"fitted\" (or give lamp_radius_um)"
-                ))
-            }
+            (None, other) => return Err(format!(
+                "geometry: lamp {other:?} is not \"paper\" or \"fitted\" (or give lamp_radius_um)"
+            )),
         };
         let options = GlossStudyOptions {
             config: TraceConfig {
@@ -121,9 +119,7 @@ impl Geometry {
             },
             lamp_radius,
         };
-        options
-            .validate()
-            .map_err(|e| format!("geometry: {e}"))?;
+        options.validate().map_err(|e| format!("geometry: {e}"))?;
         Ok(options)
     }
 }
@@ -301,11 +297,16 @@ fn expand(base: &Path, item: &str) -> Result<Vec<PathBuf>, String> {
             files.push(path);
         }
         if files.len() > MAX_STUDY_MAPS {
-            return Err(format!("pattern {item:?} matches more than {MAX_STUDY_MAPS} files"));
+            return Err(format!(
+                "pattern {item:?} matches more than {MAX_STUDY_MAPS} files"
+            ));
         }
     }
     if files.is_empty() {
-        return Err(format!("pattern {item:?} matches no file (in {})", base.display()));
+        return Err(format!(
+            "pattern {item:?} matches no file (in {})",
+            base.display()
+        ));
     }
     files.sort();
     Ok(files)
@@ -343,13 +344,20 @@ pub fn plan_from_folder(
                 .collect();
             let label = file_name(&objective_dir);
             if files.is_empty() {
-                return Err(failed(format!("grade {name:?} at {label}: the folder has no file")));
+                return Err(failed(format!(
+                    "grade {name:?} at {label}: the folder has no file"
+                )));
             }
             count += files.len();
             if count > MAX_STUDY_MAPS {
-                return Err(failed(format!("more than {MAX_STUDY_MAPS} maps: split the study")));
+                return Err(failed(format!(
+                    "more than {MAX_STUDY_MAPS} maps: split the study"
+                )));
             }
-            cells.push(cell(&label, files.into_iter().map(MapSource::File).collect()));
+            cells.push(cell(
+                &label,
+                files.into_iter().map(MapSource::File).collect(),
+            ));
         }
         if cells.is_empty() {
             return Err(failed(format!(
@@ -440,7 +448,12 @@ pub fn read_measured_table(path: &Path) -> Result<Vec<(String, f64)>, StudyError
         headers
             .iter()
             .position(|h| h.eq_ignore_ascii_case(name))
-            .ok_or_else(|| failed(format!("no column {name:?} (the header has: {})", headers.iter().collect::<Vec<_>>().join(", "))))
+            .ok_or_else(|| {
+                failed(format!(
+                    "no column {name:?} (the header has: {})",
+                    headers.iter().collect::<Vec<_>>().join(", ")
+                ))
+            })
     };
     let (grade_column, value_column) = (column("grade")?, column("max_indicatrix")?);
     let mut values = Vec::new();
@@ -449,9 +462,11 @@ pub fn read_measured_table(path: &Path) -> Result<Vec<(String, f64)>, StudyError
         let line = k + 2;
         let grade = record.get(grade_column).unwrap_or("").to_string();
         let text = record.get(value_column).unwrap_or("");
-        let value: f64 = text
-            .parse()
-            .map_err(|_| failed(format!("line {line}: max_indicatrix {text:?} is not a number")))?;
+        let value: f64 = text.parse().map_err(|_| {
+            failed(format!(
+                "line {line}: max_indicatrix {text:?} is not a number"
+            ))
+        })?;
         values.push((grade, value));
     }
     if values.is_empty() {
@@ -485,7 +500,9 @@ pub fn set_measured(plan: &mut StudyPlan, values: &[(String, f64)]) -> Result<()
             return Err(format!("measured grade {grade:?} is not in the study"));
         }
         if !(value.is_finite() && *value > 0.0) {
-            return Err(format!("grade {grade:?}: the measured maximum {value} must be positive"));
+            return Err(format!(
+                "grade {grade:?}: the measured maximum {value} must be positive"
+            ));
         }
     }
     let reference = values

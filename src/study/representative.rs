@@ -258,7 +258,13 @@ pub fn representative_study(
     }
     let representative_window_m = representative_window(&rows, options.tolerance);
     let representative_step_m = representative_step(&rows, nx, options.tolerance);
-    let summary = summary(representative_window_m, representative_step_m, &rows, options.tolerance, dx);
+    let summary = summary(
+        representative_window_m,
+        representative_step_m,
+        &rows,
+        options.tolerance,
+        dx,
+    );
     Ok(RepresentativeReport {
         maps: maps.len(),
         theta_deg: options.config.lamp.theta.to_degrees(),
@@ -384,10 +390,16 @@ mod tests {
 
     #[test]
     fn windows_are_chosen_evenly() {
-        assert_eq!(evenly_chosen((0..10).collect(), 20), (0..10).collect::<Vec<_>>());
+        assert_eq!(
+            evenly_chosen((0..10).collect(), 20),
+            (0..10).collect::<Vec<_>>()
+        );
         let chosen = evenly_chosen((0..100).collect::<Vec<usize>>(), 10);
         assert_eq!(chosen, [0, 10, 20, 30, 40, 50, 60, 70, 80, 90]);
-        assert_eq!(evenly_chosen((0..1024).collect::<Vec<usize>>(), 64).len(), 64);
+        assert_eq!(
+            evenly_chosen((0..1024).collect::<Vec<usize>>(), 64).len(),
+            64
+        );
     }
 
     #[test]

@@ -35,12 +35,19 @@ pub fn study_tables_csv(report: &StudyReport) -> Result<Vec<u8>, csv::Error> {
         _ => String::new(),
     };
     for (table, pick) in [
-        ("table_2", (|c: &super::grade_study::GradeCell| c.max_indicatrix_normalised) as fn(&_) -> f64),
+        (
+            "table_2",
+            (|c: &super::grade_study::GradeCell| c.max_indicatrix_normalised) as fn(&_) -> f64,
+        ),
         ("table_3", |c| c.dispersion),
     ] {
         for (grade, measured) in &report.measured {
             let mut row = vec![table.to_string(), grade.clone()];
-            row.push(if table == "table_2" { number(*measured) } else { String::new() });
+            row.push(if table == "table_2" {
+                number(*measured)
+            } else {
+                String::new()
+            });
             for magnification in &report.magnifications {
                 row.push(number(magnification.grade(grade).map(pick)));
             }
@@ -56,13 +63,16 @@ pub fn study_tables_csv(report: &StudyReport) -> Result<Vec<u8>, csv::Error> {
 pub fn study_charts(report: &StudyReport) -> Result<Vec<(&'static str, Vec<u8>)>, ChartError> {
     let mut charts = Vec::new();
     if report.measured.iter().any(|(_, m)| m.is_some()) {
-        charts.push(("study-simulated-vs-measured.png", simulated_against_measured(report)?));
+        charts.push((
+            "study-simulated-vs-measured.png",
+            simulated_against_measured(report)?,
+        ));
     }
     charts.push((
         "study-maxima.png",
         per_objective(
             report,
-            "normalised maximum of the indicatrix (Table 2)",
+            "normalised maximum of the indicatrix (Table 2; dashed: measured)",
             |c| c.max_indicatrix_normalised,
             true,
         )?,
@@ -102,7 +112,9 @@ fn simulated_against_measured(report: &StudyReport) -> Result<Vec<u8>, ChartErro
         }
     }
     if points.is_empty() {
-        return Err(ChartError::Empty("no grade with a measured and a simulated maximum".into()));
+        return Err(ChartError::Empty(
+            "no grade with a measured and a simulated maximum".into(),
+        ));
     }
     let low = points
         .iter()
@@ -163,7 +175,10 @@ fn simulated_against_measured(report: &StudyReport) -> Result<Vec<u8>, ChartErro
                 None => "",
             };
             chart
-                .draw_series(mine.iter().map(|p| Circle::new((p.2, p.3), 6, colour.filled())))
+                .draw_series(
+                    mine.iter()
+                        .map(|p| Circle::new((p.2, p.3), 6, colour.filled())),
+                )
                 .map_err(|e| e.to_string())?
                 .label(format!("{}{r2}{ranking}", magnification.label))
                 .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
@@ -194,7 +209,11 @@ fn per_objective(
     value: fn(&super::grade_study::GradeCell) -> f64,
     log: bool,
 ) -> Result<Vec<u8>, ChartError> {
-    let labels: Vec<String> = report.magnifications.iter().map(|m| m.label.clone()).collect();
+    let labels: Vec<String> = report
+        .magnifications
+        .iter()
+        .map(|m| m.label.clone())
+        .collect();
     let series: Vec<(String, Vec<(f64, f64)>)> = report
         .grades
         .iter()
@@ -345,12 +364,26 @@ pub fn representative_chart(
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max)
         * 1.1;
-    let d_max = rows
+    // Dispersions on a log axis (they fall as a power of the window): the positive ones, the
+    // Monte-Carlo parts and the tolerance.
+    let positive: Vec<f64> = rows
         .iter()
-        .map(|r| r.gloss_dispersion.max(report.tolerance))
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max)
-        * 1.15;
+        .flat_map(|r| [r.gloss_dispersion, r.monte_carlo_dispersion])
+        .chain([report.tolerance])
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .collect();
+    let d_min = positive.iter().copied().fold(f64::INFINITY, f64::min) / 1.5;
+    let d_max = positive.iter().copied().fold(0.0, f64::max) * 1.5;
+    // Labels at 1, 2 and 5 times a power of ten only: a log axis over two decades has room for no
+    // more.
+    let length_label = |v: &f64| {
+        let mantissa = v / 10f64.powf(v.log10().floor());
+        if [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 0.02) {
+            format_length(*v)
+        } else {
+            String::new()
+        }
+    };
     let mut steps: Vec<usize> = rows.iter().map(|r| r.decimation).collect();
     steps.sort_unstable();
     steps.dedup();
@@ -374,7 +407,7 @@ pub fn representative_chart(
             .map_err(|e| e.to_string())?;
         top.configure_mesh()
             .y_desc("mean gloss ± std")
-            .x_label_formatter(&|v| format_length(*v))
+            .x_label_formatter(&length_label)
             .label_style((font, 14))
             .axis_desc_style((font, 16))
             .draw()
@@ -383,13 +416,14 @@ pub fn representative_chart(
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d((x_lo..x_hi).log_scale(), 0.0..d_max.max(1e-9))
+            .build_cartesian_2d((x_lo..x_hi).log_scale(), (d_min..d_max).log_scale())
             .map_err(|e| e.to_string())?;
         bottom
             .configure_mesh()
             .x_desc("window side along x")
-            .y_desc("dispersion (std / mean)")
-            .x_label_formatter(&|v| format_length(*v))
+            .y_desc("dispersion (std / mean); dashed: Monte-Carlo part")
+            .x_label_formatter(&length_label)
+            .y_label_formatter(&|v| format!("{v:.2}"))
             .label_style((font, 14))
             .axis_desc_style((font, 16))
             .draw()
@@ -430,7 +464,9 @@ pub fn representative_chart(
             .map_err(|e| e.to_string())?;
             bottom
                 .draw_series(LineSeries::new(
-                    mine.iter().map(|r| (r.window_size_m, r.gloss_dispersion)),
+                    mine.iter()
+                        .filter(|r| r.gloss_dispersion > 0.0)
+                        .map(|r| (r.window_size_m, r.gloss_dispersion)),
                     ShapeStyle::from(&colour).stroke_width(2),
                 ))
                 .map_err(|e| e.to_string())?
@@ -440,7 +476,10 @@ pub fn representative_chart(
                 });
             bottom
                 .draw_series(DashedLineSeries::new(
-                    mine.iter().map(|r| (r.window_size_m, r.monte_carlo_dispersion)),
+                    mine.iter()
+                        .filter(|r| r.monte_carlo_dispersion > 0.0)
+                        .map(|r| (r.window_size_m, r.monte_carlo_dispersion))
+                        .collect::<Vec<_>>(),
                     4,
                     3,
                     ShapeStyle::from(&colour.mix(0.6)).stroke_width(1),
@@ -464,7 +503,7 @@ pub fn representative_chart(
                 } else {
                     bottom
                         .draw_series(LineSeries::new(
-                            [(w, 0.0), (w, d_max)],
+                            [(w, d_min), (w, d_max)],
                             ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(1),
                         ))
                         .map_err(|e| e.to_string())?;

@@ -43,7 +43,7 @@ fn write_study(dir: &Path) {
             std::fs::create_dir_all(&folder).unwrap();
             for k in 0..3 {
                 let seed = 100 * g as u64 + 10 * u64::from(label == "fine") + k;
-                write_x3p(&map(sq, seed), folder.join(format!("{k}.x3p"))).unwrap();
+                write_x3p(&map(sq, seed), &folder.join(format!("{k}.x3p"))).unwrap();
             }
         }
     }
@@ -77,7 +77,11 @@ fn a_folder_study_normalises_to_the_reference_and_ranks_by_roughness() {
     let report = run(&plan).unwrap();
     assert_eq!(report.grades, ["medium", "rough", "smooth"]);
     // The paper's objective first, then the other label.
-    let labels: Vec<&str> = report.magnifications.iter().map(|m| m.label.as_str()).collect();
+    let labels: Vec<&str> = report
+        .magnifications
+        .iter()
+        .map(|m| m.label.as_str())
+        .collect();
     assert_eq!(labels, ["x50", "fine"]);
     for m in &report.magnifications {
         let smooth = m.grade("smooth").unwrap();
@@ -152,17 +156,23 @@ fn a_manifest_study_traces_each_cell_as_the_gloss_study_does() {
     .unwrap();
     let plan = plan_from_manifest(&manifest).unwrap();
     let report = run(&plan).unwrap();
-    assert_eq!(report.theta_deg, 60.0);
+    assert!((report.theta_deg - 60.0).abs() < 1e-9);
     let m = &report.magnifications[0];
     assert_eq!(m.grade("rough").unwrap().count, 2);
     // One measured grade: no R² and no ranking.
-    assert_eq!((m.r2, m.ranking_matches, m.measured_grades), (None, None, 1));
+    assert_eq!(
+        (m.r2, m.ranking_matches, m.measured_grades),
+        (None, None, 1)
+    );
     let files: Vec<_> = (0..2)
         .map(|k| {
-            gonio::formats::load(dir.path().join(format!("rough/x50/{k}.x3p")), &ReadOptions::default())
-                .unwrap()
-                .apply_levelling(gonio::surface::Levelling::Plane)
-                .unwrap()
+            gonio::formats::load(
+                dir.path().join(format!("rough/x50/{k}.x3p")),
+                &ReadOptions::default(),
+            )
+            .unwrap()
+            .apply_levelling(gonio::surface::Levelling::Plane)
+            .unwrap()
         })
         .collect();
     let mut gloss_options = options();
@@ -197,7 +207,10 @@ fn bad_manifests_name_the_entry() {
             {"name": "smooth", "maps": {"x50": "smooth/x50/*.x3p"}},
             {"name": "rough", "maps": {"x50": "rough/x20/*.x3p"}}]}"#,
     );
-    assert!(message.contains("rough") && message.contains("matches no file"), "{message}");
+    assert!(
+        message.contains("rough") && message.contains("matches no file"),
+        "{message}"
+    );
     let message = manifest_error(
         path,
         r#"{"reference_grade": "smooth", "grades": [
@@ -212,7 +225,10 @@ fn bad_manifests_name_the_entry() {
         path,
         r#"{"reference_grade": "JET+", "grades": [{"name": "smooth", "maps": {"x50": "smooth/x50/*.x3p"}}]}"#,
     );
-    assert!(message.contains("\"JET+\" is not among the grades"), "{message}");
+    assert!(
+        message.contains("\"JET+\" is not among the grades"),
+        "{message}"
+    );
     let message = manifest_error(
         path,
         r#"{"reference_grade": "smooth", "grades": [{"name": "smooth", "maps": {"x50": "smooth/x50/0.x3p"}}], "colour": 1}"#,
@@ -261,7 +277,11 @@ fn the_demo_carries_the_published_column_and_scores_against_it() {
     }
     let report = run(&plan).unwrap();
     assert!(report.synthetic);
-    assert!(report.measured_source.as_deref().unwrap().contains("Vernhes et al. 2008"));
+    assert!(report
+        .measured_source
+        .as_deref()
+        .unwrap()
+        .contains("Vernhes et al. 2008"));
     for (grade, (name, measured)) in TABLE_ORDER.iter().zip(&report.measured) {
         assert_eq!(*name, synthetic_name(*grade));
         assert!(name.contains("synthetic"));
@@ -280,20 +300,28 @@ fn the_demo_carries_the_published_column_and_scores_against_it() {
         .collect();
     assert_eq!(x50.r2, r_squared_identity(&pairs));
     // The paper's lamp (25 µm) fits the demo's field at x50.
-    assert_eq!(x50.grade(&synthetic_name(TABLE_ORDER[4])).unwrap().lamp_radius_m, 25e-6);
+    assert_eq!(
+        x50.grade(&synthetic_name(TABLE_ORDER[4]))
+            .unwrap()
+            .lamp_radius_m,
+        25e-6
+    );
 }
 
 /// On Gaussian maps of equal slopes (Sq / Lc fixed), a surface twice as coarse needs a window twice
-/// as large: the dispersion over windows of one size falls about as Lc / window, so doubling Lc
-/// doubles it.
+/// as large: over windows many correlation lengths across (8 and more here), the dispersion falls
+/// about as Lc / window, so doubling Lc doubles it at every size, and a tolerance set between two
+/// sizes' dispersions of the fine surface is met by the coarse one at twice the size. Both surfaces
+/// are sampled at 4 points per Lc or more: under-resolved, the fine one would lose slopes to the
+/// triangulation and stop being the coarse one scaled.
 #[test]
 fn the_representative_window_grows_with_the_correlation_length() {
     let surface = |lc_um: f64, seed: u64| {
         gaussian(&GaussianSpec {
-            nx: 256,
-            ny: 256,
-            dx: 1.0 * UM,
-            sq_m: 0.25 * lc_um * UM,
+            nx: 512,
+            ny: 512,
+            dx: 0.5 * UM,
+            sq_m: 0.05 * lc_um * UM,
             lc_x_m: lc_um * UM,
             lc_y_m: lc_um * UM,
             seed,
@@ -308,7 +336,7 @@ fn the_representative_window_grows_with_the_correlation_length() {
                 ..Default::default()
             },
             receptor: gonio::trace::Receptor {
-                aperture: 10f64.to_radians(),
+                aperture: 5f64.to_radians(),
                 ..Default::default()
             },
             ..TraceConfig::default()
@@ -316,34 +344,45 @@ fn the_representative_window_grows_with_the_correlation_length() {
         tolerance: 0.05,
         decimations: vec![1],
         min_correlation_lengths: 0.0,
-        max_windows: 128,
+        max_windows: 64,
     };
     let study = |lc_um: f64| {
-        let maps = [surface(lc_um, 1), surface(lc_um, 2)];
+        let maps = [surface(lc_um, 1), surface(lc_um, 2), surface(lc_um, 3)];
         representative_study(&maps, &options, &|_, _| {}).unwrap()
     };
     let fine = study(2.0);
     let coarse = study(4.0);
-    let dispersion_at = |report: &gonio::study::representative::RepresentativeReport, points| {
+    let row = |report: &gonio::study::representative::RepresentativeReport, points| {
         report
             .windows
             .iter()
             .find(|r| r.window_points == points)
             .unwrap()
-            .gloss_dispersion
+            .clone()
     };
-    for points in [64, 32] {
-        let ratio = dispersion_at(&coarse, points) / dispersion_at(&fine, points);
-        assert!((1.4..2.8).contains(&ratio), "window {points}: ratio {ratio}");
+    // Windows of 64 and 128 points (32 and 64 µm: 8 and 16 correlation lengths of the coarse
+    // surface), 64 and 48 of them: each dispersion is known to 9 % and 10 % (1 / √(2 (n - 1))), so
+    // a ratio of 2 lies within 1.4 .. 2.8 by more than two standard errors of the ratio.
+    for points in [64, 128] {
+        let ratio = row(&coarse, points).gloss_dispersion / row(&fine, points).gloss_dispersion;
+        assert!(
+            (1.4..2.8).contains(&ratio),
+            "window {points}: ratio {ratio}"
+        );
     }
-    // Smaller windows spread more.
-    assert!(dispersion_at(&fine, 32) > dispersion_at(&fine, 64));
-    let (w_fine, w_coarse) = (
-        fine.representative_window_m.unwrap(),
-        coarse.representative_window_m.unwrap(),
+    let d32 = row(&fine, 64).gloss_dispersion;
+    let d64 = row(&fine, 128).gloss_dispersion;
+    assert!(d32 > 1.5 * d64, "{d32} {d64}");
+    let tolerance = (d32 * d64).sqrt();
+    let window = |report: &gonio::study::representative::RepresentativeReport| {
+        gonio::study::representative::representative_window(&report.windows, tolerance)
+    };
+    assert_eq!(window(&fine), Some(64.0 * UM), "{:?}", fine.windows);
+    assert_eq!(window(&coarse), Some(128.0 * UM), "{:?}", coarse.windows);
+    // The Monte-Carlo part is reported apart, below the surfaces' own at these sizes.
+    let small = row(&fine, 128);
+    assert!(
+        small.monte_carlo_dispersion < 0.5 * small.gloss_dispersion,
+        "{small:?}"
     );
-    assert!((w_coarse / w_fine - 2.0).abs() < 1e-9, "{w_fine} vs {w_coarse}");
-    // The Monte-Carlo part is reported apart and is below the surfaces' at small windows.
-    let small = fine.windows.iter().find(|r| r.window_points == 32).unwrap();
-    assert!(small.monte_carlo_dispersion < 0.5 * small.gloss_dispersion, "{small:?}");
 }
