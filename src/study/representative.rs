@@ -349,7 +349,14 @@ fn summary(
     use crate::surface::format_length;
     let percent = tolerance * 100.0;
     let mut lines = Vec::new();
+    let full = rows.iter().map(|r| r.window_size_m).fold(0.0, f64::max);
     match window {
+        Some(w) if w >= full => lines.push(format!(
+            "only the full map ({}) keeps the gloss within {percent:.0} % with a dispersion of at \
+             most {percent:.0} %: no smaller window is representative; measure fields at least \
+             this large",
+            format_length(w)
+        )),
         Some(w) => lines.push(format!(
             "a window of {} across (native step) gives the full maps' gloss within {percent:.0} % \
              with a dispersion over positions of at most {percent:.0} %",
