@@ -21,6 +21,11 @@ pub enum DialogPurpose {
     ExportIndicatrixCsv,
     ExportPlotPng,
     SaveScreenshot,
+    OpenStudyManifest,
+    ExportGradeStudyCsv,
+    ExportGradeStudyPng,
+    ExportRepresentativeCsv,
+    ExportRepresentativePng,
 }
 
 /// Open an existing file (with name filters) or choose where to save one.

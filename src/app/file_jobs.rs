@@ -35,6 +35,55 @@ pub enum FileJob {
         rect: egui::Rect,
         pixels_per_point: f32,
     },
+    /// Write a study's result: its tables as CSV, or its chart as PNG.
+    ExportStudy {
+        path: PathBuf,
+        result: StudyResult,
+        what: StudyExport,
+    },
+}
+
+/// A finished study the app shows.
+#[derive(Debug, Clone)]
+pub enum StudyResult {
+    Grades(Arc<crate::study::grade_study::StudyReport>),
+    Representative(Arc<crate::study::representative::RepresentativeReport>),
+}
+
+/// Which file of a study to write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StudyExport {
+    /// Tables 2 and 3 (grade study) or the rows per window size (representative study).
+    TablesCsv,
+    /// The study's main chart: simulated against measured maxima (or the maxima per objective
+    /// when nothing was measured), or the representative chart.
+    ChartPng,
+}
+
+/// The bytes of one study export.
+fn study_file(result: &StudyResult, what: StudyExport) -> Result<Vec<u8>, String> {
+    use crate::study::study_chart::{representative_chart, study_charts, study_tables_csv};
+    match (result, what) {
+        (StudyResult::Grades(report), StudyExport::TablesCsv) => {
+            study_tables_csv(report).map_err(|e| e.to_string())
+        }
+        (StudyResult::Grades(report), StudyExport::ChartPng) => study_charts(report)
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .next()
+            .map(|(_, bytes)| bytes)
+            .ok_or_else(|| "the study has no chart".to_string()),
+        (StudyResult::Representative(report), StudyExport::TablesCsv) => {
+            let mut writer = csv::Writer::from_writer(Vec::new());
+            for row in &report.windows {
+                writer.serialize(row).map_err(|e| e.to_string())?;
+            }
+            writer.into_inner().map_err(|e| e.to_string())
+        }
+        (StudyResult::Representative(report), StudyExport::ChartPng) => {
+            representative_chart(report).map_err(|e| e.to_string())
+        }
+    }
 }
 
 /// Which kind of file a [`FileOutcome::Written`] wrote.
@@ -43,6 +92,7 @@ pub enum WrittenKind {
     Scene,
     IndicatrixCsv,
     PlotPng,
+    Study,
 }
 
 impl WrittenKind {
@@ -52,6 +102,7 @@ impl WrittenKind {
             WrittenKind::Scene => format!("saved scene {}", path.display()),
             WrittenKind::IndicatrixCsv => format!("exported {}", path.display()),
             WrittenKind::PlotPng => format!("saved the plot as {}", path.display()),
+            WrittenKind::Study => format!("exported the study as {}", path.display()),
         }
     }
 
@@ -61,6 +112,7 @@ impl WrittenKind {
             WrittenKind::Scene => format!("cannot save the scene: {error}"),
             WrittenKind::IndicatrixCsv => format!("cannot export the indicatrix: {error}"),
             WrittenKind::PlotPng => format!("cannot export the plot: {error}"),
+            WrittenKind::Study => format!("cannot export the study: {error}"),
         }
     }
 }
@@ -124,6 +176,17 @@ pub fn run_file_job(job: FileJob) -> FileOutcome {
             FileOutcome::Written {
                 path,
                 kind: WrittenKind::PlotPng,
+                result,
+            }
+        }
+        FileJob::ExportStudy { path, result, what } => {
+            let result = study_file(&result, what).and_then(|bytes| {
+                write_atomically(&path, &bytes)
+                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            });
+            FileOutcome::Written {
+                path,
+                kind: WrittenKind::Study,
                 result,
             }
         }

@@ -131,6 +131,9 @@ pub struct GonioApp {
     pub(crate) runtime: Runtime,
     pub(crate) frame_cache: FrameCache,
     pub(crate) counters: Counters,
+    /// The study windows (not persisted: a study is run again).
+    pub(crate) study_view: super::study_view::StudyView,
+    pub(crate) representative_view: super::representative_view::RepresentativeView,
 }
 
 /// What the app runs with: its background threads, its window, its GPU, and whether it saves its
@@ -293,6 +296,8 @@ impl GonioApp {
             },
             frame_cache: FrameCache::default(),
             counters: Counters::default(),
+            study_view: Default::default(),
+            representative_view: Default::default(),
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();
@@ -518,7 +523,7 @@ impl GonioApp {
     }
 
     /// Queues a job on the file thread; an error (no thread) becomes a notification.
-    fn submit_file_job(&mut self, job: FileJob) -> Result<(), String> {
+    pub(crate) fn submit_file_job(&mut self, job: FileJob) -> Result<(), String> {
         let outcome = match &self.runtime.files {
             Some(files) => files.submit(job),
             None => Err("the file thread is not running".to_string()),
@@ -717,6 +722,11 @@ impl GonioApp {
                 let _ = self.export_plot_png(path);
             }
             DialogPurpose::SaveScreenshot => self.save_screenshot(path),
+            DialogPurpose::OpenStudyManifest
+            | DialogPurpose::ExportGradeStudyCsv
+            | DialogPurpose::ExportGradeStudyPng
+            | DialogPurpose::ExportRepresentativeCsv
+            | DialogPurpose::ExportRepresentativePng => self.handle_study_dialog(purpose, path),
         }
     }
 
@@ -1061,6 +1071,16 @@ impl GonioApp {
     /// Every notification posted since start.
     pub fn notifications(&self) -> &[super::notifications::Notification] {
         self.notifications.history()
+    }
+    /// The grade-study window (its path field, its result).
+    pub fn study_view_mut(&mut self) -> &mut super::study_view::StudyView {
+        &mut self.study_view
+    }
+    /// The representative-surface window.
+    pub fn representative_view_mut(
+        &mut self,
+    ) -> &mut super::representative_view::RepresentativeView {
+        &mut self.representative_view
     }
     /// Generation of the newest trace request.
     pub fn generation(&self) -> u64 {

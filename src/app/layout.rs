@@ -131,6 +131,7 @@ impl GonioApp {
                     }
                 }
             });
+            self.studies_menu_ui(ui);
             ui.separator();
             let loading = self
                 .surfaces
@@ -247,6 +248,7 @@ impl GonioApp {
                 self.ask_export_plot_png();
             }
         });
+        self.study_windows_ui(&ctx);
         self.notifications.show(&ctx);
         self.pump();
         if self.is_busy() {

@@ -5,8 +5,10 @@
 //! [`view3d`] (wgpu mesh in an egui paint callback), [`screenshot`] (`--screenshot`), [`export`]
 //! (atomic writes), [`file_jobs`] (the file thread: scene files read, exports written), [`dialogs`]
 //! (file dialogs on their own thread), [`dispersion`] (the gloss's spread over maps of one objective),
-//! [`notifications`].
+//! [`notifications`], the study windows ([`study_view`]: grades against the goniometer;
+//! [`representative_view`]: the representative surface), each running in the background.
 
+mod background;
 pub mod controls;
 pub mod dialogs;
 pub mod dispersion;
@@ -19,9 +21,12 @@ pub mod mesh;
 pub mod normalise;
 pub mod notifications;
 pub mod plots;
+pub mod representative_view;
 pub mod screenshot;
 pub mod spectra;
 pub mod state;
+pub mod study_view;
+mod study_windows;
 pub mod surface_panel;
 pub mod view3d;
 pub mod worker;

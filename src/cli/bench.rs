@@ -211,7 +211,7 @@ fn time_studies(
         ..RepresentativeOptions::default()
     };
     let start = Instant::now();
-    let representative = representative_study(std::slice::from_ref(map), &options, &|_, _| {})?;
+    let representative = representative_study(std::slice::from_ref(map), &options, &|_, _| true)?;
     let representative_s = start.elapsed().as_secs_f64();
 
     let mut files = Vec::with_capacity(PAPER_SCALE_FILES);

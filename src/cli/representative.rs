@@ -52,6 +52,7 @@ pub fn run(args: &RepresentativeArgs) -> anyhow::Result<()> {
     let report = representative_study(&maps, &options, &|done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
+        true
     });
     bar.finish_and_clear();
     let report = report?;

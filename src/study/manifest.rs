@@ -96,9 +96,11 @@ impl Geometry {
             (Some(radius), _) => LampRadius::Fixed(radius * 1e-6),
             (None, "paper") => LampRadius::Paper,
             (None, "fitted") => LampRadius::Fitted,
-            (None, other) => return Err(format!(
+            (None, other) => {
+                return Err(format!(
                 "geometry: lamp {other:?} is not \"paper\" or \"fitted\" (or give lamp_radius_um)"
-            )),
+            ))
+            }
         };
         let options = GlossStudyOptions {
             config: TraceConfig {

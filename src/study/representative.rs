@@ -129,11 +129,12 @@ pub fn window_sizes(nx: usize, ny: usize, min_points: usize) -> Vec<(usize, usiz
 }
 
 /// Runs the study on `maps` (each levelled by its mean plane before tiling); `on_step(done,
-/// total)` after each window size and step.
+/// total)` after each window size and step; when it returns false the study stops with
+/// [`StudyError::Cancelled`].
 pub fn representative_study(
     maps: &[HeightMap],
     options: &RepresentativeOptions,
-    on_step: &(dyn Fn(usize, usize) + Sync),
+    on_step: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<RepresentativeReport, StudyError> {
     let first = maps.first().ok_or(StudyError::NoMaps)?;
     if !(options.tolerance.is_finite() && options.tolerance > 0.0 && options.tolerance < 1.0) {
@@ -208,7 +209,9 @@ pub fn representative_study(
                 done.fetch_add(1, Ordering::Relaxed);
                 continue;
             }
-            let traced: Vec<(f64, f64, Option<(f64, f64)>)> = windows
+            // Per window: gloss, its standard error, and (Sq, Lc) where they can be computed.
+            type Traced = (f64, f64, Option<(f64, f64)>);
+            let traced: Vec<Traced> = windows
                 .par_iter()
                 .map(|window| -> Result<_, StudyError> {
                     let sampled = window
@@ -242,7 +245,9 @@ pub fn representative_study(
                 sq_mean_m: finite_mean(traced.iter().filter_map(|t| t.2.map(|s| s.0)).collect()),
                 lc_mean_m: finite_mean(traced.iter().filter_map(|t| t.2.map(|s| s.1)).collect()),
             });
-            on_step(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            if !on_step(done.fetch_add(1, Ordering::Relaxed) + 1, total) {
+                return Err(StudyError::Cancelled);
+            }
         }
     }
     // Each row against the full maps at its own step.

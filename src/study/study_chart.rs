@@ -255,12 +255,6 @@ fn per_objective(
             String::new()
         }
     };
-    let draw_lines = |chart: &mut dyn FnMut(usize, &str, &[(f64, f64)]) -> Result<(), String>| {
-        for (k, (grade, points)) in series.iter().enumerate() {
-            chart(k, grade, points)?;
-        }
-        Ok::<(), String>(())
-    };
     render_png(|root| {
         let mut builder = ChartBuilder::on(root);
         builder
@@ -281,43 +275,36 @@ fn per_objective(
                     .axis_desc_style((font, 16))
                     .draw()
                     .map_err(|e| e.to_string())?;
-                let mut failure = None;
-                draw_lines(&mut |k, grade, points| {
+                for (k, (grade, points)) in series.iter().enumerate() {
                     let colour = colour(k);
-                    let drawn = chart
+                    chart
                         .draw_series(LineSeries::new(
                             points.to_vec(),
                             ShapeStyle::from(&colour).stroke_width(2),
                         ))
-                        .map_err(|e| e.to_string())?;
-                    drawn.label(grade.to_string()).legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
+                        .map_err(|e| e.to_string())?
+                        .label(grade.to_string())
+                        .legend(move |(x, y)| {
+                            PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                        });
                     chart
                         .draw_series(points.iter().map(|&p| Circle::new(p, 5, colour.filled())))
                         .map_err(|e| e.to_string())?;
-                    if log {
-                        if let Some(Some(measured)) = report
-                            .measured
-                            .iter()
-                            .find(|(g, _)| g == grade)
-                            .map(|(_, m)| *m)
-                        {
-                            chart
-                                .draw_series(DashedLineSeries::new(
-                                    [(x_range.start, measured), (x_range.end, measured)],
-                                    6,
-                                    4,
-                                    ShapeStyle::from(&colour.mix(0.6)).stroke_width(1),
-                                ))
-                                .map_err(|e| e.to_string())?;
-                        }
+                    let measured = report
+                        .measured
+                        .iter()
+                        .find(|(g, _)| g == grade)
+                        .and_then(|(_, m)| *m);
+                    if let (true, Some(measured)) = (log, measured) {
+                        chart
+                            .draw_series(DashedLineSeries::new(
+                                [(x_range.start, measured), (x_range.end, measured)],
+                                6,
+                                4,
+                                ShapeStyle::from(&colour.mix(0.6)).stroke_width(1),
+                            ))
+                            .map_err(|e| e.to_string())?;
                     }
-                    Ok(())
-                })
-                .unwrap_or_else(|e| failure = Some(e));
-                if let Some(e) = failure {
-                    return Err(e);
                 }
                 chart
                     .configure_series_labels()

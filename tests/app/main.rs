@@ -7,3 +7,4 @@ mod dialogs;
 mod features;
 mod interaction;
 mod snapshot;
+mod studies;

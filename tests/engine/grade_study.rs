@@ -348,7 +348,7 @@ fn the_representative_window_grows_with_the_correlation_length() {
     };
     let study = |lc_um: f64| {
         let maps = [surface(lc_um, 1), surface(lc_um, 2), surface(lc_um, 3)];
-        representative_study(&maps, &options, &|_, _| {}).unwrap()
+        representative_study(&maps, &options, &|_, _| true).unwrap()
     };
     let fine = study(2.0);
     let coarse = study(4.0);

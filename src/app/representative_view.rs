@@ -1,0 +1,261 @@
+//! The "Representative surface" window: for the selected surface and the scene's geometry, the
+//! gloss and its dispersion against the window size at the native and coarser steps, computed in
+//! the background, with the representative window and step marked. A study whose surface or
+//! geometry changes while it runs is cancelled (its answer would describe another scene).
+
+use super::background::BackgroundJob;
+use super::file_jobs::{StudyExport, StudyResult};
+use crate::study::representative::{
+    representative_study, RepresentativeOptions, RepresentativeReport,
+};
+use crate::surface::{format_length, HeightMap};
+use crate::trace::TraceConfig;
+use eframe::egui;
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
+use std::sync::Arc;
+
+/// What the study was run on: a change of any of it cancels or outdates the study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RepresentativeKey {
+    pub surface_id: u64,
+    pub config: TraceConfig,
+}
+
+#[derive(Default)]
+pub struct RepresentativeView {
+    pub open: bool,
+    job: Option<(RepresentativeKey, BackgroundJob<RepresentativeReport>)>,
+    pub report: Option<(RepresentativeKey, Arc<RepresentativeReport>)>,
+    pub error: Option<String>,
+    /// Relative tolerance of the study.
+    pub tolerance: f64,
+}
+
+impl RepresentativeView {
+    /// Starts the study of `map` traced with `config` (its rays per window); a running one is
+    /// cancelled.
+    pub fn start(&mut self, ctx: &egui::Context, key: RepresentativeKey, map: Arc<HeightMap>) {
+        self.cancel();
+        self.error = None;
+        let tolerance = if self.tolerance > 0.0 {
+            self.tolerance
+        } else {
+            0.05
+        };
+        let options = RepresentativeOptions {
+            config: key.config.clone(),
+            tolerance,
+            ..RepresentativeOptions::default()
+        };
+        let job = BackgroundJob::spawn(ctx, move |progress| {
+            representative_study(std::slice::from_ref(&*map), &options, &|done, total| {
+                progress.report(done, total)
+            })
+            .map_err(|e| e.to_string())
+        });
+        self.job = Some((key, job));
+    }
+
+    pub fn cancel(&mut self) {
+        if let Some((_, job)) = self.job.take() {
+            job.cancel();
+        }
+    }
+
+    pub fn is_running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Cancels a running study whose inputs are no longer `current`; takes a finished answer.
+    pub fn poll(&mut self, current: Option<&RepresentativeKey>) {
+        if let Some((key, _)) = &self.job {
+            if Some(key) != current {
+                self.cancel();
+                self.error = Some("cancelled: the surface or the geometry changed".into());
+                return;
+            }
+        }
+        let Some(answer) = self.job.as_ref().and_then(|(_, job)| job.poll()) else {
+            return;
+        };
+        if let Some((key, _)) = self.job.take() {
+            match answer {
+                Ok(report) => self.report = Some((key, Arc::new(report))),
+                Err(error) => self.error = Some(error),
+            }
+        }
+    }
+
+    pub fn result(&self) -> Option<StudyResult> {
+        self.report
+            .as_ref()
+            .map(|(_, r)| StudyResult::Representative(r.clone()))
+    }
+
+    /// Draws the window for the selected surface (`current`: its key and map, None when nothing
+    /// loaded is selected); returns an export to run.
+    pub fn ui(
+        &mut self,
+        ctx: &egui::Context,
+        current: Option<(RepresentativeKey, Arc<HeightMap>, String)>,
+    ) -> Option<StudyExport> {
+        self.poll(current.as_ref().map(|c| &c.0));
+        if self.tolerance <= 0.0 {
+            self.tolerance = 0.05;
+        }
+        let mut export = None;
+        let mut open = self.open;
+        egui::Window::new("Representative surface")
+            .open(&mut open)
+            .default_size([720.0, 560.0])
+            .vscroll(true)
+            .show(ctx, |ui| export = self.contents(ui, current));
+        self.open = open;
+        export
+    }
+
+    fn contents(
+        &mut self,
+        ui: &mut egui::Ui,
+        current: Option<(RepresentativeKey, Arc<HeightMap>, String)>,
+    ) -> Option<StudyExport> {
+        ui.label(
+            "The selected surface tiled into windows of decreasing size, each traced with a lamp \
+             that fits it, at the native step and 2 and 4 times coarser: the smallest window and \
+             the coarsest step that still give the whole map's gloss.",
+        );
+        let mut export = None;
+        ui.horizontal(|ui| {
+            ui.label("Tolerance");
+            ui.add(
+                egui::DragValue::new(&mut self.tolerance)
+                    .range(0.005..=0.5)
+                    .speed(0.005)
+                    .fixed_decimals(3),
+            );
+            match &current {
+                Some((key, map, name)) => {
+                    if ui
+                        .button("Run")
+                        .on_hover_text(format!(
+                            "{name}: {} rays per window at {:.1}°",
+                            key.config.rays,
+                            key.config.lamp.theta.to_degrees()
+                        ))
+                        .clicked()
+                    {
+                        self.start(ui.ctx(), key.clone(), map.clone());
+                    }
+                }
+                None => {
+                    ui.label("select a loaded surface to study");
+                }
+            }
+        });
+        if let Some((_, job)) = &self.job {
+            let (done, total) = job.progress();
+            ui.horizontal(|ui| {
+                let fraction = if total > 0 {
+                    done as f32 / total as f32
+                } else {
+                    0.0
+                };
+                ui.add(
+                    egui::ProgressBar::new(fraction)
+                        .text(format!("{done} of {total} window sizes and steps"))
+                        .desired_width(300.0),
+                );
+                if ui.button("Cancel").clicked() {
+                    self.cancel();
+                }
+            });
+        }
+        if let Some(error) = &self.error {
+            ui.colored_label(ui.visuals().error_fg_color, error);
+        }
+        let Some((key, report)) = self.report.clone() else {
+            return export;
+        };
+        if current.as_ref().map(|c| &c.0) != Some(&key) {
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                "for another surface or geometry: run again for the current one",
+            );
+        }
+        ui.label(format!(
+            "representative window: {}; representative step: {}",
+            report
+                .representative_window_m
+                .map(format_length)
+                .unwrap_or_else(|| "none".into()),
+            report
+                .representative_step_m
+                .map(format_length)
+                .unwrap_or_else(|| "none".into())
+        ));
+        for line in &report.summary {
+            ui.label(format!("• {line}"));
+        }
+        ui.horizontal(|ui| {
+            if ui.button("Export rows (CSV)…").clicked() {
+                export = Some(StudyExport::TablesCsv);
+            }
+            if ui.button("Export chart (PNG)…").clicked() {
+                export = Some(StudyExport::ChartPng);
+            }
+        });
+        convergence_plot(ui, &report);
+        export
+    }
+}
+
+/// Dispersion against window size (log10 of the side in µm), one line per step, the tolerance and
+/// the representative window marked.
+fn convergence_plot(ui: &mut egui::Ui, report: &RepresentativeReport) {
+    let mut steps: Vec<usize> = report.windows.iter().map(|r| r.decimation).collect();
+    steps.sort_unstable();
+    steps.dedup();
+    let log_um = |metres: f64| (metres * 1e6).log10();
+    Plot::new("representative-convergence")
+        .height(300.0)
+        .legend(Legend::default())
+        .x_axis_label("window side (µm, log)")
+        .y_axis_label("gloss dispersion (std / mean)")
+        .x_axis_formatter(|mark, _| format!("{:.1}", 10f64.powf(mark.value)))
+        .show(ui, |plot| {
+            for step in steps {
+                let mut rows: Vec<_> = report
+                    .windows
+                    .iter()
+                    .filter(|r| r.decimation == step && r.count >= 2)
+                    .collect();
+                rows.sort_by(|a, b| a.window_size_m.total_cmp(&b.window_size_m));
+                let points: Vec<[f64; 2]> = rows
+                    .iter()
+                    .map(|r| [log_um(r.window_size_m), r.gloss_dispersion])
+                    .collect();
+                let name = format!("step x{step}");
+                plot.line(Line::new(name.clone(), PlotPoints::new(points.clone())));
+                plot.points(Points::new(name, PlotPoints::new(points)).radius(3.0));
+            }
+            let sizes: Vec<f64> = report
+                .windows
+                .iter()
+                .map(|r| log_um(r.window_size_m))
+                .collect();
+            let (lo, hi) = sizes
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            if lo.is_finite() {
+                plot.line(Line::new(
+                    "tolerance",
+                    PlotPoints::new(vec![[lo, report.tolerance], [hi, report.tolerance]]),
+                ));
+            }
+            if let Some(w) = report.representative_window_m {
+                plot.vline(VLine::new("representative window", log_um(w)));
+            }
+        });
+}

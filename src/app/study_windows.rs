@@ -1,0 +1,139 @@
+//! The app's study windows ([`super::study_view`], [`super::representative_view`]) wired to the
+//! menu, the file dialogs and the file thread.
+
+use super::dialogs::{open_request, save_request, DialogPurpose};
+use super::file_jobs::{FileJob, StudyExport};
+use super::gonio_app::GonioApp;
+use super::representative_view::RepresentativeKey;
+use super::study_view::StudyRequest;
+use eframe::egui;
+use std::path::PathBuf;
+
+impl GonioApp {
+    /// The Studies menu: opens the two windows.
+    pub(crate) fn studies_menu_ui(&mut self, ui: &mut egui::Ui) {
+        ui.menu_button("Studies", |ui| {
+            if ui
+                .button("Grade study…")
+                .on_hover_text("Tables 2 and 3 of several grades, against the goniometer")
+                .clicked()
+            {
+                self.study_view.open = true;
+            }
+            if ui
+                .button("Representative surface…")
+                .on_hover_text(
+                    "The window size and step at which the selected surface's gloss converges",
+                )
+                .clicked()
+            {
+                self.representative_view.open = true;
+            }
+        });
+    }
+
+    /// The key and map of the selected loaded surface under the scene's geometry.
+    fn representative_input(
+        &self,
+    ) -> Option<(
+        RepresentativeKey,
+        std::sync::Arc<crate::surface::HeightMap>,
+        String,
+    )> {
+        let slot = self
+            .selected
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))?;
+        let loaded = slot.loaded()?;
+        let config = self.scene.trace_config().ok()?;
+        Some((
+            RepresentativeKey {
+                surface_id: slot.id,
+                config,
+            },
+            loaded.map.clone(),
+            slot.label(),
+        ))
+    }
+
+    /// Draws the open study windows and runs what they ask.
+    pub(crate) fn study_windows_ui(&mut self, ctx: &egui::Context) {
+        if self.study_view.open || self.study_view.is_running() {
+            match self.study_view.ui(ctx) {
+                Some(StudyRequest::ChooseManifest) => self.ask(open_request(
+                    DialogPurpose::OpenStudyManifest,
+                    "Open a study manifest",
+                    "study manifest",
+                    &["json"],
+                )),
+                Some(StudyRequest::Export(what)) => self.ask_study_export(true, what),
+                None => {}
+            }
+        }
+        if self.representative_view.open || self.representative_view.is_running() {
+            let current = self.representative_input();
+            if let Some(what) = self.representative_view.ui(ctx, current) {
+                self.ask_study_export(false, what);
+            }
+        }
+        if self.study_view.is_running() || self.representative_view.is_running() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(200));
+        }
+    }
+
+    fn ask_study_export(&mut self, grades: bool, what: StudyExport) {
+        let (purpose, file_name, extension) = match (grades, what) {
+            (true, StudyExport::TablesCsv) => {
+                (DialogPurpose::ExportGradeStudyCsv, "study.csv", "csv")
+            }
+            (true, StudyExport::ChartPng) => {
+                (DialogPurpose::ExportGradeStudyPng, "study.png", "png")
+            }
+            (false, StudyExport::TablesCsv) => (
+                DialogPurpose::ExportRepresentativeCsv,
+                "representative.csv",
+                "csv",
+            ),
+            (false, StudyExport::ChartPng) => (
+                DialogPurpose::ExportRepresentativePng,
+                "representative.png",
+                "png",
+            ),
+        };
+        self.ask(save_request(
+            purpose,
+            "Export the study",
+            file_name,
+            extension,
+        ));
+    }
+
+    /// A dialog of a study window answered with `path`.
+    pub(crate) fn handle_study_dialog(&mut self, purpose: DialogPurpose, path: PathBuf) {
+        let (result, what) = match purpose {
+            DialogPurpose::OpenStudyManifest => {
+                let ctx = self.runtime.ctx.clone();
+                self.study_view.start_path(&ctx, &path);
+                return;
+            }
+            DialogPurpose::ExportGradeStudyCsv => {
+                (self.study_view.result(), StudyExport::TablesCsv)
+            }
+            DialogPurpose::ExportGradeStudyPng => (self.study_view.result(), StudyExport::ChartPng),
+            DialogPurpose::ExportRepresentativeCsv => {
+                (self.representative_view.result(), StudyExport::TablesCsv)
+            }
+            DialogPurpose::ExportRepresentativePng => {
+                (self.representative_view.result(), StudyExport::ChartPng)
+            }
+            _ => return,
+        };
+        match result {
+            Some(result) => {
+                let _ = self.submit_file_job(FileJob::ExportStudy { path, result, what });
+            }
+            None => self
+                .notifications
+                .error("no study result to export yet", self.now),
+        }
+    }
+}

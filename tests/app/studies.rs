@@ -1,0 +1,137 @@
+//! The study windows: a grade study run from the window in the background, shown as the paper's
+//! tables; the representative surface of the selected surface, cancelled when the geometry
+//! changes under it.
+
+use crate::common::{harness, settle, WAIT};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use gonio::app::controls::LAMP_POLAR_LABEL;
+use gonio::app::GonioApp;
+use gonio::formats::write_x3p;
+use gonio::surface::synthesis::{gaussian, GaussianSpec};
+use std::path::Path;
+use std::time::Instant;
+
+fn open_studies_item(harness: &mut Harness<'static, GonioApp>, item: &str) {
+    harness.get_by_label("Studies").click();
+    harness.run_steps(2);
+    harness.get_by_label(item).click();
+    harness.run_steps(2);
+}
+
+/// Two grades, one objective, two small maps each, and their measured maxima.
+fn write_folder_study(dir: &Path) {
+    for (g, (grade, sq)) in [("JET+", 0.01e-6), ("Q-", 0.15e-6)].into_iter().enumerate() {
+        let folder = dir.join(grade).join("x50");
+        std::fs::create_dir_all(&folder).unwrap();
+        for k in 0..2u64 {
+            let map = gaussian(&GaussianSpec {
+                nx: 64,
+                ny: 64,
+                dx: 0.5e-6,
+                sq_m: sq,
+                lc_x_m: 2e-6,
+                lc_y_m: 2e-6,
+                seed: 10 * g as u64 + k,
+            })
+            .unwrap();
+            write_x3p(&map, &folder.join(format!("{k}.x3p"))).unwrap();
+        }
+    }
+    std::fs::write(
+        dir.join("measured.csv"),
+        "grade,max_indicatrix\nJET+,1\nQ-,0.02\n",
+    )
+    .unwrap();
+}
+
+fn wait_for(harness: &mut Harness<'static, GonioApp>, done: impl Fn(&mut GonioApp) -> bool) {
+    let start = Instant::now();
+    while !done(harness.state_mut()) {
+        assert!(start.elapsed() < WAIT, "the study did not finish");
+        harness.step();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    harness.run_steps(3);
+}
+
+#[test]
+fn a_grade_study_runs_in_the_background_and_shows_the_papers_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    write_folder_study(dir.path());
+    let mut harness = harness();
+    open_studies_item(&mut harness, "Grade study…");
+    harness.get_by_label("Run the demo");
+    harness.state_mut().study_view_mut().path_text = dir.path().display().to_string();
+    harness.run_steps(2);
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    assert!(
+        harness.state_mut().study_view_mut().is_running()
+            || harness.state_mut().study_view_mut().report.is_some()
+    );
+    wait_for(&mut harness, |app| !app.study_view_mut().is_running());
+    let report = harness
+        .state_mut()
+        .study_view_mut()
+        .report
+        .clone()
+        .expect("a report");
+    let x50 = &report.magnifications[0];
+    assert_eq!(x50.ranking_matches, Some(true));
+    harness.get_by_label("Table 2: maximum of the indicatrix, normalised");
+    harness.get_by_label("Table 3: dispersion of the gloss (std / mean)");
+    harness.get_by_label("matches");
+    harness.get_by_label(&format!(
+        "{:.3}",
+        x50.grade("Q-").unwrap().max_indicatrix_normalised
+    ));
+    harness.get_by_label("Export tables (CSV)…");
+    // A folder that is not a study: the error is shown, nothing runs.
+    let empty = tempfile::tempdir().unwrap();
+    harness.state_mut().study_view_mut().path_text = empty.path().display().to_string();
+    harness.run_steps(2);
+    harness.get_by_label("Run").click();
+    harness.run_steps(2);
+    assert!(!harness.state_mut().study_view_mut().is_running());
+    let error = harness.state_mut().study_view_mut().error.clone().unwrap();
+    assert!(error.contains("no grade folder"), "{error}");
+}
+
+#[test]
+fn the_representative_study_is_cancelled_when_the_geometry_changes_and_then_completes() {
+    let mut harness = harness();
+    open_studies_item(&mut harness, "Representative surface…");
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    assert!(harness.state_mut().representative_view_mut().is_running());
+    // Moving the lamp changes the geometry the study was asked for: it stops.
+    harness
+        .get_by_role_and_label(eframe::egui::accesskit::Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(60.0);
+    harness.run_steps(2);
+    assert!(!harness.state_mut().representative_view_mut().is_running());
+    harness.get_by_label("cancelled: the surface or the geometry changed");
+    settle(&mut harness);
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    wait_for(&mut harness, |app| {
+        !app.representative_view_mut().is_running()
+    });
+    let (_, report) = harness
+        .state_mut()
+        .representative_view_mut()
+        .report
+        .clone()
+        .expect("a report");
+    assert!((report.theta_deg - 60.0).abs() < 1e-9);
+    // The full 128-point map and smaller windows (down to three correlation lengths), at the
+    // native step and two coarser ones each.
+    assert_eq!(report.windows[0].window_points, 128);
+    assert!(
+        report.windows.len() >= 6 && report.windows.len() % 3 == 0,
+        "{:?}",
+        report.windows
+    );
+    harness.get_by_label("Export chart (PNG)…");
+}
