@@ -88,13 +88,22 @@ impl Field {
         self.z *= factor;
     }
 
-    /// Initial field of a ray travelling along `direction` for the lamp's plane of incidence with
-    /// macroscopic normal +z: s is perpendicular to that plane, p lies in it.
-    pub fn incident(direction: DVec3, polarisation: Polarisation) -> Option<Self> {
+    /// Initial field of a ray travelling along `direction` from a lamp whose plane of incidence
+    /// (the vertical plane at the lamp's azimuth phi) has the horizontal normal `across` =
+    /// (-sin phi, cos phi, 0): s light is polarised across that plane, p light in it. The s axis
+    /// is `across` made perpendicular to the ray: for a collimated lamp at theta > 0 that is the
+    /// normal of the plane of the ray and +z, and at normal incidence, where that plane is not
+    /// defined, it is still the lamp's (the limit of oblique incidence), as it is for rays the
+    /// lamp's spread turns.
+    pub fn incident(direction: DVec3, polarisation: Polarisation, across: DVec3) -> Option<Self> {
         if polarisation == Polarisation::Unpolarised {
             return None;
         }
-        let s = s_axis(direction, DVec3::Z, DVec3::X);
+        let s = (across - direction * across.dot(direction)).normalize_or(s_axis(
+            direction,
+            DVec3::Z,
+            DVec3::X,
+        ));
         Some(Field::real(if polarisation == Polarisation::S {
             s
         } else {
@@ -165,6 +174,31 @@ mod tests {
         assert!(rp.norm_sqr() < 1e-20);
     }
 
+    /// At normal incidence s light is polarised across the lamp's plane of incidence (its azimuth
+    /// phi), the limit of oblique incidence, not along a fixed axis.
+    #[test]
+    fn at_normal_incidence_s_follows_the_lamps_azimuth() {
+        for phi in [0.0f64, 0.7, std::f64::consts::FRAC_PI_2, 3.0] {
+            let across = DVec3::new(-phi.sin(), phi.cos(), 0.0);
+            for theta in [0.0f64, 1e-3] {
+                let d = -DVec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                );
+                let s = Field::incident(d, Polarisation::S, across).unwrap();
+                let real = DVec3::new(s.x.re, s.y.re, s.z.re);
+                assert!((real - across).length() < 1e-15, "phi {phi} theta {theta}");
+                let p = Field::incident(d, Polarisation::P, across).unwrap();
+                let real = DVec3::new(p.x.re, p.y.re, p.z.re);
+                assert!(
+                    (real - across.cross(d)).length() < 1e-15,
+                    "phi {phi} theta {theta}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn field_reflection_on_a_flat_surface_keeps_s_and_p() {
         let theta = 60f64.to_radians();
@@ -172,7 +206,7 @@ mod tests {
         let out = reflect(d, DVec3::Z);
         let amp = fresnel_amplitudes(theta.cos(), 1.5, 0.0);
         for (pol, r) in [(Polarisation::S, amp.0), (Polarisation::P, amp.1)] {
-            let f = Field::incident(d, pol).unwrap();
+            let f = Field::incident(d, pol, DVec3::Y).unwrap();
             let g = f.reflected(d, out, DVec3::Z, amp);
             assert!((g.intensity() - r.norm_sqr()).abs() < 1e-14);
         }

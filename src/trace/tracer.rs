@@ -430,6 +430,7 @@ impl LightPath {
     pub(crate) fn start(
         field: &Heightfield,
         config: &TraceConfig,
+        geometry: &ReceptorGeometry,
         origin: DVec3,
         direction: DVec3,
         tally: &mut Tally,
@@ -437,7 +438,8 @@ impl LightPath {
         tally.rays += 1;
         let path = LightPath {
             direction,
-            field_vector: Field::incident(direction, config.polarisation),
+            // The receptors' axis across the plane of incidence is the lamp's.
+            field_vector: Field::incident(direction, config.polarisation, geometry.across),
             weight: 1.0,
             bounces: 0,
             last_point: DVec3::ZERO,
@@ -584,7 +586,7 @@ pub(crate) fn trace_ray<const PERIODIC: bool>(
     if let Some(points) = path.as_deref_mut() {
         points.push(origin);
     }
-    let (mut light, mut ray) = LightPath::start(field, config, origin, direction, tally);
+    let (mut light, mut ray) = LightPath::start(field, config, geometry, origin, direction, tally);
     let mut exclude = None;
     loop {
         let traversal = field.traverse::<PERIODIC>(&ray, exclude);
