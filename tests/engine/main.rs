@@ -18,3 +18,4 @@ mod speed_accuracy;
 mod study;
 mod synthesis;
 mod trace_physics;
+mod trace_polarisation;

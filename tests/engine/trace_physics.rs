@@ -183,7 +183,74 @@ fn fresnel_energy_accounting_closes() {
         r.energy_total()
     );
     assert!(r.diffuse > 0.0 && r.absorbed > 0.0);
+    // Bookkeeping, not physics: the albedo is defined as this ratio, so this only guards the
+    // split against a refactor. The physical checks are in
+    // `the_lambertian_term_is_the_albedo_of_the_light_entering_the_paper` below.
     assert!((r.diffuse / (r.diffuse + r.absorbed) - 0.3).abs() < 1e-9);
+}
+
+/// The diffuse bulk term, physically: on a flat dielectric the light entering the paper is
+/// 1 - R(theta), so the Lambertian term carries A (1 - R(theta)); and a Lambertian emitter sends
+/// into the cone of half-angle a around V(t) the share (1 / pi) of the cone's integral of cos(polar)
+/// d omega, integrated here numerically over the cone (not the closed form cos t sin^2 a the
+/// engine uses), at every viewing angle whose cone stays above the horizon. The traced indicatrix
+/// minus its specular part is that share times A (1 - R).
+#[test]
+fn the_lambertian_term_is_the_albedo_of_the_light_entering_the_paper() {
+    let field = Heightfield::new(&flat_map(), EdgeMode::Periodic).unwrap();
+    let albedo = 0.37;
+    for theta in [0.0, 40.0, 75.0] {
+        let mut c = config(theta, 500, EdgeMode::Periodic);
+        c.lamp.radius = 1e-6;
+        c.diffuse_albedo = albedo;
+        c.receptor.aperture = f64::to_radians(5.0);
+        let r = trace(&field, &c).unwrap();
+        let fresnel = optics::fresnel_unpolarised(f64::to_radians(theta).cos(), 1.5);
+        let diffuse = albedo * (1.0 - fresnel);
+        assert!(
+            (r.diffuse - diffuse).abs() < 1e-12,
+            "theta {theta}: {}",
+            r.diffuse
+        );
+        assert!(
+            (r.reflectance - (fresnel + diffuse)).abs() < 1e-12,
+            "theta {theta}: {}",
+            r.reflectance
+        );
+        let a = c.receptor.aperture;
+        for (&t_deg, &value) in r.view_angles_deg.iter().zip(&r.indicatrix) {
+            let t = t_deg.to_radians();
+            if t.abs() + a > std::f64::consts::FRAC_PI_2 {
+                continue;
+            }
+            // The cone in polar coordinates (beta, psi) about its axis V(t) in the xz plane:
+            // the direction's z is cos t cos beta + sin t sin beta cos psi.
+            let (nb, np) = (100, 64);
+            let mut integral = 0.0;
+            for ib in 0..nb {
+                let beta = (ib as f64 + 0.5) / nb as f64 * a;
+                for ip in 0..np {
+                    let psi = (ip as f64 + 0.5) / np as f64 * 2.0 * std::f64::consts::PI;
+                    let z = t.cos() * beta.cos() + t.sin() * beta.sin() * psi.cos();
+                    integral += z * beta.sin();
+                }
+            }
+            integral *= (a / nb as f64) * (2.0 * std::f64::consts::PI / np as f64);
+            let lambert = diffuse * integral / std::f64::consts::PI;
+            // The specular ray lies in every cone within the aperture of it (skip the borders,
+            // where rounding decides).
+            let offset = (t_deg - theta).abs() - a.to_degrees();
+            if offset.abs() < 1e-6 {
+                continue;
+            }
+            let specular = if offset < 0.0 { fresnel } else { 0.0 };
+            // Midpoint rule on 100 cells in beta: error ~ (a / 100)^2 relative.
+            assert!(
+                (value - specular - lambert).abs() < 1e-5 * lambert + 1e-12,
+                "theta {theta} t {t_deg}: {value} vs {specular} + {lambert}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -215,7 +282,7 @@ fn a_watertight_surface_never_leaks() {
 }
 
 /// V-grooves along y: walls at `wall_deg` from the horizontal, period of `2 m` cells.
-fn v_grooves(wall_deg: f64, cells_per_wall: usize) -> HeightMap {
+pub(crate) fn v_grooves(wall_deg: f64, cells_per_wall: usize) -> HeightMap {
     let dx = 1e-6;
     let nx = 2 * cells_per_wall * 16 + 1;
     let depth = cells_per_wall as f64 * dx * f64::tan(f64::to_radians(wall_deg));
