@@ -17,5 +17,6 @@ mod roughness_reference;
 mod speed_accuracy;
 mod study;
 mod synthesis;
+mod trace_disk_receptor;
 mod trace_physics;
 mod trace_polarisation;
