@@ -170,3 +170,67 @@ const DAMAGE_SAMPLES: [&str; 1] = [SAMPLE];
 fn damaged_copies_never_panic() {
     common::damaged_copies_never_panic(&DAMAGE_SAMPLES);
 }
+
+/// The RMS of a profile's valid heights about their mean, and how many there are.
+pub(crate) fn profile_rms(heights: impl Iterator<Item = f64>) -> (f64, usize) {
+    let valid: Vec<f64> = heights.filter(|h| h.is_finite()).collect();
+    let n = valid.len() as f64;
+    let mean = valid.iter().sum::<f64>() / n;
+    let rms = (valid.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / n).sqrt();
+    (rms, valid.len())
+}
+
+/// Rows and columns where the file puts them: the SUR layout (a 512-byte header, then int32
+/// points, x fastest, line after line from y = 0, no inversion flag) read here byte by byte and
+/// scaled by the header's z spacing (1.0e-7 mm), as SurfaceTopography's reader does (its
+/// `test_sur_inversion`: heights = data[y][x] x scale when inversion is 0). Pinned values: raw
+/// points at known indices and the RMS of the first and last rows and columns (computed from the
+/// raw points with Python's struct module, leaving out the points at zmin - 2), which a row or
+/// column flip would swap.
+#[test]
+fn rows_and_columns_are_where_the_file_puts_them() {
+    let map = load(SAMPLE, &ReadOptions::default()).unwrap();
+    let (nx, ny) = (563, 484);
+    let dz = 1.0e-10;
+    for (i, j, raw) in [
+        (0, 0, 101477),
+        (562, 0, 101139),
+        (0, 483, 101275),
+        (281, 242, 101589),
+        (100, 400, 101493),
+    ] {
+        let got = map.get(i, j);
+        assert!(
+            relative_error(got, raw as f64 * dz) < 1e-6,
+            "({i}, {j}): {got} vs {raw} x dz"
+        );
+    }
+    let row = |j: usize| profile_rms((0..nx).map(|i| map.get(i, j)));
+    let column = |i: usize| profile_rms((0..ny).map(|j| map.get(i, j)));
+    for ((rms, count), (want, want_count)) in [
+        (row(0), (170.17201728880238, 559)),
+        (row(483), (36.6368817202456, 555)),
+        (column(0), (153.06944351427765, 484)),
+        (column(562), (155.67705547024673, 474)),
+    ] {
+        assert_eq!(count, want_count);
+        assert!(
+            relative_error(rms, want * dz) < 1e-5,
+            "{rms} vs {want} x dz"
+        );
+    }
+    // Every point against the raw bytes: masked (zmin - 2 = 89118) or raw x dz.
+    let bytes = std::fs::read(SAMPLE).unwrap();
+    for (k, raw) in bytes[HEADER_SIZE..HEADER_SIZE + 4 * nx * ny]
+        .chunks_exact(4)
+        .map(|b| i32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .enumerate()
+    {
+        let got = map.heights()[k];
+        if raw == 89118 {
+            assert!(got.is_nan(), "point {k}");
+        } else {
+            assert!(relative_error(got, raw as f64 * dz) < 1e-6, "point {k}");
+        }
+    }
+}

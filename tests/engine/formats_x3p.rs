@@ -640,3 +640,121 @@ fn a_zip_without_main_xml_is_not_x3p() {
     assert_ne!(detect_format(&bytes, Some("x3p")), Some(Format::X3p));
     assert!(matches!(read(&bytes), Err(FormatError::Corrupt { .. })));
 }
+
+/// The float64 points of an X3P's data member, read here: x fastest, then y (ISO 25178-72's
+/// point order), little-endian, each times the Z increment `scale`.
+fn raw_float64(relative: &str, member_name: &str, scale: f64) -> Vec<f64> {
+    let bytes = std::fs::read(data(relative)).unwrap();
+    member(&bytes, member_name)
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()) * scale)
+        .collect()
+}
+
+/// Rows and columns of the two heike/x3ptools samples where the files put them: a few heights at
+/// known indices, the RMS of rows and columns (both computed from the raw data member with
+/// Python's zipfile and struct modules), and every point against the member decoded here. Each
+/// pinned index was chosen where the mirrored row and the mirrored column hold a height at least
+/// 5 % different, so a row or column flip fails.
+#[test]
+fn heike_samples_keep_their_rows_and_columns() {
+    use crate::formats_sur::profile_rms;
+    // (file, data member, nx, ny, z scale the reader applies, pinned raw heights, row RMS,
+    // column RMS: (index, RMS of the raw values, valid points)).
+    type Profiles = [(usize, f64, usize); 3];
+    let cases: [(
+        &str,
+        &str,
+        usize,
+        usize,
+        f64,
+        [(usize, usize, f64); 4],
+        Profiles,
+        Profiles,
+    ); 2] = [
+        (
+            "csafe-logo.x3p",
+            "csafe-logo/bindata/data.bin",
+            741,
+            419,
+            // The CZ Increment 1e-6 it states over float64 data (see
+            // csafe_logo_main_xml_in_a_sub_folder).
+            1e-6,
+            [
+                (120, 253, 3.411764705882353e-07),
+                (667, 194, 5.098039215686274e-07),
+                (456, 136, 5.098039215686274e-07),
+                (104, 162, 5.96078431372549e-07),
+            ],
+            [
+                (0, 5.293955920339377e-21, 741),
+                (139, 7.252137220880276e-08, 741),
+                (418, 5.293955920339377e-21, 741),
+            ],
+            [
+                (0, 1.7999450129153882e-21, 419),
+                (247, 3.337135840401762e-08, 419),
+                (740, 1.7999450129153882e-21, 419),
+            ],
+        ),
+        (
+            "sample-land.x3p",
+            "sample-land/bindata/data.bin",
+            918,
+            256,
+            1.0,
+            [
+                (137, 32, -2.4058717826846987e-05),
+                (261, 60, 1.9329403585288674e-05),
+                (507, 230, -5.367983703763457e-06),
+                (483, 194, 3.603110235417262e-05),
+            ],
+            [
+                (0, 3.398656223693986e-05, 906),
+                (85, 3.478714449602218e-05, 835),
+                (255, 1.9907298853001425e-05, 500),
+            ],
+            [
+                (0, 6.679551236351134e-06, 216),
+                (306, 8.753606144343749e-06, 256),
+                (917, 4.865444132667638e-06, 135),
+            ],
+        ),
+    ];
+    for (name, member_name, nx, ny, scale, pins, rows, columns) in cases {
+        let map = open(name);
+        assert_eq!((map.nx(), map.ny()), (nx, ny), "{name}");
+        for (i, j, raw) in pins {
+            let got = map.get(i, j);
+            assert!(
+                close(got, raw * scale, 1e-12),
+                "{name} ({i}, {j}): {got} vs {raw} x {scale}"
+            );
+        }
+        for (j, rms, count) in rows {
+            let (got, got_count) = profile_rms((0..nx).map(|i| map.get(i, j)));
+            // The rows of the logo's blank border are flat to rounding: compare those absolutely.
+            assert_eq!(got_count, count, "{name} row {j}");
+            assert!(
+                close(got, rms * scale, 1e-9) || (rms < 1e-18 && got < 1e-18 * scale.max(1.0)),
+                "{name} row {j}: {got} vs {rms} x {scale}"
+            );
+        }
+        for (i, rms, count) in columns {
+            let (got, got_count) = profile_rms((0..ny).map(|j| map.get(i, j)));
+            assert_eq!(got_count, count, "{name} column {i}");
+            assert!(
+                close(got, rms * scale, 1e-9) || (rms < 1e-18 && got < 1e-18 * scale.max(1.0)),
+                "{name} column {i}: {got} vs {rms} x {scale}"
+            );
+        }
+        let raw = raw_float64(name, member_name, scale);
+        assert_eq!(raw.len(), nx * ny);
+        for (k, (a, b)) in map.heights().iter().zip(&raw).enumerate() {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && !b.is_finite()),
+                "{name} point {k}: {a} vs {b}"
+            );
+        }
+    }
+}
