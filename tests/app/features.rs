@@ -121,7 +121,12 @@ fn ray_paths_and_the_exit_hemisphere_come_from_the_worker() {
         .as_ref()
         .expect("the hemisphere receptor was on");
     let total: f64 = hemisphere.energy.iter().sum();
-    assert!(total > 0.0 && total <= result.reflectance + 1e-9, "{total}");
+    // Every escaped ray is binned once: the dome holds the whole reflectance.
+    assert!(
+        total > 0.0 && (total - result.reflectance).abs() < 1e-12,
+        "{total} vs {}",
+        result.reflectance
+    );
 }
 
 #[test]

@@ -18,5 +18,6 @@ mod speed_accuracy;
 mod study;
 mod synthesis;
 mod trace_disk_receptor;
+mod trace_lobes;
 mod trace_physics;
 mod trace_polarisation;
