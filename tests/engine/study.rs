@@ -248,26 +248,48 @@ fn paper_study_has_one_row_per_objective() {
     );
 }
 
-/// The synthetic Fig. 2: mean levelled Sq per grade and objective (`cargo test --test engine
-/// study:: -- --ignored --nocapture`). Small maps (256 x 204 over the paper's fields), 20 per point
-/// as in the paper.
+/// The synthetic Fig. 2 and the trend the paper reports with it [V08 Section 4A]: from x5 to x100
+/// both Sq and the correlation length fall, because each objective's smaller field holds fewer of
+/// the long wavelengths (formation, fibres) and its finer step more of the short ones. Each step
+/// down must exceed three standard errors of the difference of the two means (the maps' spread
+/// over sqrt(count) each), so the trend is the surfaces', not the seeds'. Small maps (128 x 102
+/// over the paper's fields), twelve per point.
 #[test]
-#[ignore]
-fn print_synthetic_fig2() {
-    for grade in PaperGrade::SMOOTHEST_FIRST {
-        let rows = paper_magnification_study(grade, 256, 204, 20, 0).unwrap();
-        let cells: Vec<String> = rows
-            .iter()
-            .map(|r| {
-                format!(
-                    "{} Sq {:.0} ± {:.0} nm, Lc {:.1} µm",
-                    r.label,
-                    r.sq_mean_m * 1e9,
-                    r.sq_std_m * 1e9,
-                    r.lc_mean_m * 1e6
-                )
-            })
-            .collect();
-        println!("{:5} {}", grade.name(), cells.join(" | "));
+fn synthetic_fig2_sq_and_lc_fall_with_magnification() {
+    let count = 12;
+    for grade in [PaperGrade::JetPlus, PaperGrade::QMinus] {
+        let rows = paper_magnification_study(grade, 128, 102, count, 0).unwrap();
+        let labels: Vec<&str> = rows.iter().map(|r| r.label.as_str()).collect();
+        assert_eq!(labels, ["x5", "x10", "x20", "x50", "x100"]);
+        let error = |std: f64| std / (count as f64).sqrt();
+        for pair in rows.windows(2) {
+            let (low, high) = (&pair[0], &pair[1]);
+            for (what, a, a_std, b, b_std) in [
+                (
+                    "Sq",
+                    low.sq_mean_m,
+                    low.sq_std_m,
+                    high.sq_mean_m,
+                    high.sq_std_m,
+                ),
+                (
+                    "Lc",
+                    low.lc_mean_m,
+                    low.lc_std_m,
+                    high.lc_mean_m,
+                    high.lc_std_m,
+                ),
+            ] {
+                let noise = (error(a_std).powi(2) + error(b_std).powi(2)).sqrt();
+                assert!(
+                    a - b > 3.0 * noise,
+                    "{grade} {what} {} -> {}: {a:e} +- {:e} -> {b:e} +- {:e}",
+                    low.label,
+                    high.label,
+                    error(a_std),
+                    error(b_std)
+                );
+            }
+        }
     }
 }
