@@ -568,29 +568,41 @@ fn single_and_multiple_scattering_match_v5_v6() {
             r.reflectance
         );
         let single = r.bounce_fractions[0];
+        // The run's own noise is negligible here: 100 000 lamp points give each share a standard
+        // error under sqrt(p (1 - p) / N) = 1.6e-3, and the lattice does better than chance. What
+        // separates the trace from the tables is the surface model: one realisation of a
+        // triangulated Gaussian map against Smith's statistics (V5) and the random walk on a
+        // Gaussian surface behind V6. Measured here: single scattering 0.003 - 0.008 above
+        // Smith, the two-bounce share 0.83 - 1.06 times V6, the share of three or more
+        // bounces 0.7 - 2.5 times V6 (0.013 against 0.005 at alpha 0.3, 75 deg, steady with the
+        // map's resolution from 4 to 32 points per correlation length), the mean bounce count
+        // within 2.5 %. The bounds sit just outside those spreads, so a factor of two in any
+        // bounce class, or in the mean's excess over one bounce, fails.
         // V5 at the map's own alpha (Smith, height-correlated).
         let smith = optics::single_scattering_albedo(f64::to_radians(theta), alpha);
         assert!(
-            (single - smith).abs() < 0.03,
+            (single - smith).abs() < 0.012,
             "alpha {alpha} theta {theta}: single {single} vs Smith {smith}"
         );
         let double = r.bounce_fractions.get(1).copied().unwrap_or(0.0);
         let more: f64 = r.bounce_fractions.iter().skip(2).sum();
-        // A real Gaussian map differs from Smith by a few per cent (docs/physics.md); the table is at the
-        // nominal alpha, so compare loosely there and tightly to the map's own Smith prediction above.
         assert!(
-            (single - v6[0]).abs() < 0.05,
+            (single - v6[0]).abs() < 0.012,
             "V6 single {single} vs {}",
             v6[0]
         );
         assert!(
-            (double - v6[1]).abs() < 0.05,
+            (double / v6[1] - 1.0).abs() < 0.25,
             "V6 double {double} vs {}",
             v6[1]
         );
-        assert!((more - v6[2]).abs() < 0.03, "V6 3+ {more} vs {}", v6[2]);
         assert!(
-            (r.mean_bounces - mean_v6).abs() / mean_v6 < 0.06,
+            more / v6[2] > 0.5 && more / v6[2] < 3.0,
+            "V6 3+ {more} vs {}",
+            v6[2]
+        );
+        assert!(
+            ((r.mean_bounces - 1.0) / (mean_v6 - 1.0) - 1.0).abs() < 0.12,
             "mean bounces {} vs {mean_v6}",
             r.mean_bounces
         );
@@ -658,9 +670,9 @@ fn error_falls_as_inverse_square_root_of_rays() {
 #[test]
 fn the_gloss_standard_error_is_the_spread_over_independent_runs() {
     let (field, _) = gaussian_for_alpha(0.3, 17);
-    let runs: Vec<(f64, f64)> = (0..24)
+    let runs: Vec<(f64, f64)> = (0..100)
         .map(|seed| {
-            let mut c = config(60.0, 4000, EdgeMode::Periodic);
+            let mut c = config(60.0, 2000, EdgeMode::Periodic);
             c.lamp.sampling = LampSampling::Random;
             c.lamp.radius = 25e-6;
             c.seed = seed;
@@ -674,11 +686,13 @@ fn the_gloss_standard_error_is_the_spread_over_independent_runs() {
     let mean = runs.iter().map(|r| r.0).sum::<f64>() / n;
     let spread = (runs.iter().map(|r| (r.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
     let reported = runs.iter().map(|r| r.1).sum::<f64>() / n;
-    // A 24-sample standard deviation scatters by about 15 %: 3 sigma either way.
+    // A 100-sample standard deviation scatters by 1 / sqrt(2 (n - 1)) = 7 % (the runs' means of
+    // 2000 rays are close to normal): 3 sigma either way is 0.79 - 1.21, which a reported error
+    // off by sqrt(2) either way (0.71 or 1.41) fails.
     let ratio = spread / reported;
     assert!(
-        ratio > 0.55 && ratio < 1.45,
-        "spread {spread}, reported {reported}"
+        ratio > 0.79 && ratio < 1.21,
+        "spread {spread}, reported {reported}: ratio {ratio}"
     );
     // And it is not trivially small: a sizeable part of this small gloss at 4000 rays.
     assert!(
