@@ -56,16 +56,34 @@ fn normalising_to_a_reference_grade_gives_the_papers_table_2() {
     assert_eq!(peaks.reference(), Some(0));
     let table = peaks.table();
     assert_eq!(table.len(), 2);
-    // The reference reads 1.00 in both columns.
+    // The reference reads 1.00 in both columns: the normalisation's definition, kept as a guard.
     assert!((table[0].simulated.unwrap() - 1.0).abs() < 1e-12);
     assert!((table[0].measured.unwrap() - 1.0).abs() < 1e-12);
-    // The rougher grade is less glossy, simulated and measured (24 / 80).
+    // The rougher grade's row is its simulated peak over the reference's, the peaks being the
+    // maxima of the two traced indicatrices (the definition again, checked against the traces
+    // themselves), and the measured peaks' ratio (24 / 80).
+    let peak = |i: usize| {
+        let result = app.surfaces()[i].result.as_ref().unwrap();
+        let value = result.indicatrix.iter().copied().fold(f64::MIN, f64::max);
+        (value, result.rays as f64)
+    };
+    let ((reference, rays), (rough, rough_rays)) = (peak(0), peak(1));
     let rough_simulated = table[1].simulated.unwrap();
     assert!(
-        rough_simulated > 0.0 && rough_simulated < 0.9,
-        "{rough_simulated}"
+        (rough_simulated - rough / reference).abs() < 1e-12,
+        "{rough_simulated} vs {rough} / {reference}"
     );
     assert!((table[1].measured.unwrap() - 0.3).abs() < 1e-12);
+    // The physics: the rougher grade is less glossy, by more than chance. A cone value p is the
+    // mean over N rays of weights of at most 1 (Fresnel), so its standard error is at most
+    // sqrt(p / N); the ratio's relative error is the two relative errors in quadrature, and the
+    // ratio must lie more than 4 of those below 1.
+    let relative_error = ((1.0 / (reference * rays)) + (1.0 / (rough * rough_rays))).sqrt();
+    assert!(
+        1.0 - rough_simulated > 4.0 * relative_error * rough_simulated,
+        "{rough_simulated} +- {}",
+        relative_error * rough_simulated
+    );
     // The table is on screen.
     harness.get_by_label("JET+ x50 (synthetic) (reference)");
     assert!(harness.query_all_by_label("1.00").count() >= 2);
