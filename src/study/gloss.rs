@@ -433,7 +433,23 @@ mod tests {
         assert_eq!(reference[0].relative_peak, Some(1.0));
         relative_to_reference(&mut rows, &copy);
         let relative = rows[0].relative_peak.unwrap();
-        assert!(relative > 0.0 && relative < 0.5, "{relative}");
+        // The definition (a guard): the rough grade's mean peak over the reference's.
+        assert!((relative - rows[0].peak_mean / copy[0].peak_mean).abs() < 1e-15);
+        // The physics, bounded by the maps' statistics: each mean peak has the standard error
+        // peak_std / sqrt(count) (its spread over the maps, which holds both the rays' noise and
+        // the maps'), and the ratio the two relative errors in quadrature.
+        let error = |row: &GlossRow| row.peak_std / (row.count as f64).sqrt() / row.peak_mean;
+        let sigma = relative * (error(&rows[0]).powi(2) + error(&copy[0]).powi(2)).sqrt();
+        // Below the reference by far more than chance.
+        assert!(relative < 1.0 - 4.0 * sigma, "{relative} +- {sigma}");
+        // And near the paper's 0.02 at x50, though not within the statistics: these synthetic
+        // grades give 0.061 +- 0.003 (their models are fitted to the grades' roughness, not to
+        // their gloss), so the band is a factor 4 either way of the published value: the rough
+        // grade's peak doubled (0.12) falls outside it.
+        assert!(
+            relative > 0.02 / 4.0 && relative < 0.02 * 4.0,
+            "{relative} +- {sigma} against the paper's 0.02"
+        );
     }
 
     #[test]
