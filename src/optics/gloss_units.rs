@@ -79,6 +79,11 @@ pub fn gloss_units_at(signal: f64, theta_deg: f64) -> (f64, String) {
 mod tests {
     use super::*;
 
+    /// The definition of the unit, kept as a guard against a refactor: the standard's own
+    /// reflectance reads 100 GU. The physical check is beside it
+    /// (`the_standards_are_black_glass_of_their_index`) and in the engine's tests, which trace a
+    /// perfect mirror and a smooth n = 1.5 surface against docs/physics.md V1 (384.4 and 97.3 GU
+    /// at 75 deg, 2037.6 / 999.4 / 161.5 GU at 20 / 60 / 85 deg).
     #[test]
     fn black_glass_reads_100_gu_at_every_standard_angle() {
         for theta in [20.0, 60.0, 75.0, 85.0] {
@@ -95,5 +100,24 @@ mod tests {
             (gu - 100.0 * 0.1 / tappi.reference_reflectance(f64::to_radians(45.0))).abs() < 1e-9
         );
         assert!(name.contains("45"), "{name}");
+    }
+
+    /// The standards' reflectances are Eq. 1 for polished glass of their documented index (TAPPI
+    /// T480: n = 1.540; ISO 2813: n = 1.567), written out here: R = (rs^2 + rp^2) / 2 with
+    /// rs = (c - w) / (c + w), rp = (n^2 c - w) / (n^2 c + w), w = sqrt(n^2 - sin^2).
+    #[test]
+    fn the_standards_are_black_glass_of_their_index() {
+        let eq1 = |theta_deg: f64, n: f64| {
+            let c = theta_deg.to_radians().cos();
+            let w = (n * n - (1.0 - c * c)).sqrt();
+            let rs = (c - w) / (c + w);
+            let rp = (n * n * c - w) / (n * n * c + w);
+            (rs * rs + rp * rp) / 2.0
+        };
+        for (theta, n) in [(75.0, 1.540), (20.0, 1.567), (60.0, 1.567), (85.0, 1.567)] {
+            let standard = GlossStandard::for_angle_deg(theta).unwrap();
+            let r = standard.reference_reflectance(f64::to_radians(theta));
+            assert!((r - eq1(theta, n)).abs() < 1e-12, "{theta} deg: {r}");
+        }
     }
 }
