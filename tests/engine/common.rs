@@ -50,3 +50,56 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "(no message)".to_string())
 }
+
+/// The engine tests' global allocator: the system's, noting per thread the largest single
+/// allocation asked for while [`largest_allocation`] watches (so a test can show that a reader
+/// refused a huge declared size before allocating it, without timing the read).
+struct Watching;
+
+thread_local! {
+    /// The largest allocation on this thread since the watch began, or None when not watching.
+    static LARGEST: std::cell::Cell<Option<usize>> = const { std::cell::Cell::new(None) };
+}
+
+fn note_allocation(size: usize) {
+    let _ = LARGEST.try_with(|largest| {
+        if let Some(so_far) = largest.get() {
+            largest.set(Some(so_far.max(size)));
+        }
+    });
+}
+
+// SAFETY: every call is passed on unchanged to the system allocator.
+unsafe impl std::alloc::GlobalAlloc for Watching {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        note_allocation(layout.size());
+        // SAFETY: the caller's guarantees are the system allocator's.
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        note_allocation(layout.size());
+        // SAFETY: as above.
+        unsafe { std::alloc::System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        note_allocation(new_size);
+        // SAFETY: as above.
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: as above.
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Watching = Watching;
+
+/// Runs `f` and returns its result with the largest single allocation it made on this thread,
+/// in bytes.
+pub fn largest_allocation<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    LARGEST.with(|largest| largest.set(Some(0)));
+    let result = f();
+    let largest = LARGEST.with(|largest| largest.replace(None)).unwrap_or(0);
+    (result, largest)
+}

@@ -127,11 +127,21 @@ fn gwy_sample_is_read_with_its_units_warning() {
 #[test]
 fn gwy_with_a_huge_count_fails_fast() {
     let mut bytes = data("gwy/test.gwy");
+    // The watch sees the reader's allocations: the intact file's 128 x 128 doubles.
+    let (intact, largest) =
+        crate::common::largest_allocation(|| read_bytes(&bytes, None, &ReadOptions::default()));
+    assert!(intact.is_ok() && largest >= 128 * 128 * 8, "{largest}");
     let at = bytes.windows(6).position(|w| w == b"data\0D").unwrap() + 6;
     bytes[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
-    let start = std::time::Instant::now();
-    let error = read_bytes(&bytes, None, &ReadOptions::default()).unwrap_err();
-    assert!(start.elapsed().as_secs_f64() < 1.0);
+    // Refused before anything of the declared 34 GB is allocated: no single allocation beyond
+    // a few times the 130 kB file (counted, not timed).
+    let (outcome, largest) =
+        crate::common::largest_allocation(|| read_bytes(&bytes, None, &ReadOptions::default()));
+    let error = outcome.unwrap_err();
+    assert!(
+        largest < 4 * bytes.len(),
+        "{largest} bytes allocated at once"
+    );
     assert!(matches!(error, FormatError::Truncated { .. }), "{error}");
     // The container's own size.
     let mut bytes = data("gwy/test.gwy");
