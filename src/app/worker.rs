@@ -257,6 +257,24 @@ impl TraceWorker {
     /// batches do not each draw a frame: where the window is drawn in software, the frames would
     /// take the CPU the trace needs).
     pub fn spawn(repaint: impl Fn(Duration) + Send + Sync + 'static) -> std::io::Result<Self> {
+        Self::start(repaint, None)
+    }
+
+    /// [`TraceWorker::spawn`] whose tracer thread waits until `gate` gives (or closes) before it
+    /// reads its first request: the tests' hook that puts requests in its queue before it looks,
+    /// so that what it coalesces does not depend on how fast the threads run.
+    #[cfg(test)]
+    fn spawn_gated(
+        repaint: impl Fn(Duration) + Send + Sync + 'static,
+        gate: Receiver<()>,
+    ) -> std::io::Result<Self> {
+        Self::start(repaint, Some(gate))
+    }
+
+    fn start(
+        repaint: impl Fn(Duration) + Send + Sync + 'static,
+        gate: Option<Receiver<()>>,
+    ) -> std::io::Result<Self> {
         let (request_sender, request_receiver) = channel::<(TraceRequest, Arc<AtomicBool>)>();
         let (path_request_sender, path_request_receiver) = channel::<TraceRequest>();
         let (message_sender, message_receiver) = channel();
@@ -300,6 +318,9 @@ impl TraceWorker {
                         Duration::ZERO
                     });
                 };
+                if let Some(gate) = gate {
+                    let _ = gate.recv();
+                }
                 while let Ok(mut newest) = request_receiver.recv() {
                     // Coalesce a burst: keep only the newest request.
                     while let Ok(newer) = request_receiver.try_recv() {
@@ -442,32 +463,39 @@ mod tests {
         assert!(messages.contains(&("progress", true)) && messages.contains(&("finished", false)));
     }
 
+    /// A burst of requests queued before the tracer looks coalesces into the newest: only it
+    /// is traced and finishes (the tracer is held at its gate until all five are queued, so the
+    /// outcome does not depend on the threads' speed).
     #[test]
     fn bursts_coalesce_and_the_newest_generation_finishes() {
-        let worker = TraceWorker::spawn(|_| {}).unwrap();
+        let (open, gate) = channel();
+        let worker = TraceWorker::spawn_gated(|_| {}, gate).unwrap();
         for generation in 1..=5 {
             worker.submit(TraceRequest {
                 generation,
                 jobs: vec![flat_job(7, 20_000)],
             });
         }
+        open.send(()).unwrap();
         let deadline = Instant::now() + Duration::from_secs(30);
         let mut finished = Vec::new();
+        let mut complete = Vec::new();
         let mut last_complete = None;
         while Instant::now() < deadline && !finished.contains(&5) {
             match worker.wait(Duration::from_millis(100)) {
                 Some(WorkerMessage::Finished { generation }) => finished.push(generation),
                 Some(WorkerMessage::Progress {
                     generation, result, ..
-                }) if result.complete => last_complete = Some((generation, result)),
+                }) if result.complete => {
+                    complete.push(generation);
+                    last_complete = Some((generation, result))
+                }
                 _ => {}
             }
         }
-        assert!(finished.contains(&5), "the newest request finished");
-        assert!(
-            finished.len() < 5,
-            "stale requests were dropped: {finished:?}"
-        );
+        assert_eq!(finished, [5], "only the newest request was traced");
+        // (The last progress report and the result are both complete.)
+        assert!(complete.iter().all(|&g| g == 5), "{complete:?}");
         let (generation, result) = last_complete.unwrap();
         assert_eq!(generation, 5);
         assert_eq!(result.rays, 20_000);
@@ -515,9 +543,13 @@ mod tests {
         }
     }
 
+    /// Ray paths asked for on their own come while the trace is held at its gate (so they do not
+    /// wait for it, whatever the threads' speed), and the trace then runs to its end (they did
+    /// not cancel it).
     #[test]
     fn a_ray_path_request_neither_cancels_nor_waits_for_the_trace() {
-        let worker = TraceWorker::spawn(|_| {}).unwrap();
+        let (open, gate) = channel();
+        let worker = TraceWorker::spawn_gated(|_| {}, gate).unwrap();
         worker.submit(TraceRequest {
             generation: 1,
             jobs: vec![flat_job(4, 400_000)],
@@ -528,16 +560,17 @@ mod tests {
             generation: 1,
             jobs: vec![paths_job],
         });
+        match worker.wait(Duration::from_secs(30)) {
+            Some(WorkerMessage::Paths {
+                paths, requested, ..
+            }) => assert_eq!((paths.len(), requested), (20, 20)),
+            other => panic!("the paths first, while the trace waits: {other:?}"),
+        }
+        open.send(()).unwrap();
         let deadline = Instant::now() + Duration::from_secs(60);
-        let mut order = Vec::new();
+        let mut order = vec!["paths"];
         while Instant::now() < deadline && !order.contains(&"finished") {
             match worker.wait(Duration::from_millis(100)) {
-                Some(WorkerMessage::Paths {
-                    paths, requested, ..
-                }) => {
-                    assert_eq!((paths.len(), requested), (20, 20));
-                    order.push("paths");
-                }
                 Some(WorkerMessage::Progress { result, .. }) if result.complete => {
                     assert_eq!(result.rays, 400_000, "the trace ran to the end");
                     // (The last progress report and the result are both complete.)
@@ -549,10 +582,10 @@ mod tests {
                     assert_eq!(generation, 1);
                     order.push("finished");
                 }
+                Some(WorkerMessage::Paths { .. }) => order.push("paths again"),
                 _ => {}
             }
         }
-        // The paths came while the trace was still running, and the trace was not cancelled.
         assert_eq!(order, ["paths", "complete", "finished"]);
     }
 
