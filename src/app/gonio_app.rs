@@ -1028,6 +1028,16 @@ impl GonioApp {
         loading || tracing || sampling_paths
     }
 
+    /// Holds surface loads at their stages (see [`Loader::step_stages`]): each stage waits, once
+    /// its progress is reported, until the returned sender gives a step. For tests that watch
+    /// the progress bar; None when the app has no loader.
+    pub fn step_loads(&self) -> Option<std::sync::mpsc::Sender<()>> {
+        self.runtime
+            .loader
+            .as_ref()
+            .map(|loader| loader.step_stages())
+    }
+
     /// Blocks (processing background answers) until nothing is loading or tracing, or `timeout`.
     /// Returns whether the app became idle. Tests call this between harness steps.
     pub fn wait_until_idle(&mut self, timeout: Duration) -> bool {

@@ -16,7 +16,7 @@ use crate::trace::{EdgeMode, Heightfield};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// A surface ready to trace and draw.
 #[derive(Debug, Clone)]
@@ -233,6 +233,9 @@ pub struct Loader {
     requests: Sender<LoadRequest>,
     messages: Receiver<LoadMessage>,
     pending: Arc<AtomicUsize>,
+    /// While set (see [`Loader::step_stages`]), each stage of a surface's load waits after its
+    /// progress report for one step from it.
+    stage_steps: Arc<Mutex<Option<Receiver<()>>>>,
 }
 
 impl Loader {
@@ -242,6 +245,8 @@ impl Loader {
         let (message_sender, message_receiver) = channel();
         let pending = Arc::new(AtomicUsize::new(0));
         let pending_thread = pending.clone();
+        let stage_steps: Arc<Mutex<Option<Receiver<()>>>> = Arc::default();
+        let stage_steps_thread = stage_steps.clone();
         std::thread::Builder::new()
             .name("gonio-loader".into())
             .spawn(move || {
@@ -257,6 +262,18 @@ impl Loader {
                                 let _ =
                                     message_sender.send(LoadMessage::Progress { slot, progress });
                                 repaint();
+                                // Waits for a step without holding the lock; the gate goes
+                                // back unless a new one was set meanwhile, and goes away when
+                                // its sender has (the loads run freely again).
+                                let gate =
+                                    stage_steps_thread.lock().ok().and_then(|mut g| g.take());
+                                if let Some(steps) = gate {
+                                    if steps.recv().is_ok() {
+                                        if let Ok(mut g) = stage_steps_thread.lock() {
+                                            g.get_or_insert(steps);
+                                        }
+                                    }
+                                }
                             };
                             LoadMessage::Surface {
                                 slot,
@@ -285,7 +302,20 @@ impl Loader {
             requests: request_sender,
             messages: message_receiver,
             pending,
+            stage_steps,
         })
+    }
+
+    /// Holds the loads at their stages, for tests that watch the progress bar: from now on each
+    /// stage of a surface's load, once its progress report is sent, waits until the returned
+    /// sender gives a step; dropping the sender lets the loads run freely again. (A frame then
+    /// shows each stage however fast the machine is.)
+    pub fn step_stages(&self) -> Sender<()> {
+        let (step, steps) = channel();
+        if let Ok(mut gate) = self.stage_steps.lock() {
+            *gate = Some(steps);
+        }
+        step
     }
 
     /// Queues a request.

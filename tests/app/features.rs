@@ -318,15 +318,18 @@ fn the_screenshot_scene_files_open_with_their_display_options() {
     assert!(scene.surfaces[0].reference && !scene.surfaces[1].reference);
 }
 
+/// Each stage of a load shows in the progress bar. The loader is held at every stage (stepped
+/// by the test) so that a frame is drawn while each stage is under way however fast the load
+/// is: the test counts stages, not frames or time.
 #[test]
 fn a_loading_surface_shows_its_stage_in_a_progress_bar() {
     let mut harness = harness();
-    // A map large enough that its stages take many frames.
+    let step = harness.state().step_loads().expect("the app has a loader");
     let id = harness.state_mut().add_synthetic(SurfaceSource::Synthetic {
         grade: PaperGrade::Coated,
         magnification: 3,
-        nx: 512,
-        ny: 512,
+        nx: 128,
+        ny: 128,
         seed: 1,
     });
     let slot_of = |app: &GonioApp| {
@@ -336,28 +339,56 @@ fn a_loading_surface_shows_its_stage_in_a_progress_bar() {
             .map(|s| (s.load_progress.clone(), s.loaded().is_some()))
             .unwrap()
     };
-    let deadline = std::time::Instant::now() + WAIT;
-    // (progress text, how many widgets showed it) for the frames drawn while loading.
+    // (progress text, how many widgets showed it) per stage.
     let mut seen: Vec<(String, usize)> = Vec::new();
-    while std::time::Instant::now() < deadline {
-        harness.step();
-        let (progress, loaded) = slot_of(harness.state());
-        if loaded {
-            break;
-        }
-        if let Some(progress) = progress {
-            let text = progress.text();
-            let shown = harness.query_all_by_label(&text).count();
-            seen.push((text, shown));
-        }
-        std::thread::sleep(Duration::from_millis(1));
+    let deadline = std::time::Instant::now() + WAIT;
+    loop {
+        // The loader waits after reporting a stage: draw frames until that report shows.
+        let shown = loop {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "stalled after {seen:?}"
+            );
+            harness.step();
+            let (progress, loaded) = slot_of(harness.state());
+            match progress {
+                Some(progress) if seen.last().map(|s| &s.0) != Some(&progress.text()) => {
+                    // The loader holds this stage: another frame draws it whatever the order
+                    // in which the last one polled and drew.
+                    harness.step();
+                    let text = progress.text();
+                    let count = harness.query_all_by_label(&text).count();
+                    break Some((text, count));
+                }
+                _ if loaded => break None,
+                _ => std::thread::sleep(Duration::from_millis(1)),
+            }
+        };
+        let Some(stage) = shown else { break };
+        seen.push(stage);
+        // On to the next stage.
+        let _ = step.send(());
     }
-    assert!(!seen.is_empty(), "progress reports arrived while loading");
-    assert!(seen
+    // Every stage of the load came with its report, in order, each shown in the menu bar and
+    // in the surfaces list.
+    let stages: Vec<String> = LoadStage::ALL
         .iter()
-        .all(|(text, _)| text.starts_with("C x50 (synthetic): ")));
-    // Shown in the menu bar and in the surfaces list.
-    assert!(seen.iter().any(|(_, shown)| *shown >= 2), "{seen:?}");
+        .map(|stage| {
+            LoadProgress {
+                stage: *stage,
+                name: "C x50 (synthetic)".into(),
+                synthetic: true,
+            }
+            .text()
+        })
+        .collect();
+    assert_eq!(
+        seen.iter().map(|s| s.0.clone()).collect::<Vec<_>>(),
+        stages,
+        "{seen:?}"
+    );
+    assert!(seen.iter().all(|(_, shown)| *shown >= 2), "{seen:?}");
+    drop(step);
     settle(&mut harness);
     let (progress, loaded) = slot_of(harness.state());
     assert!(progress.is_none() && loaded);
