@@ -662,24 +662,20 @@ fn heike_samples_keep_their_rows_and_columns() {
     // (file, data member, nx, ny, z scale the reader applies, pinned raw heights, row RMS,
     // column RMS: (index, RMS of the raw values, valid points)).
     type Profiles = [(usize, f64, usize); 3];
-    let cases: [(
-        &str,
-        &str,
-        usize,
-        usize,
-        f64,
-        [(usize, usize, f64); 4],
-        Profiles,
-        Profiles,
-    ); 2] = [
+    type Sample<'a> = (&'a str, &'a str, usize, usize, f64);
+    type Pins = [(usize, usize, f64); 4];
+    type Case<'a> = (Sample<'a>, Pins, Profiles, Profiles);
+    let cases: [Case; 2] = [
         (
-            "csafe-logo.x3p",
-            "csafe-logo/bindata/data.bin",
-            741,
-            419,
-            // The CZ Increment 1e-6 it states over float64 data (see
+            // The CZ Increment 1e-6 it states over float64 data is applied (see
             // csafe_logo_main_xml_in_a_sub_folder).
-            1e-6,
+            (
+                "csafe-logo.x3p",
+                "csafe-logo/bindata/data.bin",
+                741,
+                419,
+                1e-6,
+            ),
             [
                 (120, 253, 3.411764705882353e-07),
                 (667, 194, 5.098039215686274e-07),
@@ -698,11 +694,13 @@ fn heike_samples_keep_their_rows_and_columns() {
             ],
         ),
         (
-            "sample-land.x3p",
-            "sample-land/bindata/data.bin",
-            918,
-            256,
-            1.0,
+            (
+                "sample-land.x3p",
+                "sample-land/bindata/data.bin",
+                918,
+                256,
+                1.0,
+            ),
             [
                 (137, 32, -2.4058717826846987e-05),
                 (261, 60, 1.9329403585288674e-05),
@@ -721,7 +719,7 @@ fn heike_samples_keep_their_rows_and_columns() {
             ],
         ),
     ];
-    for (name, member_name, nx, ny, scale, pins, rows, columns) in cases {
+    for ((name, member_name, nx, ny, scale), pins, rows, columns) in cases {
         let map = open(name);
         assert_eq!((map.nx(), map.ny()), (nx, ny), "{name}");
         for (i, j, raw) in pins {
