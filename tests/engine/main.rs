@@ -19,4 +19,7 @@ mod roughness_reference;
 mod speed_accuracy;
 mod study;
 mod synthesis;
+mod trace_disk_receptor;
+mod trace_lobes;
 mod trace_physics;
+mod trace_polarisation;
