@@ -12,10 +12,6 @@ use crate::surface::synthesis::PaperGrade;
 use eframe::egui;
 use std::path::PathBuf;
 
-const HEIGHT_MAP_EXTENSIONS: [&str; 12] = [
-    "al3d", "x3p", "sur", "sdf", "gwy", "txt", "asc", "csv", "xyz", "png", "tif", "tiff",
-];
-
 /// A "save as" entry of the File menu.
 struct SaveDialog {
     label: &'static str,
@@ -69,7 +65,7 @@ impl GonioApp {
                         DialogPurpose::OpenSurface,
                         "Open a height map",
                         "height maps",
-                        &HEIGHT_MAP_EXTENSIONS,
+                        &crate::formats::height_map_extensions(),
                     ));
                 }
                 ui.menu_button("Add synthetic grade", |ui| {

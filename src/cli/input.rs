@@ -13,6 +13,10 @@ pub struct InputOptions {
     /// Metres per height unit for files that store no height scale (ASCII matrix, images).
     #[arg(long, value_name = "METRES")]
     pub z_scale: Option<f64>,
+    /// Channel of a multi-channel file (AFM images): its index from 0 or its name, as
+    /// `gonio stats FILE --list-channels` shows them. Default: the first topography channel.
+    #[arg(long, value_name = "N|NAME")]
+    pub channel: Option<String>,
 }
 
 impl InputOptions {
@@ -36,6 +40,10 @@ impl InputOptions {
         Ok(ReadOptions {
             spacing,
             z_scale: self.z_scale,
+            channel: match &self.channel {
+                Some(text) => text.parse().unwrap_or_default(),
+                None => formats::ChannelChoice::Default,
+            },
             ..ReadOptions::default()
         })
     }

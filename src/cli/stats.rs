@@ -16,6 +16,9 @@ pub struct StatsArgs {
     /// JSON on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// List the file's channels (index, name, unit, whether it holds heights) instead.
+    #[arg(long)]
+    pub list_channels: bool,
     #[command(flatten)]
     pub input: InputOptions,
 }
@@ -31,6 +34,9 @@ pub struct StatsReport {
     pub dx_m: f64,
     pub dy_m: f64,
     pub valid_fraction: f64,
+    pub instrument: Option<String>,
+    pub channel: Option<String>,
+    pub acquired: Option<String>,
     pub levelling: Levelling,
     #[serde(flatten)]
     pub roughness: Roughness,
@@ -50,13 +56,43 @@ pub fn report(file: &str, map: &HeightMap, levelling: Levelling) -> anyhow::Resu
         dx_m: map.dx(),
         dy_m: map.dy(),
         valid_fraction: map.valid_fraction(),
+        instrument: map.metadata.instrument.clone(),
+        channel: map.metadata.channel.clone(),
+        acquired: map.metadata.acquired.clone(),
         levelling,
         roughness,
         warnings: map.metadata.warnings.clone(),
     })
 }
 
+/// `--list-channels`: the channels of the file, as JSON or one line each.
+fn list_channels(args: &StatsArgs) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let channels = crate::formats::load_channels(&args.file, &args.input.read_options()?)
+        .with_context(|| format!("cannot read {}", args.file.display()))?;
+    if args.json {
+        return print_json(&channels);
+    }
+    for c in &channels {
+        println!(
+            "{:3}  {:32} {:10} {}",
+            c.index,
+            c.name,
+            c.unit.as_deref().unwrap_or("-"),
+            if c.topography {
+                "heights"
+            } else {
+                "not heights"
+            }
+        );
+    }
+    Ok(())
+}
+
 pub fn run(args: &StatsArgs) -> anyhow::Result<()> {
+    if args.list_channels {
+        return list_channels(args);
+    }
     let map = args.input.load(&args.file)?;
     let report = report(&args.file.display().to_string(), &map, args.level.into())?;
     if args.json {

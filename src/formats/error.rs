@@ -12,8 +12,18 @@ pub enum FormatError {
         reason: std::io::Error,
     },
     /// The content matched no supported format.
-    #[error("unrecognised file format{hint}: supported are Alicona AL3D, ISO 25178-72 X3P, Digital Surf SUR, ISO 25178-71 SDF, Gwyddion GWY, Gwyddion ASCII export, ASCII matrix, x y z triplets, 16-bit PNG and TIFF")]
+    #[error(
+        "unrecognised file format{hint}: supported are {}",
+        super::supported_formats_sentence()
+    )]
     UnknownFormat { hint: String },
+    /// The channel asked for (`--channel`) is not in the file.
+    #[error("{format} file has no channel {asked}: it holds {available}")]
+    NoSuchChannel {
+        format: &'static str,
+        asked: String,
+        available: String,
+    },
     /// The file ends before the data its header promises.
     #[error("{format} file is truncated: {what}")]
     Truncated { format: &'static str, what: String },

@@ -8,19 +8,31 @@ mod al3d;
 mod ascii_matrix;
 mod atomic_write;
 mod binary_reader;
+mod channel;
 mod error;
+mod frt;
 mod gwy;
 mod gwyddion_ascii;
 mod height_image;
+mod ibw;
 mod limits;
+mod metropro;
+mod mi;
+mod nanoscope;
+mod nid;
+mod opd;
+mod plu;
 mod sdf;
 mod sur;
+mod text_header;
+mod tmd;
 mod x3p;
 mod x3p_writer;
 mod xyz;
 
 pub use atomic_write::write_atomically;
 pub use binary_reader::BinaryReader;
+pub use channel::{ChannelChoice, ChannelInfo};
 pub use error::FormatError;
 pub use limits::Limits;
 pub use x3p_writer::{write_x3p, x3p_bytes};
@@ -37,38 +49,248 @@ pub enum Format {
     X3p,
     /// Digital Surf `.sur`.
     Sur,
-    /// ISO 25178-71 surface data file `.sdf` (ASCII or binary).
-    Sdf,
     /// Gwyddion native `.gwy`.
     Gwy,
-    /// Gwyddion "ASCII data matrix" export with its `# Width:` header.
-    GwyddionAscii,
-    /// Plain whitespace- or comma-separated matrix of heights.
-    AsciiMatrix,
-    /// `x y z` triplets on a regular grid.
-    Xyz,
+    /// ISO 25178-71 surface data file `.sdf` (ASCII or binary).
+    Sdf,
+    /// Zygo MetroPro `.dat`.
+    MetroPro,
+    /// Wyko / Bruker Vision `.opd`.
+    Opd,
+    /// FRT MicroProf `.frt`.
+    Frt,
+    /// TrueMap `.tmd`.
+    Tmd,
+    /// Bruker (Digital Instruments) Nanoscope, `.spm`, `.001`, ...
+    Nanoscope,
+    /// Nanosurf `.nid`.
+    Nid,
+    /// Molecular Imaging / Agilent PicoView `.mi`.
+    Mi,
+    /// Igor Binary Wave `.ibw` (Asylum Research AFMs).
+    Ibw,
+    /// Sensofar `.plu` (no magic number: recognised by its self-consistent header).
+    Plu,
     /// 16-bit grey PNG height image.
     Png,
     /// TIFF height image.
     Tiff,
+    /// Gwyddion "ASCII data matrix" export with its `# Width:` header.
+    GwyddionAscii,
+    /// `x y z` triplets on a regular grid.
+    Xyz,
+    /// Plain whitespace- or comma-separated matrix of heights.
+    AsciiMatrix,
 }
 
+/// What gonio knows about one format: the single list that drives detection (in its order), the
+/// "unrecognised format" message, the app's file dialog and the README's format table.
+#[derive(Debug, Clone, Copy)]
+pub struct FormatInfo {
+    /// The format.
+    pub format: Format,
+    /// Short name shown to users and stored as `Metadata::source_format` (e.g. "AL3D").
+    pub name: &'static str,
+    /// Name with its maker, as the error message and the README list it.
+    pub description: &'static str,
+    /// File extensions (lower case, without the dot) the app's file dialog offers.
+    pub extensions: &'static [&'static str],
+    /// Instruments and software that write it.
+    pub written_by: &'static str,
+    /// Whether the content is this format; the extension (lower case) is only a tie-breaker.
+    detect: fn(&[u8], Option<&str>) -> bool,
+}
+
+/// Every format gonio reads, in the order detection tries them: unambiguous magic numbers first,
+/// then headers checked for consistency, then images and text.
+pub const FORMATS: &[FormatInfo] = &[
+    FormatInfo {
+        format: Format::Al3d,
+        name: "AL3D",
+        description: "Alicona AL3D",
+        extensions: &["al3d"],
+        written_by: "Alicona InfiniteFocus, MeasureSuite",
+        detect: |b, _| al3d::detect(b),
+    },
+    FormatInfo {
+        format: Format::X3p,
+        name: "X3P",
+        description: "ISO 25178-72 X3P",
+        extensions: &["x3p"],
+        written_by: "many (openGPS, MountainsMap, Sensofar, Alicona, Keyence...)",
+        detect: |b, _| x3p::detect(b),
+    },
+    FormatInfo {
+        format: Format::Sur,
+        name: "SUR",
+        description: "Digital Surf SUR",
+        extensions: &["sur"],
+        written_by: "Digital Surf MountainsMap and the instruments that embed it",
+        detect: |b, _| sur::detect(b),
+    },
+    FormatInfo {
+        format: Format::Gwy,
+        name: "GWY",
+        description: "Gwyddion GWY",
+        extensions: &["gwy"],
+        written_by: "Gwyddion",
+        detect: |b, _| gwy::detect(b),
+    },
+    FormatInfo {
+        format: Format::Sdf,
+        name: "SDF",
+        description: "ISO 25178-71 SDF",
+        extensions: &["sdf"],
+        written_by: "MountainsMap, SPIP, profilometers exporting ISO 25178-71",
+        detect: |b, _| sdf::detect(b),
+    },
+    FormatInfo {
+        format: Format::MetroPro,
+        name: "MetroPro",
+        description: "Zygo MetroPro DAT",
+        extensions: &["dat"],
+        written_by: "Zygo interferometers (MetroPro: NewView, GPI, Verifire)",
+        detect: |b, _| metropro::detect(b),
+    },
+    FormatInfo {
+        format: Format::Opd,
+        name: "OPD",
+        description: "Wyko / Bruker Vision OPD",
+        extensions: &["opd"],
+        written_by: "Veeco / Bruker Wyko white-light interferometers (Vision, Vision64)",
+        detect: |b, _| opd::detect(b),
+    },
+    FormatInfo {
+        format: Format::Frt,
+        name: "FRT",
+        description: "FRT MicroProf FRT",
+        extensions: &["frt"],
+        written_by: "FRT MicroProf profilometers (Mark III, FRT Acquire)",
+        detect: |b, _| frt::detect(b),
+    },
+    FormatInfo {
+        format: Format::Tmd,
+        name: "TMD",
+        description: "TrueMap TMD",
+        extensions: &["tmd"],
+        written_by: "TrueMap (GelSight Mobile, TrueMap software)",
+        detect: |b, _| tmd::detect(b),
+    },
+    FormatInfo {
+        format: Format::Nanoscope,
+        name: "Nanoscope",
+        description: "Bruker (Digital Instruments) Nanoscope",
+        extensions: &["spm", "di", "000", "001", "002", "003", "004", "005"],
+        written_by: "Digital Instruments / Veeco / Bruker AFMs (Nanoscope, Dimension, MultiMode)",
+        detect: |b, _| nanoscope::detect(b),
+    },
+    FormatInfo {
+        format: Format::Nid,
+        name: "NID",
+        description: "Nanosurf NID",
+        extensions: &["nid"],
+        written_by: "Nanosurf AFMs (easyScan, FlexAFM, DriveAFM)",
+        detect: |b, _| nid::detect(b),
+    },
+    FormatInfo {
+        format: Format::Mi,
+        name: "MI",
+        description: "Molecular Imaging / Agilent MI",
+        extensions: &["mi"],
+        written_by: "Molecular Imaging / Agilent / Keysight AFMs (PicoView, PicoScan)",
+        detect: |b, _| mi::detect(b),
+    },
+    FormatInfo {
+        format: Format::Ibw,
+        name: "IBW",
+        description: "Igor Binary Wave IBW",
+        extensions: &["ibw"],
+        written_by: "Asylum Research / Oxford Instruments AFMs (MFP-3D, Cypher), Igor Pro",
+        detect: |b, _| ibw::detect(b),
+    },
+    FormatInfo {
+        format: Format::Plu,
+        name: "PLU",
+        description: "Sensofar PLU",
+        extensions: &["plu", "apx"],
+        written_by: "Sensofar confocal / interferometric profilers (PLu, PLu neox, SensoSCAN)",
+        detect: |b, _| plu::detect(b),
+    },
+    FormatInfo {
+        format: Format::Png,
+        name: "PNG",
+        description: "16-bit PNG",
+        extensions: &["png"],
+        written_by: "height images from any software (Gwyddion keeps its scale in text chunks)",
+        detect: |b, _| b.starts_with(b"\x89PNG\r\n\x1a\n"),
+    },
+    FormatInfo {
+        format: Format::Tiff,
+        name: "TIFF",
+        description: "TIFF",
+        extensions: &["tif", "tiff"],
+        written_by: "height images from any software",
+        detect: |b, _| b.starts_with(b"II*\0") || b.starts_with(b"MM\0*"),
+    },
+    FormatInfo {
+        format: Format::GwyddionAscii,
+        name: "Gwyddion ASCII",
+        description: "Gwyddion ASCII export",
+        extensions: &["txt"],
+        written_by: "Gwyddion (Export as ASCII data matrix, with its header)",
+        detect: |b, _| gwyddion_ascii::detect(b),
+    },
+    FormatInfo {
+        format: Format::Xyz,
+        name: "XYZ",
+        description: "x y z triplets",
+        extensions: &["xyz", "txt", "csv"],
+        written_by: "any software exporting points on a regular grid",
+        detect: |b, ext| xyz::detect(b) && ext != Some("asc"),
+    },
+    FormatInfo {
+        format: Format::AsciiMatrix,
+        name: "ASCII matrix",
+        description: "ASCII matrix",
+        extensions: &["txt", "asc", "csv"],
+        written_by: "any software exporting a matrix of heights",
+        detect: |b, _| ascii_matrix::detect(b),
+    },
+];
+
 impl Format {
+    /// What gonio knows about the format (its entry of [`FORMATS`]).
+    pub fn info(self) -> &'static FormatInfo {
+        FORMATS
+            .iter()
+            .find(|info| info.format == self)
+            .expect("every format has its entry in FORMATS")
+    }
     /// Name shown to users.
     pub fn name(self) -> &'static str {
-        match self {
-            Format::Al3d => "AL3D",
-            Format::X3p => "X3P",
-            Format::Sur => "SUR",
-            Format::Sdf => "SDF",
-            Format::Gwy => "GWY",
-            Format::GwyddionAscii => "Gwyddion ASCII",
-            Format::AsciiMatrix => "ASCII matrix",
-            Format::Xyz => "XYZ",
-            Format::Png => "PNG",
-            Format::Tiff => "TIFF",
+        self.info().name
+    }
+}
+
+/// The formats as a sentence for messages: "Alicona AL3D, ISO 25178-72 X3P, ... and TIFF".
+pub fn supported_formats_sentence() -> String {
+    let names: Vec<&str> = FORMATS.iter().map(|info| info.description).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        Some((last, _)) => last.to_string(),
+        None => String::new(),
+    }
+}
+
+/// Every extension of [`FORMATS`], without repeats, for file dialogs.
+pub fn height_map_extensions() -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for extension in FORMATS.iter().flat_map(|info| info.extensions.iter()) {
+        if !out.contains(extension) {
+            out.push(extension);
         }
     }
+    out
 }
 
 /// What the caller knows that a file may not say.
@@ -83,43 +305,27 @@ pub struct ReadOptions {
     pub z_scale: Option<f64>,
     /// Limits for untrusted input.
     pub limits: Limits,
+    /// Which channel of a multi-channel file to read (default: the first topography channel).
+    pub channel: ChannelChoice,
 }
 
 /// Detects the format from the first bytes of the file and, as a tie-breaker, the extension.
 pub fn detect_format(bytes: &[u8], extension: Option<&str>) -> Option<Format> {
     let ext = extension.map(|e| e.to_ascii_lowercase());
-    // Binary magic numbers first: they are unambiguous.
-    if al3d::detect(bytes) {
-        return Some(Format::Al3d);
-    }
-    if x3p::detect(bytes) {
-        return Some(Format::X3p);
-    }
-    if sur::detect(bytes) {
-        return Some(Format::Sur);
-    }
-    if gwy::detect(bytes) {
-        return Some(Format::Gwy);
-    }
-    if sdf::detect(bytes) {
-        return Some(Format::Sdf);
-    }
-    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        return Some(Format::Png);
-    }
-    if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
-        return Some(Format::Tiff);
-    }
-    if gwyddion_ascii::detect(bytes) {
-        return Some(Format::GwyddionAscii);
-    }
-    if xyz::detect(bytes) && ext.as_deref() != Some("asc") {
-        return Some(Format::Xyz);
-    }
-    if ascii_matrix::detect(bytes) {
-        return Some(Format::AsciiMatrix);
-    }
-    None
+    FORMATS
+        .iter()
+        .find(|info| (info.detect)(bytes, ext.as_deref()))
+        .map(|info| info.format)
+}
+
+fn detect_or_fail(bytes: &[u8], extension: Option<&str>) -> Result<Format, FormatError> {
+    detect_format(bytes, extension).ok_or_else(|| FormatError::UnknownFormat {
+        hint: if bytes.is_empty() {
+            " (the file is empty)".to_string()
+        } else {
+            String::new()
+        },
+    })
 }
 
 /// Reads a height map from bytes, detecting the format.
@@ -128,14 +334,57 @@ pub fn read_bytes(
     extension: Option<&str>,
     options: &ReadOptions,
 ) -> Result<HeightMap, FormatError> {
-    let format = detect_format(bytes, extension).ok_or_else(|| FormatError::UnknownFormat {
-        hint: if bytes.is_empty() {
-            " (the file is empty)".to_string()
-        } else {
-            String::new()
-        },
-    })?;
+    let format = detect_or_fail(bytes, extension)?;
     read_format(format, bytes, options)
+}
+
+/// The channels a file holds (one, named after the format, for single-channel formats), detecting
+/// the format.
+pub fn list_channels(
+    bytes: &[u8],
+    extension: Option<&str>,
+    options: &ReadOptions,
+) -> Result<Vec<ChannelInfo>, FormatError> {
+    let format = detect_or_fail(bytes, extension)?;
+    format_channels(format, bytes, options)
+}
+
+/// The channels of a file in a known format.
+pub fn format_channels(
+    format: Format,
+    bytes: &[u8],
+    options: &ReadOptions,
+) -> Result<Vec<ChannelInfo>, FormatError> {
+    let limits = &options.limits;
+    match format {
+        Format::Nanoscope => nanoscope::channels(bytes, limits),
+        Format::Nid => nid::channels(bytes, limits),
+        Format::Mi => mi::channels(bytes, limits),
+        Format::Ibw => ibw::channels(bytes, limits),
+        Format::Opd => opd::channels(bytes, limits),
+        Format::Plu => plu::channels(bytes, limits),
+        _ => {
+            // Single-channel formats: reading the map is the check that the file is readable.
+            let map = read_format(
+                format,
+                bytes,
+                &ReadOptions {
+                    channel: ChannelChoice::Default,
+                    ..options.clone()
+                },
+            )?;
+            Ok(vec![ChannelInfo {
+                index: 0,
+                name: map
+                    .metadata
+                    .channel
+                    .clone()
+                    .unwrap_or_else(|| "Height".to_string()),
+                unit: Some("m".to_string()),
+                topography: true,
+            }])
+        }
+    }
 }
 
 /// Reads a height map from bytes in a known format.
@@ -144,12 +393,28 @@ pub fn read_format(
     bytes: &[u8],
     options: &ReadOptions,
 ) -> Result<HeightMap, FormatError> {
+    let single_channel = !matches!(
+        format,
+        Format::Nanoscope | Format::Nid | Format::Mi | Format::Ibw | Format::Opd | Format::Plu
+    );
+    if single_channel {
+        channel::check_single(format.name(), &options.channel)?;
+    }
     let mut map = match format {
         Format::Al3d => al3d::read(bytes, options),
         Format::X3p => x3p::read(bytes, options),
         Format::Sur => sur::read(bytes, options),
         Format::Sdf => sdf::read(bytes, options),
         Format::Gwy => gwy::read(bytes, options),
+        Format::MetroPro => metropro::read(bytes, options),
+        Format::Opd => opd::read(bytes, options),
+        Format::Frt => frt::read(bytes, options),
+        Format::Tmd => tmd::read(bytes, options),
+        Format::Nanoscope => nanoscope::read(bytes, options),
+        Format::Nid => nid::read(bytes, options),
+        Format::Mi => mi::read(bytes, options),
+        Format::Ibw => ibw::read(bytes, options),
+        Format::Plu => plu::read(bytes, options),
         Format::GwyddionAscii => gwyddion_ascii::read(bytes, options),
         Format::AsciiMatrix => ascii_matrix::read(bytes, options),
         Format::Xyz => xyz::read(bytes, options),
@@ -170,13 +435,27 @@ pub fn read_format(
     Ok(map)
 }
 
+fn read_file(path: &Path) -> Result<Vec<u8>, FormatError> {
+    std::fs::read(path).map_err(|reason| FormatError::Io {
+        path: path.display().to_string(),
+        reason,
+    })
+}
+
+/// The channels of a file (see [`list_channels`]).
+pub fn load_channels(
+    path: impl AsRef<Path>,
+    options: &ReadOptions,
+) -> Result<Vec<ChannelInfo>, FormatError> {
+    let path = path.as_ref();
+    let bytes = read_file(path)?;
+    list_channels(&bytes, path.extension().and_then(|e| e.to_str()), options)
+}
+
 /// Reads a height map from a file, detecting the format from its content.
 pub fn load(path: impl AsRef<Path>, options: &ReadOptions) -> Result<HeightMap, FormatError> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|reason| FormatError::Io {
-        path: path.display().to_string(),
-        reason,
-    })?;
+    let bytes = read_file(path)?;
     let extension = path.extension().and_then(|e| e.to_str());
     read_bytes(&bytes, extension, options)
 }

@@ -24,6 +24,10 @@ pub struct Metadata {
     pub synthetic: bool,
     /// Non-fatal problems found while reading (checksum mismatch, unusual header values...).
     pub warnings: Vec<String>,
+    /// When the measurement was taken, as the file writes it (formats differ: no parsing).
+    pub acquired: Option<String>,
+    /// Name of the channel read, for files that hold several (e.g. "Height", "ZSensor").
+    pub channel: Option<String>,
 }
 
 /// A regular grid of heights `z(i, j)` with spacings `dx`, `dy` (metres) and a validity mask.

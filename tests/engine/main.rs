@@ -7,6 +7,7 @@ mod common;
 mod analysis_robustness;
 mod cli;
 mod formats_al3d;
+mod formats_instruments;
 mod formats_robustness;
 mod formats_sdf;
 mod formats_sur;

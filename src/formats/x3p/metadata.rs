@@ -133,6 +133,7 @@ pub(super) fn metadata(document: &Document) -> Metadata {
         title,
         synthetic,
         warnings: Vec::new(),
+        ..Metadata::default()
     }
 }
 

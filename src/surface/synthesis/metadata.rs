@@ -17,5 +17,6 @@ pub(crate) fn synthetic_metadata(title: String) -> Metadata {
         title: Some(title),
         synthetic: true,
         warnings: Vec::new(),
+        ..Metadata::default()
     }
 }
