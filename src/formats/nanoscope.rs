@@ -74,7 +74,11 @@ fn sections(bytes: &[u8]) -> Result<Vec<Section>, FormatError> {
                 entries: Vec::new(),
             });
         } else if let Some(entry) = line.strip_prefix('\\') {
-            let (key, value) = entry.split_once(':').unwrap_or((entry, ""));
+            // "\@2:Z scale: V ..." : the key may hold a colon, the separator is ": ".
+            let (key, value) = entry
+                .split_once(": ")
+                .or_else(|| entry.strip_suffix(':').map(|k| (k, "")))
+                .unwrap_or((entry, ""));
             if let Some(section) = out.last_mut() {
                 section
                     .entries

@@ -66,7 +66,10 @@ pub(crate) fn detect(bytes: &[u8]) -> bool {
         && cols > 0
         && rows == layer_rows
         && cols == layer_cols
-        && (u64::from(rows) * u64::from(cols)) * 4 + LAYERS as u64 + 8 <= bytes.len() as u64
+        && (u64::from(rows) * u64::from(cols))
+            .saturating_mul(4)
+            .saturating_add(LAYERS as u64 + 8)
+            <= bytes.len() as u64
 }
 
 struct Layer {
@@ -105,7 +108,7 @@ fn header(bytes: &[u8]) -> Result<Header, FormatError> {
         let cols = r.u32_le()?;
         let start = r.position();
         let points = u64::from(rows) * u64::from(cols);
-        let size = points * 4 + 8;
+        let size = points.saturating_mul(4).saturating_add(8);
         if size > r.remaining() as u64 {
             if k == 0 {
                 return Err(FormatError::truncated(

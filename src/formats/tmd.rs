@@ -72,7 +72,9 @@ fn header(bytes: &[u8]) -> Result<Header, FormatError> {
     for end in candidates {
         match header_at(bytes, end) {
             Ok(h) => {
-                let needed = u64::from(h.nx) * u64::from(h.ny) * 4 + h.data_start as u64;
+                let needed = (u64::from(h.nx) * u64::from(h.ny))
+                    .saturating_mul(4)
+                    .saturating_add(h.data_start as u64);
                 if needed == bytes.len() as u64 {
                     return Ok(h);
                 }

@@ -330,8 +330,9 @@ fn multi_channel_files_list_and_select_channels() {
 fn truncated_samples_give_typed_errors() {
     for (file, ..) in REFERENCE {
         let bytes = std::fs::read(path(file)).unwrap();
-        // Cut inside the data: every format stores its heights after its header.
-        let cut = bytes.len() * 3 / 4;
+        // Cut inside the default channel's data (or before it): every format stores its heights
+        // after its header, and the default channel of these samples starts in the first eighth.
+        let cut = bytes.len() / 8;
         match read_bytes(&bytes[..cut], None, &ReadOptions::default()) {
             Err(FormatError::Truncated { .. }) | Err(FormatError::Corrupt { .. }) => {}
             Ok(map) => panic!("{file} cut at {cut}: read {} x {}", map.nx(), map.ny()),
