@@ -46,6 +46,8 @@ pub struct SurfaceSlot {
     pub status: SlotStatus,
     /// Levelling the loaded map was made with.
     pub levelling: Levelling,
+    /// Set when the source changed (another channel picked): the map is loaded again.
+    pub reload: bool,
     /// Latest (possibly partial) trace result of the current generation, or the last one shown.
     pub result: Option<TraceResult>,
     /// Generation `result` belongs to.
@@ -328,6 +330,7 @@ impl GonioApp {
             entry,
             status: SlotStatus::Loading,
             levelling,
+            reload: false,
             result: None,
             result_generation: 0,
             model: None,
@@ -384,7 +387,7 @@ impl GonioApp {
         while self.surfaces.iter().any(|s| s.entry.source == source) {
             match &mut source {
                 SurfaceSource::Synthetic { seed, .. } => *seed = seed.wrapping_add(1),
-                SurfaceSource::File(_) => break,
+                SurfaceSource::File(_) | SurfaceSource::FileChannel { .. } => break,
             }
         }
         let colour = self.scene.next_colour();
@@ -733,8 +736,11 @@ impl GonioApp {
             return;
         };
         for slot in &mut self.surfaces {
-            if slot.levelling != levelling && !matches!(slot.status, SlotStatus::Loading) {
+            if (slot.levelling != levelling || slot.reload)
+                && !matches!(slot.status, SlotStatus::Loading)
+            {
                 slot.levelling = levelling;
+                slot.reload = false;
                 slot.status = SlotStatus::Loading;
                 slot.load_progress = None;
                 loader.request(LoadRequest::Surface {

@@ -7,7 +7,7 @@ use super::measured::{parse_measured_csv, MeasuredCurve};
 use super::mesh::{build_mesh, MeshData};
 use super::spectra::{surface_spectra, SurfaceSpectra};
 use super::state::SurfaceSource;
-use crate::formats::{load, ReadOptions};
+use crate::formats::{load, load_channels, ChannelChoice, ChannelInfo, ReadOptions};
 use crate::roughness::{roughness_report, RoughnessReport};
 use crate::study::MAGNIFICATIONS;
 use crate::surface::synthesis::paper;
@@ -35,6 +35,9 @@ pub struct LoadedSurface {
     pub description: String,
     pub synthetic: bool,
     pub warnings: Vec<String>,
+    /// The file's channels when it holds several (empty otherwise), and the one read.
+    pub channels: Vec<ChannelInfo>,
+    pub channel: Option<String>,
 }
 
 /// What the loader is asked to do.
@@ -178,7 +181,21 @@ pub fn load_surface(
         SurfaceSource::File(path) => {
             load(path, &ReadOptions::default()).map_err(|e| format!("{}: {e}", path.display()))?
         }
+        SurfaceSource::FileChannel { path, channel } => load(
+            path,
+            &ReadOptions {
+                channel: ChannelChoice::Index(*channel),
+                ..ReadOptions::default()
+            },
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?,
     };
+    // The file's channels, for the channel picker (none listed for single-channel files).
+    let channels = source
+        .path()
+        .and_then(|path| load_channels(path, &ReadOptions::default()).ok())
+        .filter(|channels| channels.len() > 1)
+        .unwrap_or_default();
     report(LoadStage::Levelling);
     let map = raw
         .apply_levelling(levelling)
@@ -219,6 +236,8 @@ pub fn load_surface(
     Ok(LoadedSurface {
         synthetic: metadata.synthetic,
         warnings: metadata.warnings.clone(),
+        channels,
+        channel: metadata.channel.clone(),
         description,
         map: Arc::new(map),
         roughness,

@@ -24,8 +24,11 @@ pub enum SurfaceSource {
         ny: usize,
         seed: u64,
     },
-    /// A height map file in any format gonio reads.
+    /// A height map file in any format gonio reads (its default channel).
     File(PathBuf),
+    /// One channel of a multi-channel file (AFM images), by its index in
+    /// `formats::list_channels`.
+    FileChannel { path: PathBuf, channel: usize },
 }
 
 impl SurfaceSource {
@@ -54,7 +57,7 @@ impl SurfaceSource {
     pub fn default_grade(&self) -> String {
         match self {
             SurfaceSource::Synthetic { grade, .. } => grade.name().to_owned(),
-            SurfaceSource::File(path) => {
+            SurfaceSource::File(path) | SurfaceSource::FileChannel { path, .. } => {
                 let stem = path
                     .file_stem()
                     .map(|stem| stem.to_string_lossy().into_owned())
@@ -95,6 +98,18 @@ impl SurfaceSource {
                 .file_name()
                 .map(|name| name.to_string_lossy().into_owned())
                 .unwrap_or_else(|| path.display().to_string()),
+            SurfaceSource::FileChannel { path, channel } => format!(
+                "{} [channel {channel}]",
+                SurfaceSource::File(path.clone()).label()
+            ),
+        }
+    }
+
+    /// The file read, for file sources.
+    pub fn path(&self) -> Option<&std::path::Path> {
+        match self {
+            SurfaceSource::Synthetic { .. } => None,
+            SurfaceSource::File(path) | SurfaceSource::FileChannel { path, .. } => Some(path),
         }
     }
 }

@@ -4,7 +4,7 @@
 use super::gonio_app::{CurveSlot, SlotStatus, SurfaceSlot};
 use super::loader::LoadProgress;
 use super::spectra::{AcfCurve, SurfaceSpectra};
-use super::state::{Scene, SurfaceEntry};
+use super::state::{Scene, SurfaceEntry, SurfaceSource};
 use crate::optics::{validity_report, ValidityLevel};
 use crate::roughness::CORRELATION_THRESHOLD;
 use crate::surface::format_length;
@@ -191,6 +191,24 @@ pub fn surface_details_ui(ui: &mut Ui, slot: &mut SurfaceSlot, scene: &Scene) {
             "synthetic: a model of the grade, not a measurement",
         );
     }
+    let current = match &slot.entry.source {
+        SurfaceSource::FileChannel { channel, .. } => Some(*channel),
+        _ => surface
+            .channels
+            .iter()
+            .find(|c| surface.channel.as_deref() == Some(c.name.as_str()))
+            .map(|c| c.index),
+    };
+    if let Some(choice) = channel_picker_ui(ui, slot.id, &surface.channels, current) {
+        if let Some(path) = slot.entry.source.path().map(|p| p.to_path_buf()) {
+            slot.entry.source = SurfaceSource::FileChannel {
+                path,
+                channel: choice,
+            };
+            slot.reload = true;
+        }
+        return;
+    }
     ui.label(&surface.description);
     let report = match &surface.roughness {
         Ok(report) => report,
@@ -356,4 +374,50 @@ fn spectra_ui(ui: &mut Ui, spectra: &SurfaceSpectra) {
                     );
                 });
         });
+}
+
+/// The channel picker of a multi-channel file: a combo box of its channels (those without heights
+/// greyed out). Returns the index picked, if the user picked another channel.
+fn channel_picker_ui(
+    ui: &mut Ui,
+    id: u64,
+    channels: &[crate::formats::ChannelInfo],
+    current: Option<usize>,
+) -> Option<usize> {
+    if channels.len() < 2 {
+        return None;
+    }
+    let mut picked = None;
+    ui.horizontal(|ui| {
+        ui.label("Channel").on_hover_text(
+            "The file holds several channels; only those holding heights can be traced.",
+        );
+        egui::ComboBox::from_id_salt(("channel", id))
+            .selected_text(
+                current
+                    .and_then(|k| channels.iter().find(|c| c.index == k))
+                    .map_or("default".to_string(), |c| {
+                        format!("{}: {}", c.index, c.name)
+                    }),
+            )
+            .show_ui(ui, |ui| {
+                for channel in channels {
+                    let label = match &channel.unit {
+                        Some(unit) if !unit.is_empty() => {
+                            format!("{}: {} ({unit})", channel.index, channel.name)
+                        }
+                        _ => format!("{}: {}", channel.index, channel.name),
+                    };
+                    let selected = current == Some(channel.index);
+                    let response = ui.add_enabled(
+                        channel.topography,
+                        egui::Button::selectable(selected, label),
+                    );
+                    if response.clicked() && !selected {
+                        picked = Some(channel.index);
+                    }
+                }
+            });
+    });
+    picked
 }
