@@ -16,8 +16,8 @@
 //! | 500 | the layers: each `u32` rows, `u32` columns, rows x columns `f32` heights in µm, then `f32` min and max |
 //!
 //! Topography (3) and thickness (5) measurements are read; points of 1000001 µm are not measured
-//! (masked). A file is recognised by its self-consistent header: a printable date, the first
-//! layer's size equal to the calibration's and the layer fitting in the file.
+//! (masked). A file is recognised by its self-consistent header: a printable date and the first
+//! layer's size equal to the calibration's.
 
 use super::channel::{select, ChannelInfo};
 use super::{build_map, BinaryReader, FormatError, Limits, ReadOptions};
@@ -62,14 +62,8 @@ pub(crate) fn detect(bytes: &[u8]) -> bool {
     ) else {
         return false;
     };
-    rows > 0
-        && cols > 0
-        && rows == layer_rows
-        && cols == layer_cols
-        && (u64::from(rows) * u64::from(cols))
-            .saturating_mul(4)
-            .saturating_add(LAYERS as u64 + 8)
-            <= bytes.len() as u64
+    // The layer need not fit: a truncated file is still recognised (and reported as truncated).
+    rows > 0 && cols > 0 && rows == layer_rows && cols == layer_cols
 }
 
 struct Layer {
