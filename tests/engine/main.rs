@@ -8,6 +8,7 @@ mod analysis_robustness;
 mod cli;
 mod cli_studies;
 mod formats_al3d;
+mod formats_instruments;
 mod formats_robustness;
 mod formats_sdf;
 mod formats_sur;
