@@ -5,6 +5,7 @@ mod common;
 
 mod dialogs;
 mod features;
+mod formats;
 mod interaction;
 mod snapshot;
 mod studies;
