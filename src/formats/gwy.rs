@@ -7,13 +7,15 @@
 //! `q` i64, `d` f64, `s` NUL-terminated string, `o` object, and the arrays `C I Q D S O` (a `u32`
 //! item count, then the items). The container maps keys such as `/0/data` (a `GwyDataField`
 //! with `xres`, `yres`, `xreal`, `yreal`, `si_unit_xy`, `si_unit_z` and the `data` array of
-//! `xres * yres` doubles, row-major) and `/0/mask` (a data field, > 0 where a point is masked).
+//! `xres * yres` doubles, row-major), `/0/mask` (a data field, > 0 where a point is masked) and
+//! `/0/data/title`. Each `/N/data` is a channel, listed under its number N and its title.
 //!
 //! Every size and count is checked against the bytes left before anything is allocated, and
 //! objects are skipped by their size, so nesting costs no recursion.
 
 use super::ascii_matrix::length_unit::metres_per_unit;
-use super::{build_map, BinaryReader, FormatError, ReadOptions};
+use super::channel::select;
+use super::{build_map, BinaryReader, ChannelInfo, FormatError, Limits, ReadOptions};
 use crate::surface::HeightMap;
 
 const FORMAT: &str = "GWY";
@@ -257,9 +259,8 @@ fn unit_scale(unit: &str) -> Option<f64> {
     }
 }
 
-/// Reads the first data field whose values are lengths (normally `/0/data`), masked by its
-/// `/N/mask` when present.
-pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, FormatError> {
+/// The top container's items, checked from the magic on.
+fn container_items(bytes: &[u8]) -> Result<Vec<(String, Value<'_>)>, FormatError> {
     let mut reader = BinaryReader::new(bytes, FORMAT);
     let magic = reader.take(4)?;
     if magic == b"GWYO" {
@@ -284,9 +285,11 @@ pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, For
             ),
         ));
     }
-    let items = components(&container)?;
+    components(&container)
+}
 
-    // Channels "/N/data", lowest N first.
+/// The image channels "/N/data" of the container, lowest N first.
+fn image_channels<'i, 'a>(items: &'i [(String, Value<'a>)]) -> Vec<(u64, &'i Object<'a>)> {
     let mut channels: Vec<(u64, &Object<'_>)> = items
         .iter()
         .filter_map(|(name, value)| {
@@ -299,36 +302,72 @@ pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, For
         })
         .collect();
     channels.sort_by_key(|(id, _)| *id);
+    channels
+}
+
+/// Each channel as [`super::list_channels`] lists it: its Gwyddion number as index, its title (or
+/// "Channel N") as name, its value unit, and whether both its units are lengths.
+fn channel_infos(
+    items: &[(String, Value<'_>)],
+    options: &ReadOptions,
+) -> Result<Vec<ChannelInfo>, FormatError> {
+    let channels = image_channels(items);
     if channels.is_empty() {
         return Err(FormatError::not_areal(
             FORMAT,
             "the file holds no image channel (GwyDataField)",
         ));
     }
+    channels
+        .iter()
+        .map(|(id, object)| {
+            let field = data_field(object, &format!("/{id}/data"), options)?;
+            let title_key = format!("/{id}/data/title");
+            let title = items.iter().find_map(|(name, value)| match value {
+                Value::String(title) if *name == title_key => Some(title.clone()),
+                _ => None,
+            });
+            Ok(ChannelInfo {
+                index: *id as usize,
+                name: title.unwrap_or_else(|| format!("Channel {id}")),
+                unit: Some(field.unit_z.trim().to_string()).filter(|u| !u.is_empty()),
+                topography: unit_scale(&field.unit_xy).is_some()
+                    && unit_scale(&field.unit_z).is_some(),
+            })
+        })
+        .collect()
+}
 
-    let mut first_refusal = None;
-    let mut chosen = None;
-    for (id, object) in &channels {
-        let field = data_field(object, &format!("/{id}/data"), options)?;
-        match (unit_scale(&field.unit_xy), unit_scale(&field.unit_z)) {
-            (Some(xy), Some(z)) => {
-                chosen = Some((*id, field, xy, z));
-                break;
-            }
-            _ => {
-                first_refusal.get_or_insert_with(|| {
-                    format!(
-                        "channel /{id}/data has lateral unit \"{}\" and value unit \"{}\", not lengths",
-                        field.unit_xy, field.unit_z
-                    )
-                });
-            }
-        }
-    }
-    let Some((id, field, xy_scale, z_scale)) = chosen else {
+/// The channels of a GWY file.
+pub(crate) fn channels(bytes: &[u8], limits: &Limits) -> Result<Vec<ChannelInfo>, FormatError> {
+    let options = ReadOptions {
+        limits: limits.clone(),
+        ..ReadOptions::default()
+    };
+    channel_infos(&container_items(bytes)?, &options)
+}
+
+/// Reads the channel `options.channel` chooses (by default the first whose values are lengths,
+/// preferring one titled like a height channel), masked by its `/N/mask` when present.
+pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, FormatError> {
+    let items = container_items(bytes)?;
+    let infos = channel_infos(&items, options)?;
+    let chosen = &infos[select(FORMAT, &infos, &options.channel)?];
+    let id = chosen.index as u64;
+    let object = image_channels(&items)
+        .into_iter()
+        .find(|(n, _)| *n == id)
+        .map(|(_, object)| object)
+        .ok_or_else(|| FormatError::corrupt(FORMAT, format!("channel /{id}/data vanished")))?;
+    let field = data_field(object, &format!("/{id}/data"), options)?;
+    let (Some(xy_scale), Some(z_scale)) = (unit_scale(&field.unit_xy), unit_scale(&field.unit_z))
+    else {
         return Err(FormatError::not_areal(
             FORMAT,
-            first_refusal.unwrap_or_default(),
+            format!(
+                "channel /{id}/data has lateral unit \"{}\" and value unit \"{}\", not lengths",
+                field.unit_xy, field.unit_z
+            ),
         ));
     };
 
@@ -379,6 +418,9 @@ pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, For
         Value::String(title) if *name == title_key => Some(title.clone()),
         _ => None,
     });
+    if infos.len() > 1 {
+        map.metadata.channel = Some(chosen.name.clone());
+    }
     map.metadata.instrument = Some("Gwyddion".to_string());
     map.metadata.warnings = warnings;
     Ok(map)

@@ -365,6 +365,7 @@ pub fn format_channels(
         Format::Ibw => ibw::channels(bytes, limits),
         Format::Opd => opd::channels(bytes, limits),
         Format::Plu => plu::channels(bytes, limits),
+        Format::Gwy => gwy::channels(bytes, limits),
         _ => {
             // Single-channel formats: reading the map is the check that the file is readable.
             let map = read_format(
@@ -397,7 +398,13 @@ pub fn read_format(
 ) -> Result<HeightMap, FormatError> {
     let single_channel = !matches!(
         format,
-        Format::Nanoscope | Format::Nid | Format::Mi | Format::Ibw | Format::Opd | Format::Plu
+        Format::Nanoscope
+            | Format::Nid
+            | Format::Mi
+            | Format::Ibw
+            | Format::Opd
+            | Format::Plu
+            | Format::Gwy
     );
     if single_channel {
         channel::check_single(format.name(), &options.channel)?;

@@ -184,6 +184,42 @@ fn gwy_units_mask_and_channel_choice() {
         map.metadata.warnings
     );
 
+    // Both channels listed under their Gwyddion numbers; the phase can be named but not read,
+    // and a second height channel is read when asked for.
+    let channels =
+        gonio::formats::list_channels(&file, Some("gwy"), &ReadOptions::default()).unwrap();
+    let listed: Vec<(usize, &str, bool)> = channels
+        .iter()
+        .map(|c| (c.index, c.name.as_str(), c.topography))
+        .collect();
+    assert_eq!(listed, [(0, "Phase", false), (1, "Height", true)]);
+    assert_eq!(map.metadata.channel.as_deref(), Some("Height"));
+    let asked = |choice: &str| ReadOptions {
+        channel: choice.parse().unwrap(),
+        ..ReadOptions::default()
+    };
+    assert!(matches!(
+        read_format(Format::Gwy, &file, &asked("Phase")),
+        Err(FormatError::NotAnArealMap { .. })
+    ));
+    assert!(matches!(
+        read_format(Format::Gwy, &file, &asked("7")),
+        Err(FormatError::NoSuchChannel { .. })
+    ));
+    let doubled: Vec<f64> = values.iter().map(|v| 2.0 * v).collect();
+    let two_heights = gwy_writer::file(&[
+        string("/0/data/title", "Height"),
+        obj("/0/data", field(3, 2, 3.0, 2.0, "µm", "nm", &values)),
+        string("/2/data/title", "Height retrace"),
+        obj("/2/data", field(3, 2, 3.0, 2.0, "µm", "nm", &doubled)),
+    ]);
+    let retrace = read_format(Format::Gwy, &two_heights, &asked("2")).unwrap();
+    assert!(close(retrace.get(1, 0), 4e-9, 1e-12));
+    let by_name = read_format(Format::Gwy, &two_heights, &asked("height retrace")).unwrap();
+    assert_eq!(by_name.heights(), retrace.heights());
+    let default = read_format(Format::Gwy, &two_heights, &ReadOptions::default()).unwrap();
+    assert!(close(default.get(1, 0), 2e-9, 1e-12));
+
     // Only a non-height channel: refused.
     let only_phase = gwy_writer::file(&[obj("/0/data", field(3, 2, 3.0, 2.0, "m", "V", &values))]);
     assert!(matches!(
