@@ -86,6 +86,25 @@ impl<T: Send + 'static> BackgroundJob<T> {
     }
 }
 
+/// A job's progress bar ("`done` of `total` `what`") and its Cancel button; true when Cancel was
+/// clicked.
+pub fn progress_row(ui: &mut egui::Ui, (done, total): (usize, usize), what: &str) -> bool {
+    ui.horizontal(|ui| {
+        let fraction = if total > 0 {
+            done as f32 / total as f32
+        } else {
+            0.0
+        };
+        ui.add(
+            egui::ProgressBar::new(fraction)
+                .text(format!("{done} of {total} {what}"))
+                .desired_width(300.0),
+        );
+        ui.button("Cancel").clicked()
+    })
+    .inner
+}
+
 impl<T> Drop for BackgroundJob<T> {
     /// A job nobody waits for any more stops at its next report.
     fn drop(&mut self) {

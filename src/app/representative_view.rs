@@ -3,7 +3,7 @@
 //! the background, with the representative window and step marked. A study whose surface or
 //! geometry changes while it runs is cancelled (its answer would describe another scene).
 
-use super::background::BackgroundJob;
+use super::background::{progress_row, BackgroundJob};
 use super::file_jobs::{StudyExport, StudyResult};
 use crate::study::representative::{
     representative_study, RepresentativeOptions, RepresentativeReport,
@@ -153,22 +153,9 @@ impl RepresentativeView {
             }
         });
         if let Some((_, job)) = &self.job {
-            let (done, total) = job.progress();
-            ui.horizontal(|ui| {
-                let fraction = if total > 0 {
-                    done as f32 / total as f32
-                } else {
-                    0.0
-                };
-                ui.add(
-                    egui::ProgressBar::new(fraction)
-                        .text(format!("{done} of {total} window sizes and steps"))
-                        .desired_width(300.0),
-                );
-                if ui.button("Cancel").clicked() {
-                    self.cancel();
-                }
-            });
+            if progress_row(ui, job.progress(), "window sizes and steps") {
+                self.cancel();
+            }
         }
         if let Some(error) = &self.error {
             ui.colored_label(ui.visuals().error_fg_color, error);

@@ -3,7 +3,7 @@
 //! paper's Tables 2 and 3 with R² and the ranking per objective, and the chart of simulated
 //! against measured maxima; exports go through the file thread.
 
-use super::background::BackgroundJob;
+use super::background::{progress_row, BackgroundJob};
 use super::file_jobs::{StudyExport, StudyResult};
 use crate::formats::ReadOptions;
 use crate::study::demo::{demo_plan, DEMO_MAPS, DEMO_ROWS};
@@ -158,22 +158,9 @@ impl StudyView {
             }
         });
         if let Some(job) = &self.job {
-            let (done, total) = job.progress();
-            ui.horizontal(|ui| {
-                let fraction = if total > 0 {
-                    done as f32 / total as f32
-                } else {
-                    0.0
-                };
-                ui.add(
-                    egui::ProgressBar::new(fraction)
-                        .text(format!("{done} of {total} maps traced"))
-                        .desired_width(300.0),
-                );
-                if ui.button("Cancel").clicked() {
-                    self.cancel();
-                }
-            });
+            if progress_row(ui, job.progress(), "maps traced") {
+                self.cancel();
+            }
         }
         if let Some(error) = &self.error {
             ui.colored_label(ui.visuals().error_fg_color, error);

@@ -2,7 +2,7 @@
 //! angular receptor's cone, the material and the bounce loop.
 
 use crate::optics::{ComplexIndex, Material};
-use crate::trace::{Lamp, Receptor, TraceConfig};
+use crate::trace::TraceConfig;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct GoniometerArgs {
@@ -42,21 +42,14 @@ impl GoniometerArgs {
     /// The trace set-up these options give, with `material`; everything else (lamp radius and
     /// distance, receptor bins, edges, ...) at its default for the caller to set.
     pub fn config(&self, material: Material) -> TraceConfig {
-        TraceConfig {
-            lamp: Lamp {
-                theta: self.theta.to_radians(),
-                phi: self.phi.to_radians(),
-                ..Lamp::default()
-            },
-            receptor: Receptor {
-                aperture: self.aperture_deg.to_radians(),
-                ..Receptor::default()
-            },
-            rays: self.rays,
+        TraceConfig::goniometer(
+            self.theta,
+            self.phi,
+            self.aperture_deg,
+            self.rays,
             material,
-            max_bounces: self.max_bounces,
-            seed: self.seed,
-            ..TraceConfig::default()
-        }
+            self.max_bounces,
+            self.seed,
+        )
     }
 }

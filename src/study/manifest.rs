@@ -26,7 +26,7 @@ use super::grade_study::{CellPlan, GradePlan, MapSource, StudyPlan};
 use super::magnification::Magnification;
 use super::multiscale::StudyError;
 use crate::optics::{ComplexIndex, Material};
-use crate::trace::{Lamp, Receptor, TraceConfig};
+use crate::trace::TraceConfig;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -103,22 +103,15 @@ impl Geometry {
             }
         };
         let options = GlossStudyOptions {
-            config: TraceConfig {
-                lamp: Lamp {
-                    theta: self.theta_deg.to_radians(),
-                    phi: self.phi_deg.to_radians(),
-                    ..Lamp::default()
-                },
-                receptor: Receptor {
-                    aperture: self.aperture_deg.to_radians(),
-                    ..Receptor::default()
-                },
-                rays: self.rays,
+            config: TraceConfig::goniometer(
+                self.theta_deg,
+                self.phi_deg,
+                self.aperture_deg,
+                self.rays,
                 material,
-                max_bounces: self.max_bounces,
-                seed: self.seed,
-                ..TraceConfig::default()
-            },
+                self.max_bounces,
+                self.seed,
+            ),
             lamp_radius,
         };
         options.validate().map_err(|e| format!("geometry: {e}"))?;

@@ -70,6 +70,38 @@ fn check(ok: bool, what: impl FnOnce() -> String) -> Result<(), TraceError> {
 }
 
 impl TraceConfig {
+    /// The goniometer's set-up as `gonio trace`, `gonio gloss` and a study manifest give it: the
+    /// lamp's direction, the receptor's cone, the ray count, the material, the bounce limit and
+    /// the seed; everything else (lamp radius and distance, receptor bins, edges...) at its
+    /// default for the caller to set.
+    #[allow(clippy::too_many_arguments)]
+    pub fn goniometer(
+        theta_deg: f64,
+        phi_deg: f64,
+        aperture_deg: f64,
+        rays: usize,
+        material: Material,
+        max_bounces: u32,
+        seed: u64,
+    ) -> TraceConfig {
+        TraceConfig {
+            lamp: Lamp {
+                theta: theta_deg.to_radians(),
+                phi: phi_deg.to_radians(),
+                ..Lamp::default()
+            },
+            receptor: Receptor {
+                aperture: aperture_deg.to_radians(),
+                ..Receptor::default()
+            },
+            rays,
+            material,
+            max_bounces,
+            seed,
+            ..TraceConfig::default()
+        }
+    }
+
     /// Checks every parameter; the tracer refuses a config that fails.
     pub fn validate(&self) -> Result<(), TraceError> {
         let lamp = &self.lamp;
