@@ -341,7 +341,7 @@ fn channel_infos(
 /// The channels of a GWY file.
 pub(crate) fn channels(bytes: &[u8], limits: &Limits) -> Result<Vec<ChannelInfo>, FormatError> {
     let options = ReadOptions {
-        limits: limits.clone(),
+        limits: *limits,
         ..ReadOptions::default()
     };
     channel_infos(&container_items(bytes)?, &options)
