@@ -8,7 +8,7 @@ use super::file_jobs::{StudyExport, StudyResult};
 use crate::study::representative::{
     representative_study, RepresentativeOptions, RepresentativeReport,
 };
-use crate::surface::{format_length, HeightMap};
+use crate::surface::HeightMap;
 use crate::trace::TraceConfig;
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
@@ -169,17 +169,7 @@ impl RepresentativeView {
                 "for another surface or geometry: run again for the current one",
             );
         }
-        ui.label(format!(
-            "representative window: {}; representative step: {}",
-            report
-                .representative_window_m
-                .map(format_length)
-                .unwrap_or_else(|| "none".into()),
-            report
-                .representative_step_m
-                .map(format_length)
-                .unwrap_or_else(|| "none".into())
-        ));
+        ui.label(report.answer());
         for line in &report.summary {
             ui.label(format!("• {line}"));
         }

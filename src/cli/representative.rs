@@ -116,17 +116,7 @@ pub fn run(args: &RepresentativeArgs) -> anyhow::Result<()> {
             r.lc_mean_m.map(format_length).unwrap_or_else(|| "-".into()),
         );
     }
-    println!(
-        "representative window: {}; representative step: {}",
-        report
-            .representative_window_m
-            .map(format_length)
-            .unwrap_or_else(|| "none".into()),
-        report
-            .representative_step_m
-            .map(format_length)
-            .unwrap_or_else(|| "none".into())
-    );
+    println!("{}", report.answer());
     for line in &report.summary {
         println!("  {line}");
     }

@@ -115,6 +115,22 @@ pub struct RepresentativeReport {
     pub summary: Vec<String>,
 }
 
+impl RepresentativeReport {
+    /// "representative window: 102 µm; representative step: 320 nm" ("none" where null).
+    pub fn answer(&self) -> String {
+        let length = |value: Option<f64>| {
+            value
+                .map(crate::surface::format_length)
+                .unwrap_or_else(|| "none".into())
+        };
+        format!(
+            "representative window: {}; representative step: {}",
+            length(self.representative_window_m),
+            length(self.representative_step_m)
+        )
+    }
+}
+
 /// The window sides (points along x, along y) from the full map down by halves while the smaller
 /// side keeps at least `min_points` points.
 pub fn window_sizes(nx: usize, ny: usize, min_points: usize) -> Vec<(usize, usize)> {

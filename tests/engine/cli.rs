@@ -1,19 +1,7 @@
 //! The command line as a user runs it: JSON keys, exit codes, error messages.
 
+use crate::common::gonio;
 use std::path::Path;
-use std::process::Command;
-
-fn gonio(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gonio"))
-        .args(args)
-        .output()
-        .expect("run gonio");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn data(path: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -425,7 +413,7 @@ fn output_into_a_closed_pipe_ends_without_a_panic() {
     use std::process::Stdio;
     let sample = data("al3d/al3d-1.al3d");
     for args in [["model", sample.as_str()], ["stats", sample.as_str()]] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gonio"))
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gonio"))
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())

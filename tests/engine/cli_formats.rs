@@ -1,20 +1,8 @@
 //! The instrument formats from the command line: every sample converts to X3P with its grid and
 //! heights intact, and multi-channel files list their channels and read the one asked for.
 
+use crate::common::gonio;
 use std::path::Path;
-use std::process::Command;
-
-fn gonio(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gonio"))
-        .args(args)
-        .output()
-        .expect("run gonio");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn sample(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -1,20 +1,8 @@
 //! `gonio study` and `gonio representative` as a user runs them: JSON keys, the paper's tables as
 //! CSV, charts in `--out`, and clear errors that leave nothing half-written.
 
+use crate::common::gonio;
 use std::path::Path;
-use std::process::Command;
-
-fn gonio(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gonio"))
-        .args(args)
-        .output()
-        .expect("run gonio");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn synth(path: &Path, sq_um: f64, seed: u64) {
     let (code, _, err) = gonio(&[

@@ -103,3 +103,16 @@ pub fn largest_allocation<R>(f: impl FnOnce() -> R) -> (R, usize) {
     let largest = LARGEST.with(|largest| largest.replace(None)).unwrap_or(0);
     (result, largest)
 }
+
+/// Runs the gonio binary with `args`: (exit code, stdout, stderr).
+pub fn gonio(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gonio"))
+        .args(args)
+        .output()
+        .expect("run gonio");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
