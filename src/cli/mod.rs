@@ -9,6 +9,7 @@ mod gloss_study;
 mod goniometer_args;
 mod input;
 mod model;
+mod model_choice_args;
 mod progress;
 mod representative;
 mod scales;

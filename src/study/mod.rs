@@ -3,8 +3,8 @@
 //! published per-grade data ([`grades`]) and the virtual gloss per objective with its dispersion
 //! ([`gloss`], Section 4C, Tables 2 and 3), a study of several grades as one unit against the
 //! goniometer's values ([`grade_study`], described by a [`manifest`], with the synthetic
-//! [`demo`] and the [`agreement`] statistics), and every method's error against its cost
-//! ([`speed_accuracy`]).
+//! [`demo`] and the [`agreement`] statistics), every method's error against its cost
+//! ([`speed_accuracy`]), and the cheapest model that meets a precision ([`model_choice`]).
 
 pub mod agreement;
 pub mod benchmark;
@@ -15,6 +15,7 @@ pub mod grade_study;
 pub mod grades;
 mod magnification;
 pub mod manifest;
+pub mod model_choice;
 pub mod multiscale;
 pub mod representative;
 pub mod speed_accuracy;

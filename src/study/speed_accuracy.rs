@@ -15,7 +15,7 @@
 //! `indicatrix_error` the relative L2 distance over the viewing angles.
 
 use super::StudyError;
-use crate::optics::{facet_indicatrix, Polarisation};
+use crate::optics::facet_indicatrix;
 use crate::surface::HeightMap;
 use crate::trace::{trace, Heightfield, LampSampling, TraceConfig, TraceResult};
 use serde::Serialize;
@@ -456,21 +456,13 @@ pub fn flat_indicatrix(config: &TraceConfig, view_angles_deg: &[f64]) -> Vec<f64
     let theta = config.lamp.theta;
     let reflectance = config
         .material
-        .reflectance(theta.cos(), Polarisation::Unpolarised);
-    let (sin_theta, cos_theta) = theta.sin_cos();
-    let cos_aperture = config.receptor.aperture.cos();
-    view_angles_deg
-        .iter()
-        .map(|t| {
-            // The tracer's test: S . V(t) = cos(t - theta) >= cos(aperture).
-            let (sin_t, cos_t) = t.to_radians().sin_cos();
-            if sin_theta * sin_t + cos_theta * cos_t >= cos_aperture {
-                reflectance
-            } else {
-                0.0
-            }
-        })
-        .collect()
+        .reflectance(theta.cos(), config.polarisation);
+    super::model_choice::specular_cones(
+        theta,
+        config.receptor.aperture,
+        view_angles_deg,
+        reflectance,
+    )
 }
 
 /// Traces one configuration on one heightfield and times it (on all threads, or on a pool).

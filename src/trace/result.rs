@@ -20,7 +20,7 @@ pub struct LobeStatistics {
 ///
 /// Accounting: `specular_reflectance + diffuse + lost_side + trapped + through_holes + absorbed = 1`
 /// up to the (unbiased) Russian-roulette noise; with a perfect mirror `absorbed = diffuse = 0`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TraceResult {
     /// Rays traced so far.
     pub rays: u64,

@@ -138,6 +138,9 @@ fn trace_json_has_the_documented_fields() {
         "bounce_fractions",
         "gloss",
         "gloss_standard_error",
+        "model_used",
+        "model_reason",
+        "precision_reached",
         "gloss_units",
         "gloss_standard",
         "receptor",
@@ -168,6 +171,54 @@ fn trace_json_has_the_documented_fields() {
     assert!(m["validity"]["geometric_optics_tracer"]["reason"]
         .as_str()
         .is_some());
+}
+
+#[test]
+fn trace_model_auto_says_which_model_and_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let flat = dir.path().join("flat.x3p").display().to_string();
+    let rough = dir.path().join("rough.x3p").display().to_string();
+    for (kind, out) in [("flat", &flat), ("gaussian", &rough)] {
+        let (code, _, err) = gonio(&[
+            "synth", kind, "--nx", "128", "--ny", "128", "--dx-um", "0.25", "--sq-um", "0.5",
+            "--lc-um", "2", "-o", out,
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let auto = |file: &str, precision: &str| {
+        let (code, text, err) = gonio(&[
+            "trace",
+            file,
+            "--model",
+            "auto",
+            "--precision",
+            precision,
+            "--json",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        json(&text)
+    };
+    let v = auto(&flat, "0.01");
+    assert_eq!(v["model_used"], "fresnel");
+    assert_eq!(v["rays"], 0);
+    assert!(v["model_reason"].as_str().unwrap().contains("flat"));
+    assert!(v["reflectance"].is_null(), "no trace, no energy accounting");
+    let fresnel = gonio::optics::fresnel_unpolarised(f64::to_radians(75.0).cos(), 1.5);
+    assert_eq!(v["gloss"].as_f64().unwrap(), fresnel);
+    // Sq = 0.5 µm at 75 deg: g = 3.5, the rough map is traced, with the coherent part or
+    // without it, to the precision asked.
+    let tight = auto(&rough, "0.02");
+    let loose = auto(&rough, "0.2");
+    for v in [&tight, &loose] {
+        let used = v["model_used"].as_str().unwrap();
+        assert!(used == "trace" || used == "coherent_plus_trace", "{used}");
+        assert!(v["precision_reached"].as_f64().unwrap() <= v["precision"].as_f64().unwrap());
+        assert!(v["reflectance"].as_f64().is_some());
+    }
+    assert!(loose["rays"].as_u64().unwrap() < tight["rays"].as_u64().unwrap());
+    let (code, _, err) = gonio(&["trace", &rough, "--model", "auto", "--precision", "0"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("precision"), "{err}");
 }
 
 #[test]

@@ -16,6 +16,7 @@ mod formats_sur;
 mod formats_text_and_gwy;
 mod formats_x3p;
 mod grade_study;
+mod model_choice;
 mod optics_reference;
 mod roughness_reference;
 mod speed_accuracy;
