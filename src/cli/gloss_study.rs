@@ -3,6 +3,7 @@
 
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, InputOptions, LevelArg};
+use super::model_choice_args::ModelChoiceArgs;
 use crate::study::gloss::{
     gloss_study_loading, relative_to_reference, GlossRow, GlossStudyOptions, LampRadius,
 };
@@ -24,6 +25,8 @@ pub struct GlossArgs {
     pub reference: Vec<PathBuf>,
     #[command(flatten)]
     pub goniometer: GoniometerArgs,
+    #[command(flatten)]
+    pub model: ModelChoiceArgs,
     /// One lamp radius for every map, µm (default: the paper's radius for each objective where the
     /// spot fits the map, else a third of the map's smaller side times cos θ).
     #[arg(long, conflicts_with = "fit_lamp")]
@@ -124,6 +127,7 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
             (None, true) => LampRadius::Fitted,
             (None, false) => LampRadius::Paper,
         },
+        model: args.model.request()?,
     };
     let total = maps.len() + reference_maps.len();
     // Progress on a terminal only (not into a log or a pipe).

@@ -33,16 +33,23 @@ pub struct ModelChoiceArgs {
     pub max_rays: usize,
 }
 
+impl ModelArg {
+    /// The engine's choice.
+    pub fn choice(self) -> ModelChoice {
+        match self {
+            ModelArg::Auto => ModelChoice::Auto,
+            ModelArg::Trace => ModelChoice::Trace,
+            ModelArg::Facet => ModelChoice::Facet,
+            ModelArg::Fresnel => ModelChoice::Fresnel,
+        }
+    }
+}
+
 impl ModelChoiceArgs {
     /// The engine's request, checked.
     pub fn request(&self) -> anyhow::Result<ModelRequest> {
         let request = ModelRequest {
-            choice: match self.model {
-                ModelArg::Auto => ModelChoice::Auto,
-                ModelArg::Trace => ModelChoice::Trace,
-                ModelArg::Facet => ModelChoice::Facet,
-                ModelArg::Fresnel => ModelChoice::Fresnel,
-            },
+            choice: self.model.choice(),
             precision: self.precision,
             wavelength_m: self.wavelength_nm * 1e-9,
             max_rays: self.max_rays,

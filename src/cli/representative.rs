@@ -3,6 +3,7 @@
 
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, InputOptions};
+use super::model_choice_args::ModelChoiceArgs;
 use super::progress::progress_bar;
 use crate::formats::write_atomically;
 use crate::study::representative::{representative_study, RepresentativeOptions};
@@ -24,6 +25,8 @@ pub struct RepresentativeArgs {
     pub decimate: Vec<usize>,
     #[command(flatten)]
     pub goniometer: GoniometerArgs,
+    #[command(flatten)]
+    pub model: ModelChoiceArgs,
     /// JSON on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -46,6 +49,7 @@ pub fn run(args: &RepresentativeArgs) -> anyhow::Result<()> {
         config,
         tolerance: args.tolerance,
         decimations: args.decimate.clone(),
+        model: args.model.request()?,
         ..RepresentativeOptions::default()
     };
     let bar = progress_bar(1, "tracing windows");

@@ -3,6 +3,7 @@
 //! ranking).
 
 use super::input::{print_json, InputOptions};
+use super::model_choice_args::ModelArg;
 use super::progress::progress_bar;
 use crate::formats::write_atomically;
 use crate::study::demo::{demo_plan, DEMO_MAPS, DEMO_ROWS};
@@ -64,6 +65,13 @@ pub struct StudyArgs {
     /// Seed of the random choices (overrides the manifest's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Which model answers for each map's gloss (overrides the manifest's): trace, auto, facet or
+    /// fresnel.
+    #[arg(long, value_enum)]
+    pub model: Option<ModelArg>,
+    /// Relative precision of each map's gloss for --model auto (overrides the manifest's).
+    #[arg(long)]
+    pub precision: Option<f64>,
     #[command(flatten)]
     pub input: InputOptions,
 }
@@ -82,6 +90,12 @@ impl StudyArgs {
         }
         if let Some(seed) = self.seed {
             options.config.seed = seed;
+        }
+        if let Some(model) = self.model {
+            options.model.choice = model.choice();
+        }
+        if let Some(precision) = self.precision {
+            options.model.precision = precision;
         }
         if let Some(radius) = self.lamp_radius_um {
             options.lamp_radius = LampRadius::Fixed(radius * 1e-6);

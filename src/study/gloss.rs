@@ -6,12 +6,14 @@
 //! the optical uniformity of the paper surface" (Section 5).
 
 use super::magnification::MAGNIFICATIONS;
+use super::model_choice::{answer_gloss, ModelRequest, ModelUsed};
 use super::multiscale::{group_maps, mean_std, MapInfo, StudyError};
 use crate::optics::gloss_units_at;
 use crate::surface::HeightMap;
-use crate::trace::{trace, Heightfield, Lamp, TraceConfig};
+use crate::trace::{Lamp, TraceConfig};
 use serde::Serialize;
 use std::borrow::Cow;
+use std::sync::atomic::AtomicBool;
 
 /// How the lamp radius of each group is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -33,6 +35,8 @@ pub struct GlossStudyOptions {
     /// Everything but the lamp radius, which [`GlossStudyOptions::lamp_radius`] sets per group.
     pub config: TraceConfig,
     pub lamp_radius: LampRadius,
+    /// The model answering for each map's gloss (the tracer with `config.rays` by default).
+    pub model: ModelRequest,
 }
 
 impl Default for GlossStudyOptions {
@@ -44,6 +48,7 @@ impl Default for GlossStudyOptions {
                 ..TraceConfig::default()
             },
             lamp_radius: LampRadius::Paper,
+            model: ModelRequest::default(),
         }
     }
 }
@@ -61,7 +66,7 @@ impl GlossStudyOptions {
                 )));
             }
         }
-        Ok(())
+        self.model.validate()
     }
 }
 
@@ -80,9 +85,15 @@ pub struct MapGloss {
     /// Maximum of the indicatrix and the viewing angle where it is reached.
     pub peak: f64,
     pub peak_angle_deg: f64,
-    pub reflectance: f64,
-    /// Share of the lamp's energy lost through the side of the map (clip edges).
+    /// The energy leaving the surface (null when an analytic model answered).
+    pub reflectance: Option<f64>,
+    /// Share of the lamp's energy lost through the side of the map (clip edges; 0 for an analytic
+    /// model, which answers only where the spot lies on the map).
     pub lost_side: f64,
+    /// The model that answered (`trace` unless `--model` chose another).
+    pub model_used: ModelUsed,
+    /// Rays traced (0 for an analytic model).
+    pub rays: u64,
 }
 
 /// One objective (or spacing) of a gloss study.
@@ -261,7 +272,7 @@ pub fn trace_group<'a>(
     config.lamp.radius = lamp.0;
     let mut traced = Vec::with_capacity(members.len());
     for &index in indices {
-        traced.push(trace_map(&*load(index)?, index, &config)?);
+        traced.push(trace_map(&*load(index)?, index, &config, &options.model)?);
         on_map();
     }
     Ok(summarise_group(
@@ -287,26 +298,37 @@ pub fn group_lamp(
     lamp_radius_for(options.lamp_radius, objective, field, &options.config.lamp)
 }
 
-/// Traces one (levelled) map, the `index`-th of its study, with `config`.
+/// The gloss of one (levelled) map, the `index`-th of its study, with `config`, from the model
+/// `model` asks for (the tracer by default).
 pub fn trace_map(
     map: &HeightMap,
     index: usize,
     config: &TraceConfig,
+    model: &ModelRequest,
 ) -> Result<MapGloss, StudyError> {
     let failed =
         |e: &dyn std::fmt::Display| StudyError::InvalidParameter(format!("map {}: {e}", index + 1));
-    let field = Heightfield::new(map, config.edges).map_err(|e| failed(&e))?;
-    let result = trace(&field, config).map_err(|e| failed(&e))?;
-    let (peak, peak_angle_deg) = peak_of(&result.indicatrix, &result.view_angles_deg);
+    let answer = answer_gloss(
+        map,
+        None,
+        config,
+        model,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .map_err(|e| failed(&e))?;
+    let (peak, peak_angle_deg) = peak_of(&answer.indicatrix, &answer.view_angles_deg);
     Ok(MapGloss {
         index,
-        gloss: result.gloss,
-        gloss_standard_error: result.gloss_standard_error,
-        gloss_units: gloss_units_at(result.gloss, config.lamp.theta.to_degrees()).0,
+        gloss: answer.gloss,
+        gloss_standard_error: answer.gloss_standard_error,
+        gloss_units: gloss_units_at(answer.gloss, config.lamp.theta.to_degrees()).0,
         peak,
         peak_angle_deg,
-        reflectance: result.reflectance,
-        lost_side: result.lost_side,
+        reflectance: answer.trace.as_ref().map(|t| t.reflectance),
+        lost_side: answer.trace.as_ref().map_or(0.0, |t| t.lost_side),
+        model_used: answer.model_used,
+        rays: answer.rays,
     })
 }
 
@@ -402,7 +424,7 @@ mod tests {
     use super::*;
     use crate::optics::fresnel_unpolarised;
     use crate::surface::synthesis::{paper, PaperGrade};
-    use crate::trace::EdgeMode;
+    use crate::trace::{trace, EdgeMode, Heightfield};
 
     fn flat(nx: usize, dx: f64) -> HeightMap {
         HeightMap::new(nx, nx, dx, dx, vec![0.0; nx * nx]).unwrap()

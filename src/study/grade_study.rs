@@ -479,7 +479,7 @@ fn trace_cell(
                 return Err(StudyError::Cancelled);
             }
             let Some(map) = map else { return Ok(None) };
-            let outcome = trace_map(&map, index, &config);
+            let outcome = trace_map(&map, index, &config, &plan.options.model);
             drop(map);
             on_map();
             outcome.map(Some)

@@ -24,6 +24,7 @@
 use super::gloss::{GlossStudyOptions, LampRadius};
 use super::grade_study::{CellPlan, GradePlan, MapSource, StudyPlan};
 use super::magnification::Magnification;
+use super::model_choice::{ModelChoice, ModelRequest};
 use super::multiscale::StudyError;
 use crate::optics::{ComplexIndex, Material};
 use crate::trace::TraceConfig;
@@ -67,6 +68,12 @@ pub struct Geometry {
     pub k: f64,
     pub max_bounces: u32,
     pub seed: u64,
+    /// "trace" (the default), "auto", "facet" or "fresnel" (see [`crate::study::model_choice`]).
+    pub model: ModelChoice,
+    /// The relative precision of each map's gloss for `"model": "auto"`.
+    pub precision: f64,
+    /// Wavelength, nm (the Rayleigh exponent and the coherent part of Eq. 3).
+    pub wavelength_nm: f64,
 }
 
 impl Default for Geometry {
@@ -83,6 +90,9 @@ impl Default for Geometry {
             k: 0.0,
             max_bounces: config.max_bounces,
             seed: config.seed,
+            model: ModelChoice::Trace,
+            precision: ModelRequest::default().precision,
+            wavelength_nm: ModelRequest::default().wavelength_m * 1e9,
         }
     }
 }
@@ -113,6 +123,12 @@ impl Geometry {
                 self.seed,
             ),
             lamp_radius,
+            model: ModelRequest {
+                choice: self.model,
+                precision: self.precision,
+                wavelength_m: self.wavelength_nm * 1e-9,
+                ..ModelRequest::default()
+            },
         };
         options.validate().map_err(|e| format!("geometry: {e}"))?;
         Ok(options)

@@ -169,7 +169,8 @@ pub struct CoherentSplit {
     pub rayleigh_exponent: f64,
     /// exp(-g): the share of the reflected field that stays coherent (mirror-like).
     pub coherent_fraction: f64,
-    /// R_F(theta) exp(-g): the coherent specular beam, all inside the receptor's cone.
+    /// R_F(theta) exp(-g) (times the share of the lamp's light landing on measured points): the
+    /// coherent specular beam, all inside the receptor's cone.
     pub coherent_gloss: f64,
     /// (1 - exp(-g)) times the traced gloss: the incoherent rest.
     pub incoherent_gloss: f64,
@@ -233,6 +234,17 @@ pub struct SceneFacts {
 
 /// Measures [`SceneFacts`] of `map` for `config`'s lamp, receptor and material.
 pub fn scene_facts(map: &HeightMap, config: &TraceConfig, wavelength_m: f64) -> SceneFacts {
+    facts_of(map, config, wavelength_m, true)
+}
+
+/// [`scene_facts`], the pass over the facets only when `with_facets` (else their fields are NaN:
+/// the tracer asked for by name needs only the heights' Sq for its Rayleigh exponent).
+fn facts_of(
+    map: &HeightMap,
+    config: &TraceConfig,
+    wavelength_m: f64,
+    with_facets: bool,
+) -> SceneFacts {
     let lamp = &config.lamp;
     let theta = lamp.theta;
     let towards_lamp = lamp.towards_lamp();
@@ -264,7 +276,8 @@ pub fn scene_facts(map: &HeightMap, config: &TraceConfig, wavelength_m: f64) -> 
     let mut max_slope_squared = 0.0f64;
     let mut gloss = 0.0;
     let cos_theta = theta.cos();
-    for j in 0..ny.saturating_sub(1) {
+    let rows = if with_facets { ny.saturating_sub(1) } else { 0 };
+    for j in 0..rows {
         for i in 0..nx.saturating_sub(1) {
             if !in_spot(map.x_of(i) + dx / 2.0, map.y_of(j) + dy / 2.0) {
                 continue;
@@ -301,13 +314,21 @@ pub fn scene_facts(map: &HeightMap, config: &TraceConfig, wavelength_m: f64) -> 
             }
         }
     }
-    let count = facets.max(1) as f64;
+    let count = if with_facets {
+        facets.max(1) as f64
+    } else {
+        f64::NAN
+    };
     SceneFacts {
         sq_m,
         rayleigh_exponent: rayleigh_exponent(theta, sq_m, wavelength_m),
         fresnel_reflectance: material.reflectance(cos_theta, polarisation),
         facet_rms_slope: (slope_squares / count).sqrt(),
-        max_facet_tilt_deg: max_slope_squared.sqrt().atan().to_degrees(),
+        max_facet_tilt_deg: if with_facets {
+            max_slope_squared.sqrt().atan().to_degrees()
+        } else {
+            f64::NAN
+        },
         facets_in_cone: in_cone as f64 / count,
         facets,
         unshadowed_facet_gloss: gloss / count,
@@ -377,7 +398,12 @@ pub fn answer_gloss(
 ) -> Result<ModelAnswer, StudyError> {
     request.validate()?;
     config.validate()?;
-    let facts = scene_facts(map, config, request.wavelength_m);
+    let facts = facts_of(
+        map,
+        config,
+        request.wavelength_m,
+        request.choice != ModelChoice::Trace,
+    );
     let view_angles_deg: Vec<f64> = config
         .receptor
         .view_angles()
@@ -778,8 +804,10 @@ impl Tracer<'_, '_> {
         let mut batches = vec![first];
         loop {
             let combined = combine(&batches);
+            // The coherent beam reflects from the measured part of the map that the lamp reaches.
+            let landed = (1.0 - combined.missed_fraction - combined.through_holes).max(0.0);
             let split = coherent_plus_trace(
-                facts.fresnel_reflectance,
+                facts.fresnel_reflectance * landed,
                 facts.rayleigh_exponent,
                 combined.gloss,
             );
@@ -1046,10 +1074,12 @@ mod tests {
     #[test]
     fn a_flat_map_is_fresnel_exactly() {
         let map = HeightMap::new(32, 32, 1e-6, 1e-6, vec![0.0; 1024]).unwrap();
-        let config = TraceConfig {
+        let mut config = TraceConfig {
             material: Material::dielectric(1.5).unwrap(),
             ..TraceConfig::default()
         };
+        config.lamp.radius =
+            crate::trace::Lamp::radius_fitting(map.width(), map.height(), config.lamp.theta);
         let answer = answer_gloss(
             &map,
             None,

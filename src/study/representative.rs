@@ -22,13 +22,14 @@
 //! reported apart so that it is not mistaken for the surface's.
 
 use super::gloss::ratio;
+use super::model_choice::{answer_gloss, ModelRequest};
 use super::multiscale::{mean_std, StudyError};
 use crate::roughness::{amplitude, correlation_length_x, correlation_length_y};
 use crate::surface::{HeightMap, Levelling};
-use crate::trace::{trace, Heightfield, Lamp, TraceConfig};
+use crate::trace::{Lamp, TraceConfig};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Fewest points across a window at the native step.
 pub const MIN_WINDOW_POINTS: usize = 32;
@@ -51,6 +52,8 @@ pub struct RepresentativeOptions {
     /// for a dispersion known to about 10 % (1 / √(2 (n - 1))), and a bound on the work at small
     /// sizes, where a 1280 x 1024 map has a thousand tiles.
     pub max_windows: usize,
+    /// The model answering for each window's gloss (the tracer with `config.rays` by default).
+    pub model: ModelRequest,
 }
 
 impl Default for RepresentativeOptions {
@@ -64,6 +67,7 @@ impl Default for RepresentativeOptions {
             decimations: vec![1, 2, 4],
             min_correlation_lengths: 3.0,
             max_windows: 64,
+            model: ModelRequest::default(),
         }
     }
 }
@@ -233,10 +237,16 @@ pub fn representative_study(
                     let sampled = window
                         .decimate(decimation)?
                         .apply_levelling(Levelling::Plane)?;
-                    let field = Heightfield::new(&sampled, config.edges)?;
-                    let result = trace(&field, &config)?;
+                    let answer = answer_gloss(
+                        &sampled,
+                        None,
+                        &config,
+                        &options.model,
+                        &AtomicBool::new(false),
+                        &mut |_| {},
+                    )?;
                     let statistics = height_and_correlation(&sampled);
-                    Ok((result.gloss, result.gloss_standard_error, statistics))
+                    Ok((answer.gloss, answer.gloss_standard_error, statistics))
                 })
                 .collect::<Result<_, _>>()?;
             let (gloss_mean, gloss_std) = mean_std(traced.iter().map(|t| t.0));

@@ -216,6 +216,13 @@ fn trace_model_auto_says_which_model_and_why() {
         assert!(v["reflectance"].as_f64().is_some());
     }
     assert!(loose["rays"].as_u64().unwrap() < tight["rays"].as_u64().unwrap());
+    // The studies take the same choice, per map.
+    let (code, text, err) = gonio(&["gloss", &flat, "--model", "auto", "--fit-lamp", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let map = &json(&text)["objectives"][0]["maps"][0];
+    assert_eq!(map["model_used"], "fresnel");
+    assert_eq!(map["rays"], 0);
+    assert_eq!(map["gloss"].as_f64().unwrap(), fresnel);
     let (code, _, err) = gonio(&["trace", &rough, "--model", "auto", "--precision", "0"]);
     assert_ne!(code, 0);
     assert!(err.contains("precision"), "{err}");

@@ -345,6 +345,7 @@ fn the_representative_window_grows_with_the_correlation_length() {
         decimations: vec![1],
         min_correlation_lengths: 0.0,
         max_windows: 64,
+        ..RepresentativeOptions::default()
     };
     let study = |lc_um: f64| {
         let maps = [surface(lc_um, 1), surface(lc_um, 2), surface(lc_um, 3)];

@@ -61,8 +61,9 @@ fn long_reference(map: &HeightMap, config: &TraceConfig, answer: &ModelAnswer) -
     let field = Heightfield::new(map, long.edges).unwrap();
     let traced = trace(&field, &long).unwrap();
     let facts = scene_facts(map, config, 550e-9);
+    let landed = 1.0 - traced.missed_fraction - traced.through_holes;
     let split = coherent_plus_trace(
-        facts.fresnel_reflectance,
+        facts.fresnel_reflectance * landed,
         facts.rayleigh_exponent,
         traced.gloss,
     );
