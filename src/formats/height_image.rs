@@ -237,6 +237,10 @@ fn read_tiff(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, FormatErr
             values: v,
             max_level: None,
         },
+        D::F16(v) => Samples {
+            values: v.into_iter().map(f64::from).collect(),
+            max_level: None,
+        },
         D::U64(_) | D::I64(_) => {
             return Err(FormatError::unsupported(FORMAT, "64-bit integer samples"))
         }
