@@ -2,6 +2,7 @@
 
 use super::state::{Scene, ANGLE_PRESETS};
 use crate::optics::Polarisation;
+use crate::study::model_choice::ModelChoice;
 use crate::study::MAGNIFICATIONS;
 use crate::surface::Levelling;
 use crate::trace::EdgeMode;
@@ -231,6 +232,35 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
          background).",
     );
     scene.max_bounces = bounces.round().max(1.0) as u32;
+    choice(
+        ui,
+        "Model",
+        &mut scene.model,
+        &[
+            (ModelChoice::Trace, "Trace only"),
+            (ModelChoice::Auto, "Auto"),
+            (ModelChoice::Facet, "Facet model"),
+            (ModelChoice::Fresnel, "Fresnel"),
+        ],
+        "Which model answers for the gloss, shown under the readouts beside the trace. Auto picks \
+         the cheapest that meets the precision for this map and geometry and says why: Fresnel \
+         where the map is optically flat, the facet model where its assumptions hold, else the \
+         tracer in batches, with the coherent part of Eq. 3 added where the wave needs it (σ/λ \
+         small, as on the bundled JET+ example).",
+    );
+    if scene.model == ModelChoice::Auto {
+        let mut precision = scene.precision * 100.0;
+        logarithmic(
+            ui,
+            &mut precision,
+            0.1..=50.0,
+            "Precision",
+            " %",
+            "The relative precision of the gloss Auto must reach (three standard errors of a \
+             trace: 99.7 % confidence). Looser precisions trace fewer rays.",
+        );
+        scene.precision = (precision / 100.0).clamp(0.001, 0.5);
+    }
     choice(
         ui,
         "Edges",

@@ -13,6 +13,7 @@ use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings}
 use super::view3d::{Camera, OverlayCache, View3d};
 use super::worker::{TraceJob, TraceRequest, TraceWorker, WorkerMessage};
 use crate::formats::MeasuredCurve;
+use crate::study::model_choice::{ModelAnswer, ModelRequest};
 use crate::surface::Levelling;
 use crate::trace::{RayPath, TraceConfig, TraceResult};
 use eframe::egui;
@@ -24,7 +25,11 @@ use std::time::{Duration, Instant};
 /// What a trace request was made of: the config and the (slot, map) pairs. The ray paths and the
 /// exit hemisphere are not part of it: switching them on or off keeps the trace (the hemisphere is
 /// always tallied, `Receptor::default()`; the paths are sampled on their own).
-type RequestKey = (Result<TraceConfig, String>, Vec<(u64, usize)>);
+type RequestKey = (
+    Result<TraceConfig, String>,
+    Vec<(u64, usize)>,
+    Option<ModelRequest>,
+);
 
 /// Storage keys.
 const SCENE_KEY: &str = "gonio-scene";
@@ -54,6 +59,8 @@ pub struct SurfaceSlot {
     pub result_generation: u64,
     /// Facet-model I(t) at the result's viewing angles.
     pub model: Option<Vec<f64>>,
+    /// The gloss from the scene's model (Auto, facet, Fresnel) for the current generation.
+    pub answer: Option<Result<Box<ModelAnswer>, String>>,
     pub trace_error: Option<String>,
     /// Where the load has got to, while loading.
     pub load_progress: Option<LoadProgress>,
@@ -339,6 +346,7 @@ impl GonioApp {
             result: None,
             result_generation: 0,
             model: None,
+            answer: None,
             trace_error: None,
             load_progress: None,
             paths: None,
@@ -837,6 +845,7 @@ impl GonioApp {
                 if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
                     if target.result_generation != self.generation {
                         target.model = None;
+                        target.answer = None;
                     }
                     target.result = Some(*result);
                     target.result_generation = self.generation;
@@ -873,6 +882,11 @@ impl GonioApp {
                     target.model = Some(values);
                 }
             }
+            WorkerMessage::Answer { slot, answer, .. } => {
+                if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
+                    target.answer = Some(answer);
+                }
+            }
             WorkerMessage::Failed { slot, error, .. } => {
                 let now = self.now;
                 if let Some(target) = self.surfaces.iter_mut().find(|s| s.id == slot) {
@@ -903,17 +917,19 @@ impl GonioApp {
             .filter(|s| self.is_shown(s))
             .filter_map(|s| s.loaded().map(|l| (s.id, l.clone())))
             .collect();
+        let model = self.scene.model_request();
         let key = (
             config.clone(),
             ready
                 .iter()
                 .map(|(id, l)| (*id, Arc::as_ptr(&l.map) as usize))
                 .collect::<Vec<_>>(),
+            model,
         );
         if self.last_request.as_ref() == Some(&key) {
             return;
         }
-        let previous_config_error = matches!(&self.last_request, Some((Err(_), _)));
+        let previous_config_error = matches!(&self.last_request, Some((Err(_), _, _)));
         self.last_request = Some(key);
         let config = match config {
             Ok(config) => config,
@@ -957,6 +973,7 @@ impl GonioApp {
                     .ok()
                     .map(|r| r.parameters.sdq)
                     .filter(|_| self.view.show_facet_model),
+                model,
             })
             .collect();
         worker.submit(TraceRequest { generation, jobs });
@@ -970,7 +987,7 @@ impl GonioApp {
         if paths == 0 {
             return;
         }
-        let Some((Ok(config), _)) = &self.last_request else {
+        let Some((Ok(config), _, _)) = &self.last_request else {
             return;
         };
         let Some(worker) = &self.runtime.worker else {
@@ -999,6 +1016,7 @@ impl GonioApp {
                 config: config.clone(),
                 model_slope: None,
                 paths,
+                model: None,
             });
         }
         if !jobs.is_empty() {
@@ -1032,7 +1050,7 @@ impl GonioApp {
         });
         let paths = self.wanted_paths();
         let traced =
-            matches!(&self.last_request, Some((Ok(_), _))) && self.runtime.worker.is_some();
+            matches!(&self.last_request, Some((Ok(_), _, _))) && self.runtime.worker.is_some();
         let sampling_paths = paths > 0
             && traced
             && self.surfaces.iter().any(|s| {

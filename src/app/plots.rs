@@ -4,6 +4,7 @@ use super::gonio_app::{CurveSlot, SurfaceSlot};
 use super::normalise::PeakInputs;
 use super::state::{Normalisation, Scene, ViewSettings};
 use crate::optics::gloss_units_at;
+use crate::study::model_choice::ModelChoice;
 use crate::trace::warnings::trace_warnings;
 use crate::trace::TraceResult;
 use eframe::egui;
@@ -476,9 +477,68 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                     }
                 });
             super::dispersion::dispersion_ui(ui, visible);
+            model_ui(ui, scene, visible);
             energy_ui(ui, visible);
         });
 }
+
+/// The gloss from the scene's model (Auto, facet, Fresnel) per surface: which model answered, its
+/// gloss, the rays it traced, the precision it reached, and why that model.
+fn model_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot]) {
+    if scene.model == ModelChoice::Trace {
+        return;
+    }
+    ui.add_space(4.0);
+    ui.strong(MODEL_HEADING).on_hover_text(
+        "The gloss from the model chosen under Tracing, beside the trace above. Auto picks the \
+         cheapest model that meets the precision for this map and geometry; hover a row for why.",
+    );
+    egui::Grid::new("model-grid")
+        .striped(true)
+        .num_columns(5)
+        .show(ui, |ui| {
+            for header in ["surface", "model", "gloss", "rays", "precision"] {
+                ui.strong(header);
+            }
+            ui.end_row();
+            for slot in visible {
+                ui.colored_label(colour(slot.entry.colour), slot.label());
+                match &slot.answer {
+                    None => {
+                        ui.spinner();
+                    }
+                    Some(Err(error)) => {
+                        ui.colored_label(Color32::RED, error);
+                    }
+                    Some(Ok(answer)) => {
+                        let (gu, _) = gloss_units_at(answer.gloss, scene.lamp_theta_deg);
+                        ui.label(answer.model_used.name())
+                            .on_hover_text(&answer.model_reason);
+                        ui.label(format!("{:.4}  ({gu:.1} GU)", answer.gloss))
+                            .on_hover_text(&answer.model_reason);
+                        ui.label(answer.rays.to_string());
+                        ui.label(match answer.precision_reached {
+                            Some(reached) => format!("{:.2} %", reached * 100.0),
+                            None => "not bounded".into(),
+                        });
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    for slot in visible {
+        if let Some(Ok(answer)) = &slot.answer {
+            ui.label(
+                egui::RichText::new(format!("{}: {}", slot.label(), answer.model_reason))
+                    .weak()
+                    .small(),
+            );
+        }
+    }
+}
+
+/// Heading of the model readout.
+pub const MODEL_HEADING: &str = "Gloss from the chosen model";
 
 /// Where the lamp's energy went, one row per traced surface, one column per destination.
 fn energy_ui(ui: &mut Ui, visible: &[&SurfaceSlot]) {

@@ -5,6 +5,7 @@
 //! that is how the controls show them; [`Scene::trace_config`] converts to the engine's SI units.
 
 use crate::optics::{ComplexIndex, Material, Polarisation};
+use crate::study::model_choice::{ModelChoice, ModelRequest, MIN_PRECISION};
 use crate::study::MAGNIFICATIONS;
 use crate::surface::synthesis::PaperGrade;
 use crate::surface::Levelling;
@@ -223,6 +224,10 @@ pub struct Scene {
     pub levelling: Levelling,
     /// Wavelength for the analytic models and the validity report (paper: 550 nm).
     pub wavelength_nm: f64,
+    /// The model that answers for the gloss beside the trace (the trace alone by default).
+    pub model: ModelChoice,
+    /// Relative precision of the gloss the Auto model must reach.
+    pub precision: f64,
     pub surfaces: Vec<SurfaceEntry>,
     pub curves: Vec<CurveEntry>,
 }
@@ -248,6 +253,8 @@ impl Default for Scene {
             edges: EdgeMode::Clip,
             levelling: Levelling::Plane,
             wavelength_nm: 550.0,
+            model: ModelChoice::Trace,
+            precision: 0.01,
             surfaces: vec![SurfaceEntry::new(
                 SurfaceSource::default_example(),
                 PALETTE[0],
@@ -369,6 +376,16 @@ impl Scene {
         };
         config.validate().map_err(|e| e.to_string())?;
         Ok(config)
+    }
+
+    /// The model request beside the trace: None for the trace alone.
+    pub fn model_request(&self) -> Option<ModelRequest> {
+        (self.model != ModelChoice::Trace).then(|| ModelRequest {
+            choice: self.model,
+            precision: self.precision.clamp(MIN_PRECISION, 1.0),
+            wavelength_m: self.wavelength_nm.clamp(100.0, 100_000.0) * 1e-9,
+            ..ModelRequest::default()
+        })
     }
 
     /// The next unused palette colour.

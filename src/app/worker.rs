@@ -12,6 +12,8 @@
 //! they neither cancel nor wait for the trace in flight, whose result stays valid.
 
 use crate::optics::facet_indicatrix;
+use crate::study::model_choice::{answer_gloss, ModelAnswer, ModelRequest};
+use crate::study::StudyError;
 use crate::surface::HeightMap;
 use crate::trace::{
     trace_paths, trace_progressive, EdgeMode, Heightfield, RayPath, TraceConfig, TraceError,
@@ -35,6 +37,8 @@ pub struct TraceJob {
     pub model_slope: Option<f64>,
     /// Ray paths to sample for the 3D view (0: none).
     pub paths: usize,
+    /// The model that answers for the gloss after the trace (None: the trace alone).
+    pub model: Option<ModelRequest>,
 }
 
 /// Everything to trace for one state of the scene.
@@ -61,6 +65,12 @@ pub enum WorkerMessage {
         generation: u64,
         slot: u64,
         values: Vec<f64>,
+    },
+    /// The gloss from the model the scene asked for (after the trace), or why there is none.
+    Answer {
+        generation: u64,
+        slot: u64,
+        answer: Result<Box<ModelAnswer>, String>,
     },
     /// A sample of ray paths (sent before the full trace starts, or on its own).
     Paths {
@@ -91,6 +101,7 @@ impl WorkerMessage {
         match self {
             WorkerMessage::Progress { generation, .. }
             | WorkerMessage::Model { generation, .. }
+            | WorkerMessage::Answer { generation, .. }
             | WorkerMessage::Paths { generation, .. }
             | WorkerMessage::PathsFailed { generation, .. }
             | WorkerMessage::Failed { generation, .. }
@@ -245,6 +256,26 @@ fn run_request(
                 generation,
                 slot: job.slot,
                 values,
+            });
+        }
+        if let Some(request) = &job.model {
+            let answer = answer_gloss(
+                &job.map,
+                Some(&field),
+                &job.config,
+                request,
+                cancel,
+                &mut |_| {},
+            );
+            let answer = match answer {
+                Ok(answer) => Ok(Box::new(answer)),
+                Err(StudyError::Cancelled) => return,
+                Err(error) => Err(error.to_string()),
+            };
+            send(WorkerMessage::Answer {
+                generation,
+                slot: job.slot,
+                answer,
             });
         }
     }
@@ -408,6 +439,7 @@ mod tests {
                 ..TraceConfig::default()
             },
             model_slope: None,
+            model: None,
         }
     }
 

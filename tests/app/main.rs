@@ -7,5 +7,6 @@ mod dialogs;
 mod features;
 mod formats;
 mod interaction;
+mod models;
 mod snapshot;
 mod studies;
