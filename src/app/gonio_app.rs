@@ -143,6 +143,7 @@ pub struct GonioApp {
     /// The study windows (not persisted: a study is run again).
     pub(crate) study_view: super::study_view::StudyView,
     pub(crate) representative_view: super::representative_view::RepresentativeView,
+    pub(crate) accuracy_view: super::accuracy_view::AccuracyView,
 }
 
 /// What the app runs with: its background threads, its window, its GPU, and whether it saves its
@@ -307,6 +308,7 @@ impl GonioApp {
             counters: Counters::default(),
             study_view: Default::default(),
             representative_view: Default::default(),
+            accuracy_view: Default::default(),
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();
@@ -1109,6 +1111,10 @@ impl GonioApp {
     /// The grade-study window (its path field, its result).
     pub fn study_view_mut(&mut self) -> &mut super::study_view::StudyView {
         &mut self.study_view
+    }
+    /// The speed-accuracy window.
+    pub fn accuracy_view_mut(&mut self) -> &mut super::accuracy_view::AccuracyView {
+        &mut self.accuracy_view
     }
     /// The representative-surface window.
     pub fn representative_view_mut(

@@ -8,6 +8,7 @@
 //! [`notifications`], the study windows ([`study_view`]: grades against the goniometer;
 //! [`representative_view`]: the representative surface), each running in the background.
 
+pub mod accuracy_view;
 mod background;
 pub mod controls;
 pub mod dialogs;

@@ -1,6 +1,7 @@
-//! The app's study windows ([`super::study_view`], [`super::representative_view`]) wired to the
-//! menu, the file dialogs and the file thread.
+//! The app's study windows ([`super::study_view`], [`super::representative_view`],
+//! [`super::accuracy_view`]) wired to the menu, the file dialogs, the file thread and the scene.
 
+use super::accuracy_view::SettingChange;
 use super::dialogs::{open_request, save_request, DialogPurpose};
 use super::file_jobs::{FileJob, StudyExport};
 use super::gonio_app::GonioApp;
@@ -10,7 +11,7 @@ use eframe::egui;
 use std::path::PathBuf;
 
 impl GonioApp {
-    /// The Studies menu: opens the two windows.
+    /// The Studies menu: opens the three windows.
     pub(crate) fn studies_menu_ui(&mut self, ui: &mut egui::Ui) {
         ui.menu_button("Studies", |ui| {
             if ui
@@ -29,7 +30,32 @@ impl GonioApp {
             {
                 self.representative_view.open = true;
             }
+            if ui
+                .button("Speed vs accuracy…")
+                .on_hover_text(
+                    "Every method's gloss error against its cost for the selected surface, and \
+                     the scene's setting among them",
+                )
+                .clicked()
+            {
+                self.accuracy_view.open = true;
+            }
         });
+    }
+
+    /// Sets the scene to a point of the speed-accuracy chart.
+    fn apply_setting(&mut self, change: SettingChange) {
+        match change {
+            SettingChange::Rays(rays) => {
+                self.scene.rays = rays;
+                self.scene.model = crate::study::model_choice::ModelChoice::Trace;
+            }
+            SettingChange::BounceLimit { limit, rays } => {
+                self.scene.max_bounces = limit;
+                self.scene.rays = rays;
+            }
+            SettingChange::Model(model) => self.scene.model = model,
+        }
     }
 
     /// The key and map of the selected loaded surface under the scene's geometry.
@@ -75,7 +101,16 @@ impl GonioApp {
                 self.ask_study_export(false, what);
             }
         }
-        if self.study_view.is_running() || self.representative_view.is_running() {
+        if self.accuracy_view.open || self.accuracy_view.is_running() {
+            let current = self.representative_input();
+            if let Some(change) = self.accuracy_view.ui(ctx, current) {
+                self.apply_setting(change);
+            }
+        }
+        if self.study_view.is_running()
+            || self.representative_view.is_running()
+            || self.accuracy_view.is_running()
+        {
             ctx.request_repaint_after(std::time::Duration::from_millis(200));
         }
     }

@@ -58,7 +58,8 @@ pub fn run(args: &AccuracyArgs) -> anyhow::Result<()> {
     let bar = progress_bar(planned_traces(&options) as u64, "speed against accuracy");
     let work = || {
         Ok(speed_accuracy(&map, &config, &options, &mut |done| {
-            bar.set_position(done as u64)
+            bar.set_position(done as u64);
+            true
         })?)
     };
     let report: AccuracyReport = with_threads(trace_args.threads, work)?;

@@ -184,20 +184,24 @@ pub fn planned_traces(options: &AccuracyOptions) -> usize {
 
 /// Measures every method on `map` (levelled) for `config` (the full model: its bounce limit, lamp
 /// and receptor) and marks the Pareto front. `on_trace` is called after each trace, with the number
-/// done so far (see [`planned_traces`]). Results depend on `config.seed` and not on the threads,
-/// timings aside.
+/// done so far (see [`planned_traces`]); when it returns false the study stops with
+/// [`StudyError::Cancelled`]. Results depend on `config.seed` and not on the threads, timings aside.
 pub fn speed_accuracy(
     map: &HeightMap,
     config: &TraceConfig,
     options: &AccuracyOptions,
-    on_trace: &mut dyn FnMut(usize),
+    on_trace: &mut dyn FnMut(usize) -> bool,
 ) -> Result<AccuracyReport, StudyError> {
     options.validate()?;
     config.validate()?;
     let mut done = 0usize;
-    let mut tick = |on_trace: &mut dyn FnMut(usize)| {
+    let mut tick = |on_trace: &mut dyn FnMut(usize) -> bool| {
         done += 1;
-        on_trace(done);
+        if on_trace(done) {
+            Ok(())
+        } else {
+            Err(StudyError::Cancelled)
+        }
     };
     let (field, build_s) = timed(|| Heightfield::new(map, config.edges))?;
     let reference_config = TraceConfig {
@@ -207,7 +211,7 @@ pub fn speed_accuracy(
         ..config.clone()
     };
     let (reference, reference_s) = timed(|| trace(&field, &reference_config))?;
-    tick(on_trace);
+    tick(on_trace)?;
     // Also refuses a NaN gloss.
     if reference.gloss.is_nan() || reference.gloss <= 0.0 {
         return Err(StudyError::InvalidParameter(
@@ -234,7 +238,7 @@ pub fn speed_accuracy(
     let on_all_threads = |field: &Heightfield, trial: &TraceConfig| timed(|| trace(field, trial));
     let mut measure = |trial: &Trial<'_>,
                        run: &TraceRunner<'_>,
-                       on_trace: &mut dyn FnMut(usize)|
+                       on_trace: &mut dyn FnMut(usize) -> bool|
      -> Result<AccuracyPoint, StudyError> {
         let mut results = Vec::with_capacity(trial.draws);
         let mut times = Vec::with_capacity(trial.draws * options.repeat);
@@ -248,7 +252,7 @@ pub fn speed_accuracy(
                 let (traced, seconds) = run(trial.field, &seeded)?;
                 times.push(seconds);
                 result = Some(traced);
-                tick(on_trace);
+                tick(on_trace)?;
             }
             results.extend(result);
         }

@@ -135,3 +135,44 @@ fn the_representative_study_is_cancelled_when_the_geometry_changes_and_then_comp
     );
     harness.get_by_label("Export chart (PNG)…");
 }
+
+#[test]
+fn the_speed_accuracy_view_marks_the_scene_and_applies_a_point() {
+    let mut harness = harness();
+    open_studies_item(&mut harness, "Speed vs accuracy…");
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    assert!(harness.state_mut().accuracy_view_mut().is_running());
+    // A change of geometry stops it: its chart would describe another scene.
+    harness
+        .get_by_role_and_label(eframe::egui::accesskit::Role::Slider, LAMP_POLAR_LABEL)
+        .set_value_accesskit(60.0);
+    harness.run_steps(2);
+    assert!(!harness.state_mut().accuracy_view_mut().is_running());
+    settle(&mut harness);
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    wait_for(&mut harness, |app| !app.accuracy_view_mut().is_running());
+    let (_, report) = harness
+        .state_mut()
+        .accuracy_view_mut()
+        .report
+        .clone()
+        .expect("a report");
+    let scene_rays = harness.state().scene().rays as u64;
+    // The scene's own ray count is one of the tracer's points, and marked.
+    assert!(report
+        .points
+        .iter()
+        .any(|p| p.method == "trace" && p.rays == scene_rays));
+    harness.get_by_label("trace (current)");
+    assert!(report.points.iter().any(|p| p.pareto));
+    // Applying the single-scattering point sets the bounce limit and its rays.
+    harness.get_by_label("Apply limit 1").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().scene().max_bounces, 1);
+    assert_eq!(harness.state().scene().rays, 50_000);
+    harness.get_by_label("Apply 1000 rays").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().scene().rays, 1000);
+}

@@ -61,8 +61,11 @@ fn points<'a>(
 fn every_method_is_measured_and_errors_fall_with_the_ray_count() {
     let map = rough_map();
     let mut calls = 0;
-    let report =
-        speed_accuracy(&map, &config(60.0), &small_options(), &mut |_| calls += 1).unwrap();
+    let report = speed_accuracy(&map, &config(60.0), &small_options(), &mut |_| {
+        calls += 1;
+        true
+    })
+    .unwrap();
     assert_eq!(
         calls,
         gonio::study::speed_accuracy::planned_traces(&small_options())
@@ -143,7 +146,7 @@ fn on_a_flat_map_fresnel_is_exact_and_the_chart_is_drawn() {
     // rounding alone decides.
     let mut flat_config = config(45.0);
     flat_config.receptor.aperture = 1.5f64.to_radians();
-    let report = speed_accuracy(&map, &flat_config, &options, &mut |_| {}).unwrap();
+    let report = speed_accuracy(&map, &flat_config, &options, &mut |_| true).unwrap();
     let fresnel = points(&report, "fresnel")[0];
     assert!(fresnel.gloss_error < 1e-9, "{fresnel:?}");
     assert!(fresnel.indicatrix_error < 1e-9, "{fresnel:?}");
@@ -188,7 +191,7 @@ fn a_reference_without_gloss_and_absurd_options_are_refused() {
     // An index-matched surface (n = 1) reflects nothing: no gloss to be relative to.
     let mut matched = config(45.0);
     matched.material = gonio::optics::Material::dielectric(1.0).unwrap();
-    let error = speed_accuracy(&map, &matched, &options, &mut |_| {}).unwrap_err();
+    let error = speed_accuracy(&map, &matched, &options, &mut |_| true).unwrap_err();
     assert!(
         error.to_string().contains("no light into the gloss cone"),
         "{error}"
@@ -197,5 +200,5 @@ fn a_reference_without_gloss_and_absurd_options_are_refused() {
         ray_counts: vec![],
         ..options.clone()
     };
-    assert!(speed_accuracy(&map, &config(45.0), &empty, &mut |_| {}).is_err());
+    assert!(speed_accuracy(&map, &config(45.0), &empty, &mut |_| true).is_err());
 }
