@@ -12,6 +12,7 @@ mod model;
 mod progress;
 mod representative;
 mod scales;
+mod stability;
 mod stats;
 mod study;
 mod synth;
@@ -59,6 +60,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Every method's gloss error against its cost on one map (the speed-accuracy chart).
     Accuracy(accuracy::AccuracyArgs),
+    /// Where methods fail: six sweeps (incidence, slope, Sq/lambda, spot size, holes, map size)
+    /// with every method's value, error, verdict and energy accounting.
+    Stability(stability::StabilityArgs),
 }
 
 /// Options of the desktop app.
@@ -163,5 +167,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Model(args) => model::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Accuracy(args) => accuracy::run(&args),
+        Command::Stability(args) => stability::run(&args),
     }
 }

@@ -4,7 +4,7 @@
 //! ([`gloss`], Section 4C, Tables 2 and 3), a study of several grades as one unit against the
 //! goniometer's values ([`grade_study`], described by a [`manifest`], with the synthetic
 //! [`demo`] and the [`agreement`] statistics), and every method's error against its cost
-//! ([`speed_accuracy`]).
+//! ([`speed_accuracy`]), and where each method fails ([`stability`]).
 
 pub mod agreement;
 pub mod benchmark;
@@ -18,6 +18,8 @@ pub mod manifest;
 pub mod multiscale;
 pub mod representative;
 pub mod speed_accuracy;
+pub mod stability;
+pub mod stability_chart;
 pub mod study_chart;
 
 pub use crate::surface::synthesis::PaperGrade;
