@@ -112,15 +112,122 @@ fn log_range(values: impl Iterator<Item = f64>, floor: f64) -> Option<(f64, f64)
     (lo <= hi).then(|| (lo / 2.0, hi * 2.0))
 }
 
+/// A short name of a sweep's reference, for the error panel's caption.
+fn reference_words(name: &str) -> &'static str {
+    match name {
+        "sigma_over_lambda" => "the Kirchhoff split",
+        "spot_over_map" => "the periodic trace at the same spot",
+        "masked_fraction" => "the map without holes",
+        "map_size" => "the largest map",
+        _ => "the tracer",
+    }
+}
+
+/// One drawn line: its legend, colour, series (marker and dash) and points in each panel.
+struct Line {
+    label: String,
+    colour: RGBColor,
+    series: usize,
+    values: Vec<(f64, f64)>,
+    errors: Vec<(f64, f64)>,
+}
+
+/// The lines of a sweep: the tracer and the facet model for every series; Eq. 3, Fresnel and
+/// the split for the first one (the same in every series), the split only where it differs from
+/// the tracer; the tracer's own relative standard error in the error panel.
+fn lines_of(sweep: &Sweep) -> Vec<Line> {
+    let series = series_of(sweep);
+    let positive = |v: Option<f64>| v.filter(|v| v.is_finite() && *v > 0.0);
+    let mut lines = Vec::new();
+    for (s, name) in series.iter().enumerate() {
+        let points: Vec<&StabilityPoint> =
+            sweep.points.iter().filter(|p| p.series == *name).collect();
+        for (method, colour, value, error) in METHODS.iter() {
+            let everywhere = matches!(*method, "tracer" | "facet model");
+            if !everywhere && s > 0 {
+                continue;
+            }
+            if *method == "coherent + trace"
+                && points.iter().all(|p| {
+                    match (p.methods.coherent_plus_trace, p.methods.tracer) {
+                        (Some(a), Some(b)) => (a - b).abs() <= 1e-6 * (a.abs() + b.abs()) + 1e-12,
+                        _ => true,
+                    }
+                })
+            {
+                continue;
+            }
+            let values: Vec<(f64, f64)> = points
+                .iter()
+                .filter_map(|p| positive(value(p)).map(|v| (p.x, v)))
+                .collect();
+            let errors: Vec<(f64, f64)> = points
+                .iter()
+                .filter_map(|p| positive(error(p)).map(|v| (p.x, v)))
+                .collect();
+            if values.is_empty() && errors.is_empty() {
+                continue;
+            }
+            let label = if series.len() > 1 && everywhere {
+                format!("{method} ({name})")
+            } else {
+                method.to_string()
+            };
+            lines.push(Line {
+                label,
+                colour: *colour,
+                series: s,
+                values,
+                errors,
+            });
+        }
+        if s == 0 {
+            let errors: Vec<(f64, f64)> = points
+                .iter()
+                .filter_map(|p| positive(p.errors.tracer_relative_standard_error).map(|v| (p.x, v)))
+                .collect();
+            if !errors.is_empty() {
+                lines.push(Line {
+                    label: "tracer's own standard error".into(),
+                    colour: RGBColor(150, 150, 150),
+                    series: 0,
+                    values: Vec::new(),
+                    errors,
+                });
+            }
+        }
+    }
+    lines
+}
+
+/// An axis label without float noise (0.30000000000000004 as 0.3).
+fn tick(v: &f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        let text = format!("{v:.3}");
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        if text.is_empty() || text == "-" {
+            "0".into()
+        } else {
+            text.to_string()
+        }
+    }
+}
+
 /// The PNG of one sweep.
 pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
     let logarithmic = log_x(&sweep.name);
-    let xs: Vec<f64> = sweep.points.iter().map(|p| p.x).collect();
-    let (mut x_lo, mut x_hi) = xs
+    let (mut x_lo, mut x_hi) = sweep
+        .points
         .iter()
-        .fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        .map(|p| p.x)
+        .fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)));
     if x_lo > x_hi {
-        return Err(ChartError::Empty(format!("the sweep {} has no point", sweep.name)));
+        return Err(ChartError::Empty(format!(
+            "the sweep {} has no point",
+            sweep.name
+        )));
     }
     if logarithmic {
         x_lo /= 1.3;
@@ -130,39 +237,18 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
         x_lo -= pad;
         x_hi += pad;
     }
-    let floor = 1e-7;
-    let values = log_range(
-        sweep
-            .points
-            .iter()
-            .flat_map(|p| METHODS.iter().filter_map(move |m| (m.2)(p))),
-        floor,
-    )
-    .ok_or_else(|| ChartError::Empty(format!("no positive value in the sweep {}", sweep.name)))?;
-    let errors = log_range(
-        sweep.points.iter().flat_map(|p| {
-            METHODS
-                .iter()
-                .filter_map(move |m| (m.3)(p))
-                .chain(p.errors.tracer_relative_standard_error)
-        }),
-        1e-6,
-    )
-    .unwrap_or((1e-4, 1.0));
-    let series = series_of(sweep);
+    let lines = lines_of(sweep);
+    let values = log_range(lines.iter().flat_map(|l| l.values.iter().map(|p| p.1)), 1e-9)
+        .ok_or_else(|| {
+            ChartError::Empty(format!("no positive value in the sweep {}", sweep.name))
+        })?;
+    let errors = log_range(lines.iter().flat_map(|l| l.errors.iter().map(|p| p.1)), 1e-9)
+        .unwrap_or((1e-4, 1.0));
     let marks = transitions(sweep, logarithmic);
     let font = font();
-    let x_formatter = |v: &f64| {
-        if v.abs() >= 100.0 {
-            format!("{v:.0}")
-        } else {
-            format!("{v}")
-        }
-    };
     render_png(|root| {
-        let (upper, lower) = root.split_vertically(470);
-        // Draws one panel: `read` gives each method's number, `with_standard_error` adds the
-        // tracer's own relative error.
+        let (plots, legend) = root.split_horizontally(900);
+        let (upper, lower) = plots.split_vertically(400);
         let panel = |area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
                      caption: String,
                      y_desc: &str,
@@ -171,11 +257,11 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
          -> Result<(), String> {
             let mut builder = ChartBuilder::on(area);
             builder
-                .caption(caption, (font, 20))
-                .margin(14)
+                .caption(caption, (font, 19))
+                .margin(12)
                 .x_label_area_size(45)
-                .y_label_area_size(85);
-            // plotters types a log axis apart from a linear one: one drawing routine per kind.
+                .y_label_area_size(80);
+            // plotters types a log axis apart from a linear one: the same drawing for each.
             macro_rules! draw {
                 ($chart:expr) => {{
                     let mut chart = $chart;
@@ -185,120 +271,77 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
                         .y_desc(y_desc)
                         .label_style((font, 14))
                         .axis_desc_style((font, 15))
-                        .x_label_formatter(&x_formatter)
+                        .x_label_formatter(&tick)
                         .y_label_formatter(&|v| format!("{v:.0e}"))
                         .draw()
                         .map_err(|e| e.to_string())?;
-                    for &(x, ref label, colour) in &marks {
+                    for (k, &(x, ref label, colour)) in marks.iter().enumerate() {
                         chart
                             .draw_series(LineSeries::new(
                                 [(x, y_lo), (x, y_hi)],
-                                ShapeStyle::from(&colour.mix(0.5)).stroke_width(1),
+                                ShapeStyle::from(&colour.mix(0.6)).stroke_width(1),
                             ))
                             .map_err(|e| e.to_string())?;
                         if !lower_panel {
                             chart
                                 .draw_series(std::iter::once(
                                     EmptyElement::at((x, y_hi))
-                                        + Text::new(label.clone(), (4, 4), (font, 13).into_font()),
+                                        + Text::new(
+                                            label.clone(),
+                                            (4, 4 + 15 * (k as i32 % 4)),
+                                            (font, 13).into_font().color(&colour),
+                                        ),
                                 ))
                                 .map_err(|e| e.to_string())?;
                         }
                     }
-                    for (s, name) in series.iter().enumerate() {
-                        let points: Vec<&StabilityPoint> =
-                            sweep.points.iter().filter(|p| p.series == *name).collect();
-                        let mut lines: Vec<(String, RGBColor, Vec<(f64, f64)>)> = METHODS
-                            .iter()
-                            .map(|(method, colour, value, error)| {
-                                let read = if lower_panel { error } else { value };
-                                let line = points
+                    // The tracer, first in the legend, is drawn last: on top.
+                    for line in lines.iter().rev() {
+                        let points: Vec<(f64, f64)> = if lower_panel {
+                            &line.errors
+                        } else {
+                            &line.values
+                        }
+                        .iter()
+                        .map(|&(x, v)| (x, v.clamp(y_lo, y_hi)))
+                        .collect();
+                        let style = ShapeStyle::from(&line.colour).stroke_width(2);
+                        if line.series == 0 {
+                            chart
+                                .draw_series(LineSeries::new(points.clone(), style))
+                                .map_err(|e| e.to_string())?;
+                        } else {
+                            chart
+                                .draw_series(DashedLineSeries::new(
+                                    points.clone(),
+                                    8,
+                                    3 + 3 * line.series as u32,
+                                    style,
+                                ))
+                                .map_err(|e| e.to_string())?;
+                        }
+                        let colour = line.colour;
+                        match line.series % 4 {
+                            0 => chart.draw_series(
+                                points.iter().map(|&p| Circle::new(p, 4, colour.filled())),
+                            ),
+                            1 => chart.draw_series(
+                                points
                                     .iter()
-                                    .filter_map(|p| read(p).map(|v| (p.x, v)))
-                                    .filter(|&(_, v)| v.is_finite() && v > 0.0)
-                                    .map(|(x, v)| (x, v.max(floor).clamp(y_lo, y_hi)))
-                                    .collect();
-                                (method.to_string(), *colour, line)
-                            })
-                            .collect();
-                        if lower_panel {
-                            let line = points
-                                .iter()
-                                .filter_map(|p| {
-                                    p.errors.tracer_relative_standard_error.map(|v| (p.x, v))
-                                })
-                                .filter(|&(_, v)| v.is_finite() && v > 0.0)
-                                .map(|(x, v)| (x, v.clamp(y_lo, y_hi)))
-                                .collect();
-                            lines.push((
-                                "tracer's standard error".into(),
-                                RGBColor(150, 150, 150),
-                                line,
-                            ));
+                                    .map(|&p| TriangleMarker::new(p, 6, colour.filled())),
+                            ),
+                            2 => chart.draw_series(
+                                points
+                                    .iter()
+                                    .map(|&p| Cross::new(p, 5, colour.stroke_width(2))),
+                            ),
+                            _ => chart.draw_series(
+                                points
+                                    .iter()
+                                    .map(|&p| Rectangle::new([p, p], colour.stroke_width(7))),
+                            ),
                         }
-                        for (method, colour, line) in lines {
-                            if line.is_empty() {
-                                continue;
-                            }
-                            let label = if series.len() > 1 {
-                                format!("{method} ({name})")
-                            } else {
-                                method
-                            };
-                            let style = ShapeStyle::from(&colour).stroke_width(2);
-                            // Series apart by their markers; the first one is drawn solid.
-                            if s == 0 {
-                                chart
-                                    .draw_series(LineSeries::new(line.clone(), style))
-                                    .map_err(|e| e.to_string())?
-                                    .label(label)
-                                    .legend(move |(x, y)| {
-                                        PathElement::new([(x, y), (x + 20, y)], style)
-                                    });
-                            } else {
-                                chart
-                                    .draw_series(DashedLineSeries::new(
-                                        line.clone(),
-                                        6,
-                                        4 * s as u32,
-                                        style,
-                                    ))
-                                    .map_err(|e| e.to_string())?
-                                    .label(label)
-                                    .legend(move |(x, y)| {
-                                        PathElement::new([(x, y), (x + 8, y)], style)
-                                    });
-                            }
-                            match s % 4 {
-                                0 => chart.draw_series(
-                                    line.iter().map(|&p| Circle::new(p, 4, colour.filled())),
-                                ),
-                                1 => chart.draw_series(
-                                    line.iter()
-                                        .map(|&p| TriangleMarker::new(p, 6, colour.filled())),
-                                ),
-                                2 => chart.draw_series(
-                                    line.iter().map(|&p| Cross::new(p, 5, colour.stroke_width(2))),
-                                ),
-                                _ => chart.draw_series(line.iter().map(|&p| {
-                                    Rectangle::new(
-                                        [(p.0, p.1), (p.0, p.1)],
-                                        colour.stroke_width(6),
-                                    )
-                                })),
-                            }
-                            .map_err(|e| e.to_string())?;
-                        }
-                    }
-                    if !lower_panel {
-                        chart
-                            .configure_series_labels()
-                            .background_style(WHITE.mix(0.85))
-                            .border_style(BLACK)
-                            .label_font((font, 13))
-                            .position(SeriesLabelPosition::LowerLeft)
-                            .draw()
-                            .map_err(|e| e.to_string())?;
+                        .map_err(|e| e.to_string())?;
                     }
                     Ok(())
                 }};
@@ -317,18 +360,62 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
         panel(
             &upper,
             format!("{}: gloss I(theta) of each method", sweep.name),
-            "fraction of the incident energy in theta +- aperture",
+            "share of the incident energy in the cone",
             values,
             false,
         )?;
         panel(
             &lower,
-            format!("error against the reference: {}", sweep.reference),
+            format!("relative error against {}", reference_words(&sweep.name)),
             "relative error",
             errors,
             true,
-        )
+        )?;
+        // The legend beside the panels: a line, the series' marker and the label.
+        let mut y = 40;
+        for line in &lines {
+            let style = ShapeStyle::from(&line.colour).stroke_width(2);
+            legend
+                .draw(&PathElement::new([(10, y), (40, y)], style))
+                .map_err(|e| e.to_string())?;
+            legend
+                .draw(&marker_at((25, y), line.series, line.colour))
+                .map_err(|e| e.to_string())?;
+            legend
+                .draw(&Text::new(
+                    line.label.clone(),
+                    (48, y - 7),
+                    (font, 13).into_font(),
+                ))
+                .map_err(|e| e.to_string())?;
+            y += 22;
+        }
+        y += 10;
+        for (label, colour) in [
+            ("vertical lines: where a verdict", RGBColor(80, 80, 80)),
+            ("changes (optics::validity)", RGBColor(80, 80, 80)),
+        ] {
+            legend
+                .draw(&Text::new(label, (10, y - 7), (font, 13).into_font().color(&colour)))
+                .map_err(|e| e.to_string())?;
+            y += 18;
+        }
+        Ok(())
     })
+}
+
+/// The marker of series `series` at a pixel (the legend).
+fn marker_at<'a, DB: DrawingBackend + 'a>(
+    p: (i32, i32),
+    series: usize,
+    colour: RGBColor,
+) -> DynElement<'a, DB, (i32, i32)> {
+    match series % 4 {
+        0 => Circle::new(p, 4, colour.filled()).into_dyn(),
+        1 => TriangleMarker::new(p, 6, colour.filled()).into_dyn(),
+        2 => Cross::new(p, 5, colour.stroke_width(2)).into_dyn(),
+        _ => Rectangle::new([(p.0 - 3, p.1 - 3), (p.0 + 3, p.1 + 3)], colour.filled()).into_dyn(),
+    }
 }
 
 /// Writes `stability-<name>.png` for every sweep into `dir`: all are drawn before any is

@@ -19,6 +19,7 @@ mod grade_study;
 mod optics_reference;
 mod roughness_reference;
 mod speed_accuracy;
+mod stability;
 mod study;
 mod synthesis;
 mod trace_disk_receptor;
