@@ -174,7 +174,11 @@ fn print_table(report: &StabilityReport) {
                     .as_ref()
                     .map(|e| format!("{:.6}", e.total))
                     .unwrap_or_else(|| "-".into()),
-                if p.all_finite { "" } else { "  (non-finite dropped)" }
+                if p.all_finite {
+                    ""
+                } else {
+                    "  (non-finite dropped)"
+                }
             );
         }
         println!("  {}", sweep.summary);

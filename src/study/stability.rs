@@ -8,13 +8,14 @@
 //!
 //! The sweeps (their `name`s):
 //!
-//! * `incidence`: the lamp from 0 to 89.9 deg, dense near grazing, on a Gaussian map of Sq 1 um
+//! * `incidence`: the lamp from 0 to 89.9 deg, dense near grazing, on Gaussian maps of Sq 1 um
 //!   and Lc 10 um (Sdq 0.2, geometric optics valid at normal incidence, doubtful near grazing).
 //!   Periodic edges, so the long grazing spot still lands on surface; the lamp is moved far
 //!   enough that its disk clears the mean plane, and the trace's `below_plane_fraction` and
 //!   warnings are reported.
-//! * `rms_slope`: Sdq = 2 Sq / Lc from 0.01 to 2 at 75 deg, one Gaussian field of Lc 10 um scaled
-//!   in height: the single-bounce facet model loses the light that reflects again.
+//! * `rms_slope`: Sdq = 2 Sq / Lc from 0.01 to 2 at 75 deg, Gaussian fields of Lc 10 um scaled
+//!   in height: the single-bounce facet model loses the light that reflects again, and its
+//!   Smith shadowing is an approximation.
 //! * `sigma_over_lambda`: Sq / lambda from 0.01 to 3 at 75 deg, the map scaled in all three
 //!   directions (Sdq 0.1 throughout), across Eq. 3's Rayleigh limits (g = 1, g = 4) and the
 //!   geometric-optics limits (Tang & Buckius sigma/lambda >= 1, Kirchhoff (k sigma cos)^2 > 10).
@@ -28,6 +29,15 @@
 //!   neighbour (`scattered_filled`, `clustered_filled`; surface::fill).
 //! * `map_size`: centred square crops of one map from 2 x 2 to 2048 x 2048 points (the quick
 //!   preset stops at 128 x 128), each levelled, clipped edges and a lamp that fits the crop.
+//!
+//! The synthetic maps have 4 points per correlation length (the least that keeps the slopes,
+//! docs/physics.md) and are periodic; a periodic map is lit by a spot as wide as the map, so
+//! that every facet of it takes part (a collimated lamp sends each planar facet's light one way:
+//! the gloss of a spot over few facets is lumpy whatever the ray count). Even so one map's gloss
+//! in a 2 deg cone rests on its few facets near the specular slope, so `incidence`, `rms_slope`
+//! and `sigma_over_lambda` average `maps` independent maps at each point (their standard
+//! errors combined); the other sweeps study one map. A clipped map is lit by a spot that fits
+//! it (a third of its side times cos theta, however long the spot grows near grazing).
 //!
 //! With a file, incidence, spot_over_map, masked_fraction and map_size run on the file's map
 //! (clipped edges: a measured map does not tile), rms_slope scales its heights and
@@ -796,7 +806,9 @@ impl Runner<'_, '_> {
         Ok(Sweep {
             name: "spot_over_map".into(),
             parameter: "lamp spot diameter along the plane of incidence / map side".into(),
-            surface: words.replace(", periodic edges", "").replace(", clipped edges", "")
+            surface: words
+                .replace(", periodic edges", "")
+                .replace(", clipped edges", "")
                 + ", clipped (clip) and periodic (periodic) edges",
             reference: "the periodic-edge trace at the same spot (the surface continued)".into(),
             points,
@@ -805,10 +817,7 @@ impl Runner<'_, '_> {
         })
     }
 
-    fn masked_fraction(
-        &mut self,
-        input: Option<&StabilityInput<'_>>,
-    ) -> Result<Sweep, StudyError> {
+    fn masked_fraction(&mut self, input: Option<&StabilityInput<'_>>) -> Result<Sweep, StudyError> {
         let started = Instant::now();
         let (surface, edges, _, words) = self.base(input, 4)?;
         let mut points = Vec::new();
@@ -916,8 +925,9 @@ impl Runner<'_, '_> {
                     "gaussian",
                     format!(
                         "centred square crops of a synthetic Gaussian of {largest} x {largest} \
-                         points (Sq 1 um, Lc 10 um, 1.25 um spacing), each levelled, clipped \
-                         edges"
+                         points (Sq 1 um, Lc 10 um, {} um spacing), each levelled, clipped \
+                         edges",
+                        SYNTHETIC_LC_M / POINTS_PER_LC * 1e6
                     ),
                 )
             }
@@ -1205,8 +1215,12 @@ fn average(results: &[TraceResult]) -> TraceResult {
     }
     let mean_of = |f: fn(&TraceResult) -> f64| results.iter().map(f).sum::<f64>() / n;
     out.gloss = mean_of(|r| r.gloss);
-    out.gloss_standard_error =
-        (results.iter().map(|r| r.gloss_standard_error.powi(2)).sum::<f64>()).sqrt() / n;
+    out.gloss_standard_error = (results
+        .iter()
+        .map(|r| r.gloss_standard_error.powi(2))
+        .sum::<f64>())
+    .sqrt()
+        / n;
     out.reflectance = mean_of(|r| r.reflectance);
     out.specular_reflectance = mean_of(|r| r.specular_reflectance);
     out.diffuse = mean_of(|r| r.diffuse);
@@ -1217,7 +1231,11 @@ fn average(results: &[TraceResult]) -> TraceResult {
     out.missed_fraction = mean_of(|r| r.missed_fraction);
     out.below_plane_fraction = mean_of(|r| r.below_plane_fraction);
     out.mean_bounces = mean_of(|r| r.mean_bounces);
-    let longest = results.iter().map(|r| r.bounce_fractions.len()).max().unwrap_or(0);
+    let longest = results
+        .iter()
+        .map(|r| r.bounce_fractions.len())
+        .max()
+        .unwrap_or(0);
     out.bounce_fractions = (0..longest)
         .map(|k| {
             results
@@ -1276,7 +1294,8 @@ pub fn mask(map: &HeightMap, fraction: f64, clustered: bool, seed: u64) -> Heigh
     let valid: Vec<usize> = (0..nx * ny)
         .filter(|&k| map.heights()[k].is_finite())
         .collect();
-    let target = ((fraction.clamp(0.0, 1.0) * valid.len() as f64).round() as usize).min(valid.len());
+    let target =
+        ((fraction.clamp(0.0, 1.0) * valid.len() as f64).round() as usize).min(valid.len());
     if target == 0 {
         return out;
     }
@@ -1287,7 +1306,10 @@ pub fn mask(map: &HeightMap, fraction: f64, clustered: bool, seed: u64) -> Heigh
         let mut masked = 0usize;
         // Enough disks to cover any target; each stops as soon as the target is reached.
         'disks: for _ in 0..valid.len() * 4 {
-            let (ci, cj) = (rng.random_range(0..nx) as i64, rng.random_range(0..ny) as i64);
+            let (ci, cj) = (
+                rng.random_range(0..nx) as i64,
+                rng.random_range(0..ny) as i64,
+            );
             for dj in -radius..=radius {
                 for di in -radius..=radius {
                     if di * di + dj * dj > radius * radius {
@@ -1398,7 +1420,10 @@ fn percent(value: Option<f64>) -> String {
 }
 
 /// The first x at which a verdict leaves `valid`, in words.
-fn first_not_valid(points: &[StabilityPoint], verdict: impl Fn(&PointVerdicts) -> &Verdict) -> String {
+fn first_not_valid(
+    points: &[StabilityPoint],
+    verdict: impl Fn(&PointVerdicts) -> &Verdict,
+) -> String {
     points
         .iter()
         .find(|p| p.verdicts.as_ref().is_some_and(|v| !verdict(v).valid))
@@ -1407,19 +1432,25 @@ fn first_not_valid(points: &[StabilityPoint], verdict: impl Fn(&PointVerdicts) -
 }
 
 fn summary_incidence(points: &[StabilityPoint]) -> String {
-    let at = |theta: f64| points.iter().find(|p| p.x == theta);
-    let error = |theta: f64| at(theta).and_then(|p| p.errors.facet_model);
+    let mean_error = |range: std::ops::RangeInclusive<f64>| {
+        let errors: Vec<f64> = points
+            .iter()
+            .filter(|p| range.contains(&p.x))
+            .filter_map(|p| p.errors.facet_model)
+            .collect();
+        (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
+    };
     let below = points
         .iter()
         .filter_map(|p| p.energy.as_ref().map(|e| e.below_plane_fraction))
         .fold(0.0f64, f64::max);
     format!(
-        "The facet model is {} off the tracer at 45 deg, {} at 85 deg and {} at 89.9 deg as \
-         masking and multiple scattering grow; geometric optics stops being valid at {} deg; at \
+        "The facet model is {} off the tracer on average from 0 to 45 deg and {} from 88 to \
+         89.9 deg, where masking and light leaving near the horizon dominate; geometric optics \
+         stops being valid at {} deg, while Eq. 3 becomes valid again near grazing (g -> 0); at \
          most {:.2} % of the lamp's rays start below the mean plane.",
-        percent(error(45.0)),
-        percent(error(85.0)),
-        percent(error(89.9)),
+        percent(mean_error(0.0..=45.0)),
+        percent(mean_error(88.0..=90.0)),
         first_not_valid(points, |v| &v.geometric_tracer),
         100.0 * below
     )
@@ -1432,37 +1463,56 @@ fn summary_rms_slope(points: &[StabilityPoint]) -> String {
         p.and_then(|p| p.energy.as_ref().map(|e| e.multiple_scattering_share))
     };
     format!(
-        "The facet model's error against the tracer grows from {} at Sdq {} to {} at Sdq {} as \
-         the light reflected more than once grows from {} to {} of the escaped energy; the facet \
-         verdict leaves valid at Sdq {}.",
+        "The facet model's error against the tracer is {} at Sdq {} and {} at Sdq {} (where \
+         the tracer's own standard error is {}), while the light reflected more than once grows \
+         from {} to {} of the escaped energy; the facet verdict is marginal at Sdq {}.",
         percent(first.and_then(|p| p.errors.facet_model)),
         first.map(|p| p.x).unwrap_or(0.0),
         percent(last.and_then(|p| p.errors.facet_model)),
         last.map(|p| p.x).unwrap_or(0.0),
+        percent(last.and_then(|p| p.errors.tracer_relative_standard_error)),
         percent(share(first)),
         percent(share(last)),
-        first_not_valid(points, |v| &v.facet_model),
+        levels_at(points, ValidityLevel::Marginal, |v| &v.facet_model),
     )
 }
 
 fn summary_sigma(points: &[StabilityPoint]) -> String {
-    let first_at = |level: ValidityLevel, verdict: &dyn Fn(&PointVerdicts) -> &Verdict| {
-        points
-            .iter()
-            .find(|p| p.verdicts.as_ref().is_some_and(|v| verdict(v).level == level))
-            .map(|p| format!("{}", p.x))
-            .unwrap_or_else(|| "nowhere".into())
-    };
+    let eq3 = |level| levels_at(points, level, |v| &v.beckmann_davies);
+    let go = |level| levels_at(points, level, |v| &v.geometric_tracer);
     format!(
-        "Eq. 3 alone is valid up to g = 1 (marginal from Sq/lambda = {}, invalid from {}); the \
-         tracer's geometric optics is invalid below Sq/lambda = 1 (marginal from {}, valid from \
-         {}); the Kirchhoff split joins them, tending to Eq. 3 for g << 1 and to the tracer for \
-         g >> 1.",
-        first_at(ValidityLevel::Marginal, &|v| &v.beckmann_davies),
-        first_at(ValidityLevel::Invalid, &|v| &v.beckmann_davies),
-        first_at(ValidityLevel::Marginal, &|v| &v.geometric_tracer),
-        first_at(ValidityLevel::Valid, &|v| &v.geometric_tracer),
+        "Eq. 3 alone is valid at Sq/lambda {} (g <= 1), marginal at {} and invalid at {}; the \
+         tracer's geometric optics is invalid at {}, marginal at {} and valid at {}; the \
+         Kirchhoff split joins them, tending to Eq. 3 for g << 1 and to the tracer for g >> 1.",
+        eq3(ValidityLevel::Valid),
+        eq3(ValidityLevel::Marginal),
+        eq3(ValidityLevel::Invalid),
+        go(ValidityLevel::Invalid),
+        go(ValidityLevel::Marginal),
+        go(ValidityLevel::Valid),
     )
+}
+
+/// The x values where a verdict has `level`, as a list ("none" when nowhere).
+fn levels_at(
+    points: &[StabilityPoint],
+    level: ValidityLevel,
+    verdict: impl Fn(&PointVerdicts) -> &Verdict,
+) -> String {
+    let xs: Vec<String> = points
+        .iter()
+        .filter(|p| {
+            p.verdicts
+                .as_ref()
+                .is_some_and(|v| verdict(v).level == level)
+        })
+        .map(|p| format!("{}", p.x))
+        .collect();
+    if xs.is_empty() {
+        "none".into()
+    } else {
+        xs.join(", ")
+    }
 }
 
 fn summary_spot(points: &[StabilityPoint]) -> String {
@@ -1504,9 +1554,8 @@ fn spread(values: &[f64]) -> Option<f64> {
 
 fn summary_masked(points: &[StabilityPoint]) -> String {
     let at = |series: &str, x: f64| points.iter().find(|p| p.series == series && p.x == x);
-    let holes = |series: &str| {
-        at(series, 0.5).and_then(|p| p.energy.as_ref().map(|e| e.through_holes))
-    };
+    let holes =
+        |series: &str| at(series, 0.5).and_then(|p| p.energy.as_ref().map(|e| e.through_holes));
     format!(
         "At half the points masked {} (scattered) and {} (clustered) of the light falls through \
          the holes and the gloss is {} and {} off the map without holes; filled from the nearest \
@@ -1589,21 +1638,45 @@ mod tests {
         assert!(StabilityOptions::quick().validate().is_ok());
         let good = StabilityOptions::quick();
         for bad in [
-            StabilityOptions { rays: 0, ..good.clone() },
-            StabilityOptions { map_points: 4, ..good.clone() },
-            StabilityOptions { max_map_size: 1, ..good.clone() },
-            StabilityOptions { wavelength_m: f64::NAN, ..good.clone() },
-            StabilityOptions { aperture_deg: 0.0, ..good.clone() },
-            StabilityOptions { n: 1.0, ..good.clone() },
+            StabilityOptions {
+                rays: 0,
+                ..good.clone()
+            },
+            StabilityOptions {
+                map_points: 4,
+                ..good.clone()
+            },
+            StabilityOptions {
+                max_map_size: 1,
+                ..good.clone()
+            },
+            StabilityOptions {
+                wavelength_m: f64::NAN,
+                ..good.clone()
+            },
+            StabilityOptions {
+                aperture_deg: 0.0,
+                ..good.clone()
+            },
+            StabilityOptions {
+                n: 1.0,
+                ..good.clone()
+            },
         ] {
-            assert!(matches!(bad.validate(), Err(StudyError::InvalidParameter(_))), "{bad:?}");
+            assert!(
+                matches!(bad.validate(), Err(StudyError::InvalidParameter(_))),
+                "{bad:?}"
+            );
         }
     }
 
     #[test]
     fn map_sizes_stop_at_the_largest_and_at_the_file() {
         let quick = StabilityOptions::quick();
-        assert_eq!(map_sizes(&quick, None), vec![2, 3, 4, 6, 8, 16, 32, 64, 128]);
+        assert_eq!(
+            map_sizes(&quick, None),
+            vec![2, 3, 4, 6, 8, 16, 32, 64, 128]
+        );
         let map = HeightMap::new(100, 50, 1e-6, 1e-6, vec![0.0; 5000]).unwrap();
         assert_eq!(
             map_sizes(&quick, Some(&map)),

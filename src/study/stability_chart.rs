@@ -22,9 +22,12 @@ fn log_x(name: &str) -> bool {
 /// The methods, their colours and how each reads its value and its error.
 type Read = fn(&StabilityPoint) -> Option<f64>;
 const METHODS: [(&str, RGBColor, Read, Read); 5] = [
-    ("tracer", RGBColor(0, 114, 178), |p| p.methods.tracer, |p| {
-        p.errors.tracer
-    }),
+    (
+        "tracer",
+        RGBColor(0, 114, 178),
+        |p| p.methods.tracer,
+        |p| p.errors.tracer,
+    ),
     (
         "facet model",
         RGBColor(170, 40, 40),
@@ -148,12 +151,12 @@ fn lines_of(sweep: &Sweep) -> Vec<Line> {
                 continue;
             }
             if *method == "coherent + trace"
-                && points.iter().all(|p| {
-                    match (p.methods.coherent_plus_trace, p.methods.tracer) {
+                && points.iter().all(
+                    |p| match (p.methods.coherent_plus_trace, p.methods.tracer) {
                         (Some(a), Some(b)) => (a - b).abs() <= 1e-6 * (a.abs() + b.abs()) + 1e-12,
                         _ => true,
-                    }
-                })
+                    },
+                )
             {
                 continue;
             }
@@ -238,12 +241,16 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
         x_hi += pad;
     }
     let lines = lines_of(sweep);
-    let values = log_range(lines.iter().flat_map(|l| l.values.iter().map(|p| p.1)), 1e-9)
-        .ok_or_else(|| {
-            ChartError::Empty(format!("no positive value in the sweep {}", sweep.name))
-        })?;
-    let errors = log_range(lines.iter().flat_map(|l| l.errors.iter().map(|p| p.1)), 1e-9)
-        .unwrap_or((1e-4, 1.0));
+    let values = log_range(
+        lines.iter().flat_map(|l| l.values.iter().map(|p| p.1)),
+        1e-9,
+    )
+    .ok_or_else(|| ChartError::Empty(format!("no positive value in the sweep {}", sweep.name)))?;
+    let errors = log_range(
+        lines.iter().flat_map(|l| l.errors.iter().map(|p| p.1)),
+        1e-9,
+    )
+    .unwrap_or((1e-4, 1.0));
     let marks = transitions(sweep, logarithmic);
     let font = font();
     render_png(|root| {
@@ -396,7 +403,11 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
             ("changes (optics::validity)", RGBColor(80, 80, 80)),
         ] {
             legend
-                .draw(&Text::new(label, (10, y - 7), (font, 13).into_font().color(&colour)))
+                .draw(&Text::new(
+                    label,
+                    (10, y - 7),
+                    (font, 13).into_font().color(&colour),
+                ))
                 .map_err(|e| e.to_string())?;
             y += 18;
         }

@@ -161,12 +161,20 @@ fn the_eq3_verdict_changes_at_g_1_and_g_4() {
         .rposition(|p| p.verdicts.as_ref().unwrap().beckmann_davies.level == Valid)
         .unwrap();
     assert!(last_valid < first_invalid);
-    assert!(sweep.points[last_valid + 1..first_invalid]
-        .iter()
-        .all(|p| p.verdicts.as_ref().unwrap().beckmann_davies.level == Marginal));
-    assert!(sweep.points[first_invalid..]
-        .iter()
-        .all(|p| p.verdicts.as_ref().unwrap().beckmann_davies.level == Invalid));
+    assert!(sweep.points[last_valid + 1..first_invalid].iter().all(|p| p
+        .verdicts
+        .as_ref()
+        .unwrap()
+        .beckmann_davies
+        .level
+        == Marginal));
+    assert!(sweep.points[first_invalid..].iter().all(|p| p
+        .verdicts
+        .as_ref()
+        .unwrap()
+        .beckmann_davies
+        .level
+        == Invalid));
 }
 
 #[test]
@@ -228,27 +236,18 @@ fn the_split_joins_eq3_and_the_tracer() {
         .iter()
         .filter_map(|p| p.errors.beckmann_davies)
         .collect();
-    assert!(eq3_errors.windows(2).all(|w| w[1] >= w[0]), "{eq3_errors:?}");
+    assert!(
+        eq3_errors.windows(2).all(|w| w[1] >= w[0]),
+        "{eq3_errors:?}"
+    );
     assert!(*eq3_errors.last().unwrap() > 0.5);
 }
 
 #[test]
 fn the_facet_models_error_grows_with_slope() {
     let sweep = sweep("rms_slope");
-    let gentle = mean(
-        sweep
-            .points
-            .iter()
-            .filter(|p| p.x <= 0.1)
-            .map(facet_error),
-    );
-    let steep = mean(
-        sweep
-            .points
-            .iter()
-            .filter(|p| p.x >= 0.2)
-            .map(facet_error),
-    );
+    let gentle = mean(sweep.points.iter().filter(|p| p.x <= 0.1).map(facet_error));
+    let steep = mean(sweep.points.iter().filter(|p| p.x >= 0.2).map(facet_error));
     assert!(gentle < 0.03, "{gentle}");
     assert!(steep > 3.0 * gentle, "gentle {gentle}, steep {steep}");
     // The share of light reflected more than once grows with the slope.
@@ -265,7 +264,10 @@ fn the_facet_models_error_grows_with_slope() {
         .filter(|p| p.x >= 0.2)
         .map(|p| share(&p))
         .fold(1.0, f64::min);
-    assert!(least_steep > most_gentle + 0.01, "{most_gentle} {least_steep}");
+    assert!(
+        least_steep > most_gentle + 0.01,
+        "{most_gentle} {least_steep}"
+    );
     // The facet verdict is marginal at best once shadowing or multiple scattering matter.
     for p in sweep.points.iter().filter(|p| p.x >= 0.5) {
         assert_ne!(
@@ -280,11 +282,19 @@ fn the_facet_models_error_grows_towards_grazing_incidence() {
     let sweep = sweep("incidence");
     let low = mean(sweep.points.iter().filter(|p| p.x <= 45.0).map(facet_error));
     let grazing = mean(sweep.points.iter().filter(|p| p.x >= 88.0).map(facet_error));
-    assert!(grazing > 2.0 * low && grazing > 0.1, "low {low}, grazing {grazing}");
+    assert!(
+        grazing > 2.0 * low && grazing > 0.1,
+        "low {low}, grazing {grazing}"
+    );
     for p in &sweep.points {
         let e = p.energy.as_ref().unwrap();
         // The lamp was placed so that its disk clears the mean plane.
-        assert!(e.below_plane_fraction < 1e-3, "{}: {}", p.x, e.below_plane_fraction);
+        assert!(
+            e.below_plane_fraction < 1e-3,
+            "{}: {}",
+            p.x,
+            e.below_plane_fraction
+        );
         assert!(p.warnings.is_empty(), "{}: {:?}", p.x, p.warnings);
     }
     // Near grazing every surface looks smooth to a wave: g = (4 pi sigma cos / lambda)^2 falls
@@ -293,7 +303,14 @@ fn the_facet_models_error_grows_towards_grazing_incidence() {
     let verdicts = last.verdicts.as_ref().unwrap();
     assert!(verdicts.beckmann_davies.valid);
     assert!(!verdicts.geometric_tracer.valid);
-    assert!(sweep.points[0].verdicts.as_ref().unwrap().geometric_tracer.valid);
+    assert!(
+        sweep.points[0]
+            .verdicts
+            .as_ref()
+            .unwrap()
+            .geometric_tracer
+            .valid
+    );
 }
 
 #[test]
@@ -306,7 +323,11 @@ fn periodic_edges_lose_nothing_and_clipped_ones_more_as_the_spot_grows() {
     let clip = series(sweep, "clip");
     assert!(lost(clip[0]) < 0.01);
     assert!(lost(clip.last().unwrap()) > 0.8);
-    let beyond: Vec<f64> = clip.iter().filter(|p| p.x >= 1.0).map(|p| lost(p)).collect();
+    let beyond: Vec<f64> = clip
+        .iter()
+        .filter(|p| p.x >= 1.0)
+        .map(|p| lost(p))
+        .collect();
     assert!(
         beyond.windows(2).all(|w| w[1] > w[0]),
         "lost through the side: {beyond:?}"
@@ -483,8 +504,9 @@ fn the_command_writes_the_json_the_charts_and_the_csv() {
         for key in ["geometric_tracer", "beckmann_davies", "facet_model"] {
             assert!(point["verdicts"][key]["reason"].is_string(), "{key}");
         }
-        let png = std::fs::read(out.join(format!("stability-{}.png", sweep["name"].as_str().unwrap())))
-            .unwrap();
+        let png =
+            std::fs::read(out.join(format!("stability-{}.png", sweep["name"].as_str().unwrap())))
+                .unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     }
     let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
