@@ -1054,7 +1054,7 @@ impl Runner<'_, '_> {
                 ..Receptor::default()
             },
             rays: self.options.rays,
-            material: self.material.clone(),
+            material: self.material,
             edges: case.edges,
             seed: self.options.seed,
             ..TraceConfig::default()
