@@ -1446,12 +1446,23 @@ fn summary_incidence(points: &[StabilityPoint]) -> String {
         .fold(0.0f64, f64::max);
     format!(
         "The facet model is {} off the tracer on average from 0 to 45 deg and {} from 88 to \
-         89.9 deg, where masking and light leaving near the horizon dominate; geometric optics \
-         stops being valid at {} deg, while Eq. 3 becomes valid again near grazing (g -> 0); at \
-         most {:.2} % of the lamp's rays start below the mean plane.",
+         89.9 deg, where masking and light leaving near the horizon dominate; {}, while Eq. 3 \
+         becomes valid again near grazing (g -> 0); at most {:.2} % of the lamp's rays start \
+         below the mean plane.",
         percent(mean_error(0.0..=45.0)),
         percent(mean_error(88.0..=90.0)),
-        first_not_valid(points, |v| &v.geometric_tracer),
+        if points
+            .first()
+            .and_then(|p| p.verdicts.as_ref())
+            .is_some_and(|v| v.geometric_tracer.valid)
+        {
+            format!(
+                "geometric optics stops being valid at {} deg",
+                first_not_valid(points, |v| &v.geometric_tracer)
+            )
+        } else {
+            "geometric optics is not valid at any incidence on this surface".into()
+        },
         100.0 * below
     )
 }
