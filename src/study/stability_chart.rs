@@ -295,7 +295,7 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
                                     EmptyElement::at((x, y_hi))
                                         + Text::new(
                                             label.clone(),
-                                            (4, 4 + 15 * (k as i32 % 4)),
+                                            (4, 4 + 15 * k as i32),
                                             (font, 13).into_font().color(&colour),
                                         ),
                                 ))
