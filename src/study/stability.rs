@@ -1582,17 +1582,22 @@ fn summary_masked(points: &[StabilityPoint]) -> String {
 
 fn summary_size(points: &[StabilityPoint]) -> String {
     let failed = points.iter().filter(|p| p.error.is_some()).count();
+    // The smallest side from which every larger map is within 10 % of the largest.
     let within = points
         .iter()
-        .find(|p| {
-            p.errors.tracer.is_some_and(|e| e < 0.1)
-                || (p.errors.tracer.is_none() && p.error.is_none())
+        .rposition(|p| {
+            p.error.is_some() || p.errors.tracer.is_some_and(|e| e >= 0.1) || {
+                p.errors.tracer.is_none() && p.methods.tracer.is_none()
+            }
         })
+        .map_or(0, |k| k + 1);
+    let within = points
+        .get(within)
         .map(|p| format!("{}", p.x))
         .unwrap_or_else(|| "nowhere".into());
     format!(
         "Every map from {} to {} points a side gives finite numbers ({} with a clear error \
-         instead); the gloss is within 10 % of the largest map's from {} points a side on.",
+         instead); the gloss stays within 10 % of the largest map's from {} points a side on.",
         points.first().map(|p| p.x).unwrap_or(0.0),
         points.last().map(|p| p.x).unwrap_or(0.0),
         failed,

@@ -112,7 +112,8 @@ fn log_range(values: impl Iterator<Item = f64>, floor: f64) -> Option<(f64, f64)
         .filter(|v| v.is_finite() && *v > 0.0)
         .map(|v| v.max(floor))
         .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    (lo <= hi).then(|| (lo / 2.0, hi * 2.0))
+    // Five decades below the largest value are enough: what is smaller sits on the axis.
+    (lo <= hi).then(|| (lo.max(hi * 1e-5) / 2.0, hi * 2.0))
 }
 
 /// A short name of a sweep's reference, for the error panel's caption.
