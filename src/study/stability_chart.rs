@@ -107,13 +107,14 @@ fn transitions(sweep: &Sweep, logarithmic: bool) -> Vec<(f64, String, RGBColor)>
 }
 
 /// Lower and upper ends of a log axis holding `values` (positive ones), with a margin.
-fn log_range(values: impl Iterator<Item = f64>, floor: f64) -> Option<(f64, f64)> {
+/// `decades`: the lower end is at least the largest value times it (what is smaller sits on the
+/// axis).
+fn log_range(values: impl Iterator<Item = f64>, floor: f64, decades: f64) -> Option<(f64, f64)> {
     let (lo, hi) = values
         .filter(|v| v.is_finite() && *v > 0.0)
         .map(|v| v.max(floor))
         .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    // Five decades below the largest value are enough: what is smaller sits on the axis.
-    (lo <= hi).then(|| (lo.max(hi * 1e-5) / 2.0, hi * 2.0))
+    (lo <= hi).then(|| (lo.max(hi * decades) / 2.0, hi * 2.0))
 }
 
 /// A short name of a sweep's reference, for the error panel's caption.
@@ -242,14 +243,18 @@ pub fn stability_chart_png(sweep: &Sweep) -> Result<Vec<u8>, ChartError> {
         x_hi += pad;
     }
     let lines = lines_of(sweep);
+    // Gloss: five decades below the largest are enough. Errors: down to 1e-6, below which
+    // they are rounding.
     let values = log_range(
         lines.iter().flat_map(|l| l.values.iter().map(|p| p.1)),
-        1e-9,
+        1e-12,
+        1e-5,
     )
     .ok_or_else(|| ChartError::Empty(format!("no positive value in the sweep {}", sweep.name)))?;
     let errors = log_range(
         lines.iter().flat_map(|l| l.errors.iter().map(|p| p.1)),
-        1e-9,
+        1e-6,
+        0.0,
     )
     .unwrap_or((1e-4, 1.0));
     let marks = transitions(sweep, logarithmic);
