@@ -42,7 +42,7 @@ pub(crate) fn font() -> &'static str {
 }
 
 /// Draws into an RGB buffer of [`CHART_SIZE`] with `draw`, then writes it as PNG to `path`.
-pub(crate) fn render(
+fn render(
     path: &Path,
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<(), String>,
 ) -> Result<(), ChartError> {
