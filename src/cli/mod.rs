@@ -13,6 +13,7 @@ mod model_choice_args;
 mod progress;
 mod representative;
 mod scales;
+mod stability;
 mod stats;
 mod study;
 mod synth;
@@ -60,6 +61,9 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Every method's gloss error against its cost on one map (the speed-accuracy chart).
     Accuracy(accuracy::AccuracyArgs),
+    /// Where methods fail: six sweeps (incidence, slope, Sq/lambda, spot size, holes, map size)
+    /// with every method's value, error, verdict and energy accounting.
+    Stability(stability::StabilityArgs),
 }
 
 /// Options of the desktop app.
@@ -164,5 +168,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Model(args) => model::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Accuracy(args) => accuracy::run(&args),
+        Command::Stability(args) => stability::run(&args),
     }
 }

@@ -4,7 +4,8 @@
 //! ([`gloss`], Section 4C, Tables 2 and 3), a study of several grades as one unit against the
 //! goniometer's values ([`grade_study`], described by a [`manifest`], with the synthetic
 //! [`demo`] and the [`agreement`] statistics), every method's error against its cost
-//! ([`speed_accuracy`]), and the cheapest model that meets a precision ([`model_choice`]).
+//! ([`speed_accuracy`]), where each method fails ([`stability`]), and the cheapest model that
+//! meets a precision ([`model_choice`]).
 
 pub mod agreement;
 pub mod benchmark;
@@ -19,6 +20,8 @@ pub mod model_choice;
 pub mod multiscale;
 pub mod representative;
 pub mod speed_accuracy;
+pub mod stability;
+pub mod stability_chart;
 pub mod study_chart;
 
 pub use crate::surface::synthesis::PaperGrade;

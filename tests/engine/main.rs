@@ -20,6 +20,7 @@ mod model_choice;
 mod optics_reference;
 mod roughness_reference;
 mod speed_accuracy;
+mod stability;
 mod study;
 mod synthesis;
 mod trace_disk_receptor;
