@@ -10,6 +10,7 @@ use raw_window_handle::{
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, TryRecvError};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// What the chosen path is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,10 +50,30 @@ pub struct DialogRequest {
     pub kind: DialogKind,
 }
 
-/// What shows a dialog over the app's window (when known) and waits for the user's answer (None:
-/// cancelled). The app uses the system's dialog ([`system_dialog`]); tests script one.
+/// How a dialog ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DialogAnswer {
+    /// The user chose this path.
+    Chosen(PathBuf),
+    /// The user closed the dialog.
+    Cancelled,
+    /// No dialog could be shown (why, in words): the app asks for the path in its own window.
+    Unavailable(String),
+}
+
+impl From<Option<PathBuf>> for DialogAnswer {
+    fn from(answer: Option<PathBuf>) -> Self {
+        answer.map_or(DialogAnswer::Cancelled, DialogAnswer::Chosen)
+    }
+}
+
+/// What shows a dialog over the app's window (when known) and waits for the user's answer. The
+/// app uses the system's dialog ([`system_dialog`]); tests script one.
 pub type DialogBackend =
-    Arc<dyn Fn(&DialogRequest, Option<&ParentWindow>) -> Option<PathBuf> + Send + Sync>;
+    Arc<dyn Fn(&DialogRequest, Option<&ParentWindow>) -> DialogAnswer + Send + Sync>;
+
+/// A dialog that closes without a path sooner than this never opened: nobody cancels that fast.
+pub const NO_DIALOG_WITHIN: Duration = Duration::from_millis(300);
 
 /// The app's window, as the system knows it: a dialog given it opens over the window and stays
 /// in front of it (the XDG portal centres it there).
@@ -92,8 +113,14 @@ impl HasDisplayHandle for ParentWindow {
     }
 }
 
-/// The system's file dialog (the XDG desktop portal on Linux), through rfd, over `parent`.
-pub fn system_dialog(request: &DialogRequest, parent: Option<&ParentWindow>) -> Option<PathBuf> {
+/// The system's file dialog (the XDG desktop portal on Linux), through rfd, over `parent`. Without
+/// a portal (a plain X session, a container, a minimal window manager) rfd returns at once with
+/// nothing: that, or no session bus at all, is [`DialogAnswer::Unavailable`].
+pub fn system_dialog(request: &DialogRequest, parent: Option<&ParentWindow>) -> DialogAnswer {
+    if let Some(reason) = no_session_bus() {
+        return DialogAnswer::Unavailable(reason);
+    }
+    let started = Instant::now();
     let mut dialog = rfd::AsyncFileDialog::new().set_title(&request.title);
     if let Some(parent) = parent {
         dialog = dialog.set_parent(parent);
@@ -115,13 +142,34 @@ pub fn system_dialog(request: &DialogRequest, parent: Option<&ParentWindow>) -> 
                 .save_file(),
         ),
     };
-    chosen.map(|handle| handle.path().to_path_buf())
+    match chosen {
+        Some(handle) => DialogAnswer::Chosen(handle.path().to_path_buf()),
+        None if started.elapsed() < NO_DIALOG_WITHIN => DialogAnswer::Unavailable(
+            "the desktop's file dialog did not open (is xdg-desktop-portal running?)".into(),
+        ),
+        None => DialogAnswer::Cancelled,
+    }
+}
+
+/// Why the XDG portal cannot be reached, when there is no D-Bus session bus to reach it by.
+fn no_session_bus() -> Option<String> {
+    if !cfg!(target_os = "linux") || std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some() {
+        return None;
+    }
+    let default_bus = std::env::var_os("XDG_RUNTIME_DIR")
+        .map(|dir| std::path::Path::new(&dir).join("bus"))
+        .is_some_and(|bus| bus.exists());
+    (!default_bus).then(|| {
+        "there is no D-Bus session bus, so the desktop's file dialog (xdg-desktop-portal) \
+         cannot be reached"
+            .into()
+    })
 }
 
 /// The open dialog, if any.
 pub struct Dialogs {
     backend: DialogBackend,
-    open: Option<(DialogPurpose, Receiver<Option<PathBuf>>)>,
+    open: Option<(DialogRequest, Receiver<DialogAnswer>)>,
 }
 
 impl Dialogs {
@@ -151,7 +199,7 @@ impl Dialogs {
         let (sender, receiver) = channel();
         let backend = Arc::clone(&self.backend);
         let ctx = ctx.clone();
-        let purpose = request.purpose;
+        let asked = request.clone();
         std::thread::Builder::new()
             .name("file dialog".into())
             .spawn(move || {
@@ -161,23 +209,20 @@ impl Dialogs {
                 ctx.request_repaint();
             })
             .map_err(|e| format!("cannot open the file dialog: {e}"))?;
-        self.open = Some((purpose, receiver));
+        self.open = Some((asked, receiver));
         Ok(())
     }
 
-    /// The path the user chose, once the dialog has closed with one (None while it is open, and
-    /// when it was cancelled).
-    pub fn poll(&mut self) -> Option<(DialogPurpose, PathBuf)> {
-        let (purpose, receiver) = self.open.as_ref()?;
-        let purpose = *purpose;
+    /// The request and how its dialog ended, once it has (None while it is open).
+    pub fn poll(&mut self) -> Option<(DialogRequest, DialogAnswer)> {
+        let (_, receiver) = self.open.as_ref()?;
         let answer = match receiver.try_recv() {
             Ok(answer) => answer,
             Err(TryRecvError::Empty) => return None,
             // The dialog thread ended without an answer (it panicked): treat as cancelled.
-            Err(TryRecvError::Disconnected) => None,
+            Err(TryRecvError::Disconnected) => DialogAnswer::Cancelled,
         };
-        self.open = None;
-        answer.map(|path| (purpose, path))
+        self.open.take().map(|(request, _)| (request, answer))
     }
 }
 
@@ -221,13 +266,12 @@ pub fn save_request(
 mod tests {
     use super::*;
     use std::sync::Mutex;
-    use std::time::{Duration, Instant};
 
-    fn wait_for(dialogs: &mut Dialogs) -> Option<(DialogPurpose, PathBuf)> {
+    fn wait_for(dialogs: &mut Dialogs) -> Option<(DialogPurpose, DialogAnswer)> {
         let deadline = Instant::now() + Duration::from_secs(10);
         while dialogs.is_open() && Instant::now() < deadline {
-            if let Some(answer) = dialogs.poll() {
-                return Some(answer);
+            if let Some((request, answer)) = dialogs.poll() {
+                return Some((request.purpose, answer));
             }
             std::thread::sleep(Duration::from_millis(2));
         }
@@ -251,7 +295,7 @@ mod tests {
                 .lock()
                 .unwrap()
                 .push((request.clone(), window));
-            gate.lock().unwrap().recv().unwrap_or(None)
+            DialogAnswer::from(gate.lock().unwrap().recv().unwrap_or(None))
         });
         let mut dialogs = Dialogs::new(backend);
         let ctx = egui::Context::default();
@@ -275,7 +319,10 @@ mod tests {
         release.send(Some(PathBuf::from("/tmp/a.json"))).unwrap();
         assert_eq!(
             wait_for(&mut dialogs),
-            Some((DialogPurpose::SaveScene, PathBuf::from("/tmp/a.json")))
+            Some((
+                DialogPurpose::SaveScene,
+                DialogAnswer::Chosen(PathBuf::from("/tmp/a.json"))
+            ))
         );
         assert!(!dialogs.is_open());
         // The backend got the request and the window to open over.
@@ -290,11 +337,10 @@ mod tests {
             )
             .unwrap();
         release.send(None).unwrap();
-        let deadline = Instant::now() + Duration::from_secs(10);
-        while dialogs.is_open() && Instant::now() < deadline {
-            assert!(dialogs.poll().is_none());
-            std::thread::sleep(Duration::from_millis(2));
-        }
+        assert_eq!(
+            wait_for(&mut dialogs),
+            Some((DialogPurpose::OpenScene, DialogAnswer::Cancelled))
+        );
         assert!(!dialogs.is_open());
     }
 }

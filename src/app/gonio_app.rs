@@ -3,11 +3,12 @@
 //! `layout.rs`, the panels and `view3d`.
 
 use super::dialogs::{
-    system_dialog, DialogBackend, DialogPurpose, DialogRequest, Dialogs, ParentWindow,
+    system_dialog, DialogAnswer, DialogBackend, DialogPurpose, DialogRequest, Dialogs, ParentWindow,
 };
 use super::file_jobs::{FileJob, FileJobs, FileOutcome};
 use super::loader::{LoadMessage, LoadProgress, LoadRequest, LoadedSurface, Loader};
 use super::notifications::Notifications;
+use super::path_prompt::{PathPrompt, PromptOutcome};
 use super::screenshot::ScreenshotTask;
 use super::state::{CurveEntry, Scene, SurfaceEntry, SurfaceSource, ViewSettings};
 use super::view3d::{Camera, OverlayCache, View3d};
@@ -155,6 +156,8 @@ pub(crate) struct Runtime {
     pub(crate) files: Option<FileJobs>,
     /// The open file dialog (on its own thread).
     pub(crate) dialogs: Dialogs,
+    /// The app's own path field, when the system's dialog could not be shown.
+    pub(crate) path_prompt: Option<PathPrompt>,
     /// The egui context (for screenshot requests made outside a frame).
     pub(crate) ctx: egui::Context,
     /// The app's window, for file dialogs to open over (None without a native window).
@@ -299,6 +302,7 @@ impl GonioApp {
                 loader,
                 files,
                 dialogs: Dialogs::new(Arc::new(system_dialog)),
+                path_prompt: None,
                 ctx: ctx.clone(),
                 parent_window: None,
                 view3d: None,
@@ -659,8 +663,18 @@ impl GonioApp {
     /// Handles loader and worker answers and sends a new trace request when the scene changed.
     pub(crate) fn pump(&mut self) {
         self.sync_scene_lists();
-        if let Some((purpose, path)) = self.runtime.dialogs.poll() {
-            self.handle_dialog_answer(purpose, path);
+        match self.runtime.dialogs.poll() {
+            Some((request, DialogAnswer::Chosen(path))) => {
+                self.handle_dialog_answer(request.purpose, path)
+            }
+            Some((request, DialogAnswer::Unavailable(reason))) => {
+                self.notifications.warning(
+                    format!("no file dialog: {reason}; type the path instead"),
+                    self.now,
+                );
+                self.runtime.path_prompt = Some(PathPrompt::new(request, reason));
+            }
+            Some((_, DialogAnswer::Cancelled)) | None => {}
         }
         let file_outcomes = self
             .runtime
@@ -710,9 +724,30 @@ impl GonioApp {
         self.runtime.dialogs = Dialogs::new(backend);
     }
 
-    /// Whether a file dialog is open.
+    /// Whether a file dialog (or the path field standing in for one) is open.
     pub fn is_dialog_open(&self) -> bool {
-        self.runtime.dialogs.is_open()
+        self.runtime.dialogs.is_open() || self.runtime.path_prompt.is_some()
+    }
+
+    /// The path field standing in for the system's dialog, while it is open.
+    pub fn path_prompt(&self) -> Option<&PathPrompt> {
+        self.runtime.path_prompt.as_ref()
+    }
+
+    /// Draws the path field when it is open and acts on its answer.
+    pub(crate) fn path_prompt_ui(&mut self, ctx: &egui::Context) {
+        let Some(prompt) = &mut self.runtime.path_prompt else {
+            return;
+        };
+        match prompt.ui(ctx) {
+            Some(PromptOutcome::Chosen(path)) => {
+                let purpose = prompt.request.purpose;
+                self.runtime.path_prompt = None;
+                self.handle_dialog_answer(purpose, path);
+            }
+            Some(PromptOutcome::Cancelled) => self.runtime.path_prompt = None,
+            None => {}
+        }
     }
 
     fn handle_dialog_answer(&mut self, purpose: DialogPurpose, path: PathBuf) {

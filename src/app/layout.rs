@@ -56,7 +56,7 @@ impl GonioApp {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
                 // One file dialog at a time: the others wait until it closes.
-                let free = !self.runtime.dialogs.is_open();
+                let free = !self.is_dialog_open();
                 if ui
                     .add_enabled(free, egui::Button::new("Open height map…"))
                     .clicked()
@@ -245,6 +245,7 @@ impl GonioApp {
             }
         });
         self.study_windows_ui(&ctx);
+        self.path_prompt_ui(&ctx);
         self.notifications.show(&ctx);
         self.pump();
         if self.is_busy() {

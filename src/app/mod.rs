@@ -21,6 +21,7 @@ pub mod loader;
 pub mod mesh;
 pub mod normalise;
 pub mod notifications;
+pub mod path_prompt;
 pub mod plots;
 pub mod representative_view;
 pub mod screenshot;

@@ -7,7 +7,8 @@ use eframe::egui::accesskit::Role;
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use gonio::app::controls::LAMP_POLAR_LABEL;
-use gonio::app::dialogs::{DialogBackend, DialogKind, DialogPurpose, DialogRequest};
+use gonio::app::dialogs::{DialogAnswer, DialogBackend, DialogKind, DialogPurpose, DialogRequest};
+use gonio::app::path_prompt::PATH_FIELD_LABEL;
 use gonio::app::GonioApp;
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, Sender};
@@ -26,7 +27,7 @@ fn scripted_dialog() -> (
     let answers = Mutex::new(answers);
     let backend: DialogBackend = Arc::new(move |request: &DialogRequest, _parent| {
         let _ = asked.lock().unwrap().send(request.clone());
-        answers.lock().unwrap().recv().ok().flatten()
+        DialogAnswer::from(answers.lock().unwrap().recv().ok().flatten())
     });
     (backend, requests, answer)
 }
@@ -108,4 +109,65 @@ fn the_window_keeps_working_while_a_file_dialog_is_open_and_acts_on_the_answer()
     answer.send(None).unwrap();
     wait_until_the_dialog_closes(&mut harness);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn without_a_file_dialog_the_app_asks_for_the_path_and_confirms_the_save() {
+    let mut harness = harness();
+    let backend: DialogBackend = Arc::new(|_request: &DialogRequest, _parent| {
+        DialogAnswer::Unavailable("the desktop's file dialog did not open".into())
+    });
+    harness.state_mut().set_dialog_backend(backend);
+    open_file_menu_item(&mut harness, "Save scene…");
+    for _ in 0..100 {
+        harness.step();
+        if harness.state().path_prompt().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(harness.state().path_prompt().is_some(), "no path field");
+    harness.run_steps(2);
+    harness.get_by_label_contains("No file dialog: the desktop's file dialog did not open");
+    // A folder that does not exist is refused with a reason, and nothing is written.
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/scene.json");
+    let field = harness.get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL);
+    field.focus();
+    harness.run_steps(1);
+    harness.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
+    harness.run_steps(1);
+    harness
+        .get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL)
+        .type_text(&missing.display().to_string());
+    harness.run_steps(2);
+    harness.get_by_label("Save").click();
+    harness.run_steps(2);
+    harness.get_by_label_contains("does not exist");
+    assert!(!missing.exists());
+    // A path in a folder that exists is saved, without the extension typed, and confirmed.
+    let chosen = dir.path().join("mine");
+    let field = harness.get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL);
+    field.focus();
+    harness.run_steps(1);
+    harness.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
+    harness.run_steps(1);
+    harness
+        .get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL)
+        .type_text(&chosen.display().to_string());
+    harness.run_steps(2);
+    harness.get_by_label("Save").click();
+    harness.run_steps(2);
+    assert!(harness.state().path_prompt().is_none());
+    settle(&mut harness);
+    let written = dir.path().join("mine.json");
+    assert!(written.is_file(), "the scene was not written");
+    let confirmed = format!("saved scene {}", written.display());
+    let texts: Vec<String> = harness
+        .state()
+        .notifications()
+        .iter()
+        .map(|n| n.text.clone())
+        .collect();
+    assert!(texts.contains(&confirmed), "{texts:?}");
 }
