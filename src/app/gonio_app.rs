@@ -145,6 +145,7 @@ pub struct GonioApp {
     pub(crate) study_view: super::study_view::StudyView,
     pub(crate) representative_view: super::representative_view::RepresentativeView,
     pub(crate) accuracy_view: super::accuracy_view::AccuracyView,
+    pub(crate) stability_view: super::stability_view::StabilityView,
 }
 
 /// What the app runs with: its background threads, its window, its GPU, and whether it saves its
@@ -313,6 +314,7 @@ impl GonioApp {
             study_view: Default::default(),
             representative_view: Default::default(),
             accuracy_view: Default::default(),
+            stability_view: Default::default(),
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();
@@ -1146,6 +1148,10 @@ impl GonioApp {
     /// The grade-study window (its path field, its result).
     pub fn study_view_mut(&mut self) -> &mut super::study_view::StudyView {
         &mut self.study_view
+    }
+    /// The where-methods-fail window.
+    pub fn stability_view_mut(&mut self) -> &mut super::stability_view::StabilityView {
+        &mut self.stability_view
     }
     /// The speed-accuracy window.
     pub fn accuracy_view_mut(&mut self) -> &mut super::accuracy_view::AccuracyView {

@@ -26,6 +26,7 @@ pub mod plots;
 pub mod representative_view;
 pub mod screenshot;
 pub mod spectra;
+pub mod stability_view;
 pub mod state;
 pub mod study_view;
 mod study_windows;

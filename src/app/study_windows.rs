@@ -1,17 +1,18 @@
 //! The app's study windows ([`super::study_view`], [`super::representative_view`],
-//! [`super::accuracy_view`]) wired to the menu, the file dialogs, the file thread and the scene.
+//! [`super::accuracy_view`], [`super::stability_view`]) wired to the menu, the file dialogs, the file thread and the scene.
 
 use super::accuracy_view::SettingChange;
 use super::dialogs::{open_request, save_request, DialogPurpose};
 use super::file_jobs::{FileJob, StudyExport};
 use super::gonio_app::GonioApp;
 use super::representative_view::RepresentativeKey;
+use super::stability_view::StabilityKey;
 use super::study_view::StudyRequest;
 use eframe::egui;
 use std::path::PathBuf;
 
 impl GonioApp {
-    /// The Studies menu: opens the three windows.
+    /// The Studies menu: opens the four windows.
     pub(crate) fn studies_menu_ui(&mut self, ui: &mut egui::Ui) {
         ui.menu_button("Studies", |ui| {
             if ui
@@ -39,6 +40,16 @@ impl GonioApp {
                 .clicked()
             {
                 self.accuracy_view.open = true;
+            }
+            if ui
+                .button("Where methods fail…")
+                .on_hover_text(
+                    "Six sweeps past each method's limits, on synthetic maps or the selected \
+                     surface",
+                )
+                .clicked()
+            {
+                self.stability_view.open = true;
             }
         });
     }
@@ -107,9 +118,23 @@ impl GonioApp {
                 self.apply_setting(change);
             }
         }
+        if self.stability_view.open || self.stability_view.is_running() {
+            let scene = StabilityKey {
+                surface_id: None,
+                wavelength_nm: self.scene.wavelength_nm,
+                aperture_deg: self.scene.aperture_deg,
+                n: self.scene.index_n,
+            };
+            let selected = self
+                .selected
+                .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
+                .and_then(|slot| Some((slot.id, slot.loaded()?.map.clone(), slot.label())));
+            self.stability_view.ui(ctx, scene, selected);
+        }
         if self.study_view.is_running()
             || self.representative_view.is_running()
             || self.accuracy_view.is_running()
+            || self.stability_view.is_running()
         {
             ctx.request_repaint_after(std::time::Duration::from_millis(200));
         }

@@ -86,7 +86,8 @@ pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
     );
     let work = || {
         Ok(stability(input.as_ref(), &options, &mut |done| {
-            bar.set_position(done as u64)
+            bar.set_position(done as u64);
+            true
         })?)
     };
     let report: StabilityReport = with_threads(args.threads, work)?;

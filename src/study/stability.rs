@@ -375,11 +375,12 @@ pub struct StabilityInput<'a> {
 }
 
 /// Runs the six sweeps. `on_point` is called after each point with the number done (see
-/// [`planned_points`]).
+/// [`planned_points`]); when it returns false the run stops after the sweep under way with
+/// [`StudyError::Cancelled`].
 pub fn stability(
     input: Option<&StabilityInput<'_>>,
     options: &StabilityOptions,
-    on_point: &mut dyn FnMut(usize),
+    on_point: &mut dyn FnMut(usize) -> bool,
 ) -> Result<StabilityReport, StudyError> {
     options.validate()?;
     let started = Instant::now();
@@ -389,6 +390,7 @@ pub fn stability(
         options,
         material,
         done: 0,
+        cancelled: false,
         on_point,
     };
     let file = input.map(|i| i.map);
@@ -403,14 +405,21 @@ pub fn stability(
             )));
         }
     }
-    let sweeps = vec![
-        runner.incidence(input)?,
-        runner.rms_slope(input)?,
-        runner.sigma_over_lambda(input)?,
-        runner.spot_over_map(input)?,
-        runner.masked_fraction(input)?,
-        runner.map_size(input)?,
-    ];
+    let mut sweeps = Vec::with_capacity(6);
+    for index in 0..6 {
+        let sweep = match index {
+            0 => runner.incidence(input)?,
+            1 => runner.rms_slope(input)?,
+            2 => runner.sigma_over_lambda(input)?,
+            3 => runner.spot_over_map(input)?,
+            4 => runner.masked_fraction(input)?,
+            _ => runner.map_size(input)?,
+        };
+        if runner.cancelled {
+            return Err(StudyError::Cancelled);
+        }
+        sweeps.push(sweep);
+    }
     Ok(StabilityReport {
         file: input.map(|i| i.name.clone()),
         rays: options.rays,
@@ -451,13 +460,17 @@ struct Runner<'o, 'c> {
     options: &'o StabilityOptions,
     material: Material,
     done: usize,
-    on_point: &'c mut dyn FnMut(usize),
+    /// Set once `on_point` has asked to stop.
+    cancelled: bool,
+    on_point: &'c mut dyn FnMut(usize) -> bool,
 }
 
 impl Runner<'_, '_> {
     fn tick(&mut self) {
         self.done += 1;
-        (self.on_point)(self.done);
+        if !(self.on_point)(self.done) {
+            self.cancelled = true;
+        }
     }
 
     /// The synthetic Gaussian map of `points` x `points` with correlation length `lc_m`, rms

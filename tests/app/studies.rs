@@ -176,3 +176,50 @@ fn the_speed_accuracy_view_marks_the_scene_and_applies_a_point() {
     harness.run_steps(2);
     assert_eq!(harness.state().scene().rays, 1000);
 }
+
+#[test]
+fn where_methods_fail_runs_the_sweeps_in_the_background_and_charts_each() {
+    let mut harness = harness();
+    open_studies_item(&mut harness, "Where methods fail…");
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    assert!(harness.state_mut().stability_view_mut().is_running());
+    // A change of the scene's wavelength is a change of the sweeps' inputs: the run stops.
+    harness.state_mut().scene_mut().wavelength_nm = 600.0;
+    harness.run_steps(2);
+    assert!(!harness.state_mut().stability_view_mut().is_running());
+    harness.get_by_label("cancelled: the surface or the geometry changed");
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    wait_for(&mut harness, |app| !app.stability_view_mut().is_running());
+    let (key, report) = harness
+        .state_mut()
+        .stability_view_mut()
+        .report
+        .clone()
+        .expect("a report");
+    assert_eq!(key.wavelength_nm, 600.0);
+    assert!((report.wavelength_m - 600e-9).abs() < 1e-15);
+    let names: Vec<&str> = report.sweeps.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "incidence",
+            "rms_slope",
+            "sigma_over_lambda",
+            "spot_over_map",
+            "masked_fraction",
+            "map_size"
+        ]
+    );
+    // The first sweep is shown with its summary; picking another shows it.
+    harness.get_by_label(report.sweeps[0].summary.as_str());
+    harness.get_by_value("incidence").click();
+    harness.run_steps(2);
+    harness.get_by_label("sigma_over_lambda").click();
+    harness.run_steps(2);
+    assert_eq!(harness.state_mut().stability_view_mut().sweep, 2);
+    harness.get_by_label(report.sweeps[2].summary.as_str());
+    // Along Sq / lambda, Eq. 3's verdict changes (valid, then marginal, then invalid).
+    harness.get_by_label_contains("Eq. 3: valid to marginal");
+}

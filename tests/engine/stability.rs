@@ -17,7 +17,7 @@ use std::sync::OnceLock;
 /// One quick run on synthetic maps, shared by the tests (a few seconds).
 fn report() -> &'static StabilityReport {
     static REPORT: OnceLock<StabilityReport> = OnceLock::new();
-    REPORT.get_or_init(|| stability(None, &StabilityOptions::quick(), &mut |_| {}).unwrap())
+    REPORT.get_or_init(|| stability(None, &StabilityOptions::quick(), &mut |_| true).unwrap())
 }
 
 fn sweep(name: &str) -> &'static Sweep {
@@ -402,7 +402,7 @@ fn tiny_maps_give_finite_numbers_or_clear_errors() {
         map: &line,
         name: "line".into(),
     };
-    let error = stability(Some(&input), &StabilityOptions::quick(), &mut |_| {}).unwrap_err();
+    let error = stability(Some(&input), &StabilityOptions::quick(), &mut |_| true).unwrap_err();
     assert!(error.to_string().contains("2 x 2"), "{error}");
 }
 
@@ -434,7 +434,11 @@ fn a_file_runs_the_sweeps_that_can_and_the_seed_fixes_the_numbers() {
         name: "sample.x3p".into(),
     };
     let mut calls = 0;
-    let first = stability(Some(&input), &tiny(), &mut |_| calls += 1).unwrap();
+    let first = stability(Some(&input), &tiny(), &mut |_| {
+        calls += 1;
+        true
+    })
+    .unwrap();
     assert_eq!(
         calls,
         gonio::study::stability::planned_points(&tiny(), Some(&map))
@@ -446,14 +450,14 @@ fn a_file_runs_the_sweeps_that_can_and_the_seed_fixes_the_numbers() {
     }
     let sizes = &first.sweeps[5];
     assert_eq!(sizes.points.last().unwrap().x, 16.0);
-    let again = stability(Some(&input), &tiny(), &mut |_| {}).unwrap();
+    let again = stability(Some(&input), &tiny(), &mut |_| true).unwrap();
     for (a, b) in first.sweeps.iter().zip(&again.sweeps) {
         assert_eq!(a.points, b.points, "{}", a.name);
     }
     let other = stability(
         Some(&input),
         &StabilityOptions { seed: 2, ..tiny() },
-        &mut |_| {},
+        &mut |_| true,
     )
     .unwrap();
     assert_ne!(first.sweeps[4].points, other.sweeps[4].points);
@@ -522,4 +526,21 @@ fn the_command_writes_the_json_the_charts_and_the_csv() {
     let (code, _, err) = gonio(&["stability", "--rays", "0", "--quick"]);
     assert_ne!(code, 0);
     assert!(err.contains("rays per point"), "{err}");
+}
+
+#[test]
+fn a_run_stops_when_its_progress_callback_says_so() {
+    let mut seen = 0;
+    let error = stability(None, &StabilityOptions::quick(), &mut |done| {
+        seen = done;
+        done < 3
+    })
+    .unwrap_err();
+    assert!(
+        matches!(error, gonio::study::StudyError::Cancelled),
+        "{error}"
+    );
+    // It stops after the sweep under way, not after all six.
+    let planned = gonio::study::stability::planned_points(&StabilityOptions::quick(), None);
+    assert!(seen < planned, "{seen} of {planned}");
 }
