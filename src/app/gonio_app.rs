@@ -1098,7 +1098,16 @@ impl GonioApp {
                     && s.trace_error.is_none()
                     && s.paths_for != Some((self.generation, paths))
             });
-        loading || tracing || sampling_paths
+        // The chosen model answers after the trace.
+        let answering = traced
+            && self.scene.model_request().is_some()
+            && self.surfaces.iter().any(|s| {
+                self.is_shown(s)
+                    && s.loaded().is_some()
+                    && s.trace_error.is_none()
+                    && s.answer.is_none()
+            });
+        loading || tracing || sampling_paths || answering
     }
 
     /// Holds surface loads at their stages (see [`Loader::step_stages`]): each stage waits, once
