@@ -3,7 +3,7 @@
 //! setting marked; clicking a point (or its row's Apply) sets the scene to it. A study whose
 //! surface or geometry changes while it runs is cancelled.
 
-use super::background::{progress_row, BackgroundJob};
+use super::background::KeyedJob;
 use super::representative_view::RepresentativeKey;
 use crate::study::model_choice::ModelChoice;
 use crate::study::speed_accuracy::{
@@ -65,56 +65,30 @@ pub fn app_options(scene_rays: usize) -> AccuracyOptions {
 #[derive(Default)]
 pub struct AccuracyView {
     pub open: bool,
-    job: Option<(RepresentativeKey, BackgroundJob<AccuracyReport>)>,
-    pub report: Option<(RepresentativeKey, Arc<AccuracyReport>)>,
-    pub error: Option<String>,
+    study: KeyedJob<RepresentativeKey, AccuracyReport>,
 }
 
 impl AccuracyView {
     /// Starts the study of `map` in the set-up of `key`; a running one is cancelled.
     pub fn start(&mut self, ctx: &egui::Context, key: RepresentativeKey, map: Arc<HeightMap>) {
-        self.cancel();
-        self.error = None;
         let config = key.config.clone();
         let options = app_options(config.rays);
         let total = planned_traces(&options);
-        let job = BackgroundJob::spawn(ctx, move |progress| {
+        self.study.start(ctx, key, move |progress| {
             speed_accuracy(&map, &config, &options, &mut |done| {
                 progress.report(done, total)
             })
             .map_err(|e| e.to_string())
         });
-        self.job = Some((key, job));
-    }
-
-    pub fn cancel(&mut self) {
-        if let Some((_, job)) = self.job.take() {
-            job.cancel();
-        }
     }
 
     pub fn is_running(&self) -> bool {
-        self.job.is_some()
+        self.study.is_running()
     }
 
-    /// Cancels a running study whose inputs are no longer `current`; takes a finished answer.
-    pub fn poll(&mut self, current: Option<&RepresentativeKey>) {
-        if let Some((key, _)) = &self.job {
-            if Some(key) != current {
-                self.cancel();
-                self.error = Some("cancelled: the surface or the geometry changed".into());
-                return;
-            }
-        }
-        let Some(answer) = self.job.as_ref().and_then(|(_, job)| job.poll()) else {
-            return;
-        };
-        if let Some((key, _)) = self.job.take() {
-            match answer {
-                Ok(report) => self.report = Some((key, Arc::new(report))),
-                Err(error) => self.error = Some(error),
-            }
-        }
+    /// The last report and the inputs it was made for.
+    pub fn report(&self) -> Option<(RepresentativeKey, Arc<AccuracyReport>)> {
+        self.study.answer.clone()
     }
 
     /// Draws the window for the selected surface (`current`: its key and map, None when nothing
@@ -124,7 +98,7 @@ impl AccuracyView {
         ctx: &egui::Context,
         current: Option<(RepresentativeKey, Arc<HeightMap>, String)>,
     ) -> Option<SettingChange> {
-        self.poll(current.as_ref().map(|c| &c.0));
+        self.study.poll(current.as_ref().map(|c| &c.0));
         let mut change = None;
         let mut open = self.open;
         egui::Window::new("Speed vs accuracy")
@@ -165,15 +139,8 @@ impl AccuracyView {
                 ui.label("select a loaded surface to study");
             }
         });
-        if let Some((_, job)) = &self.job {
-            if progress_row(ui, job.progress(), "traces") {
-                self.cancel();
-            }
-        }
-        if let Some(error) = &self.error {
-            ui.colored_label(ui.visuals().error_fg_color, error);
-        }
-        let (key, report) = self.report.clone()?;
+        self.study.status_ui(ui, "traces");
+        let (key, report) = self.report()?;
         let current_key = current.as_ref().map(|c| &c.0);
         if current_key != Some(&key) {
             ui.colored_label(

@@ -111,3 +111,86 @@ impl<T> Drop for BackgroundJob<T> {
         self.cancel.store(true, Ordering::Relaxed);
     }
 }
+
+/// A study window's job and answer, each with the inputs (`K`) it was made for: a job whose
+/// inputs change while it runs is cancelled (its answer would describe another scene), and an
+/// answer for other inputs is kept but marked stale by the window.
+pub struct KeyedJob<K, T> {
+    job: Option<(K, BackgroundJob<T>)>,
+    /// The last answer and its inputs.
+    pub answer: Option<(K, Arc<T>)>,
+    /// Why the last job gave no answer.
+    pub error: Option<String>,
+}
+
+impl<K, T> Default for KeyedJob<K, T> {
+    fn default() -> Self {
+        KeyedJob {
+            job: None,
+            answer: None,
+            error: None,
+        }
+    }
+}
+
+impl<K: PartialEq, T: Send + 'static> KeyedJob<K, T> {
+    /// Starts `work` for `key`; a running job is cancelled.
+    pub fn start(
+        &mut self,
+        ctx: &egui::Context,
+        key: K,
+        work: impl FnOnce(&Progress) -> Result<T, String> + Send + 'static,
+    ) {
+        self.cancel();
+        self.error = None;
+        self.job = Some((key, BackgroundJob::spawn(ctx, work)));
+    }
+
+    pub fn cancel(&mut self) {
+        if let Some((_, job)) = self.job.take() {
+            job.cancel();
+        }
+    }
+
+    pub fn is_running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// (done, total) of the running job.
+    pub fn progress(&self) -> Option<(usize, usize)> {
+        self.job.as_ref().map(|(_, job)| job.progress())
+    }
+
+    /// Cancels a running job whose inputs are no longer `current`; takes a finished answer.
+    pub fn poll(&mut self, current: Option<&K>) {
+        if let Some((key, _)) = &self.job {
+            if Some(key) != current {
+                self.cancel();
+                self.error = Some("cancelled: the surface or the geometry changed".into());
+                return;
+            }
+        }
+        let Some(answer) = self.job.as_ref().and_then(|(_, job)| job.poll()) else {
+            return;
+        };
+        if let Some((key, _)) = self.job.take() {
+            match answer {
+                Ok(report) => self.answer = Some((key, Arc::new(report))),
+                Err(error) => self.error = Some(error),
+            }
+        }
+    }
+
+    /// The running job's progress row (true when its Cancel was clicked, which cancels it) and
+    /// the last error.
+    pub fn status_ui(&mut self, ui: &mut egui::Ui, what: &str) {
+        if let Some(progress) = self.progress() {
+            if progress_row(ui, progress, what) {
+                self.cancel();
+            }
+        }
+        if let Some(error) = &self.error {
+            ui.colored_label(ui.visuals().error_fg_color, error);
+        }
+    }
+}

@@ -3,7 +3,7 @@
 //! the background, with the representative window and step marked. A study whose surface or
 //! geometry changes while it runs is cancelled (its answer would describe another scene).
 
-use super::background::{progress_row, BackgroundJob};
+use super::background::KeyedJob;
 use super::file_jobs::{StudyExport, StudyResult};
 use crate::study::representative::{
     representative_study, RepresentativeOptions, RepresentativeReport,
@@ -24,9 +24,7 @@ pub struct RepresentativeKey {
 #[derive(Default)]
 pub struct RepresentativeView {
     pub open: bool,
-    job: Option<(RepresentativeKey, BackgroundJob<RepresentativeReport>)>,
-    pub report: Option<(RepresentativeKey, Arc<RepresentativeReport>)>,
-    pub error: Option<String>,
+    study: KeyedJob<RepresentativeKey, RepresentativeReport>,
     /// Relative tolerance of the study.
     pub tolerance: f64,
 }
@@ -35,8 +33,6 @@ impl RepresentativeView {
     /// Starts the study of `map` traced with `config` (its rays per window); a running one is
     /// cancelled.
     pub fn start(&mut self, ctx: &egui::Context, key: RepresentativeKey, map: Arc<HeightMap>) {
-        self.cancel();
-        self.error = None;
         let tolerance = if self.tolerance > 0.0 {
             self.tolerance
         } else {
@@ -47,47 +43,26 @@ impl RepresentativeView {
             tolerance,
             ..RepresentativeOptions::default()
         };
-        let job = BackgroundJob::spawn(ctx, move |progress| {
+        self.study.start(ctx, key, move |progress| {
             representative_study(std::slice::from_ref(&*map), &options, &|done, total| {
                 progress.report(done, total)
             })
             .map_err(|e| e.to_string())
         });
-        self.job = Some((key, job));
-    }
-
-    pub fn cancel(&mut self) {
-        if let Some((_, job)) = self.job.take() {
-            job.cancel();
-        }
     }
 
     pub fn is_running(&self) -> bool {
-        self.job.is_some()
+        self.study.is_running()
     }
 
-    /// Cancels a running study whose inputs are no longer `current`; takes a finished answer.
-    pub fn poll(&mut self, current: Option<&RepresentativeKey>) {
-        if let Some((key, _)) = &self.job {
-            if Some(key) != current {
-                self.cancel();
-                self.error = Some("cancelled: the surface or the geometry changed".into());
-                return;
-            }
-        }
-        let Some(answer) = self.job.as_ref().and_then(|(_, job)| job.poll()) else {
-            return;
-        };
-        if let Some((key, _)) = self.job.take() {
-            match answer {
-                Ok(report) => self.report = Some((key, Arc::new(report))),
-                Err(error) => self.error = Some(error),
-            }
-        }
+    /// The last report and the inputs it was made for.
+    pub fn report(&self) -> Option<(RepresentativeKey, Arc<RepresentativeReport>)> {
+        self.study.answer.clone()
     }
 
     pub fn result(&self) -> Option<StudyResult> {
-        self.report
+        self.study
+            .answer
             .as_ref()
             .map(|(_, r)| StudyResult::Representative(r.clone()))
     }
@@ -99,7 +74,7 @@ impl RepresentativeView {
         ctx: &egui::Context,
         current: Option<(RepresentativeKey, Arc<HeightMap>, String)>,
     ) -> Option<StudyExport> {
-        self.poll(current.as_ref().map(|c| &c.0));
+        self.study.poll(current.as_ref().map(|c| &c.0));
         if self.tolerance <= 0.0 {
             self.tolerance = 0.05;
         }
@@ -152,15 +127,8 @@ impl RepresentativeView {
                 }
             }
         });
-        if let Some((_, job)) = &self.job {
-            if progress_row(ui, job.progress(), "window sizes and steps") {
-                self.cancel();
-            }
-        }
-        if let Some(error) = &self.error {
-            ui.colored_label(ui.visuals().error_fg_color, error);
-        }
-        let Some((key, report)) = self.report.clone() else {
+        self.study.status_ui(ui, "window sizes and steps");
+        let Some((key, report)) = self.report() else {
             return export;
         };
         if current.as_ref().map(|c| &c.0) != Some(&key) {

@@ -3,7 +3,7 @@
 //! is charted (every method's gloss against the swept parameter) with its summary, the verdict
 //! changes and the points that could not be computed. A run whose inputs change is cancelled.
 
-use super::background::{progress_row, BackgroundJob};
+use super::background::KeyedJob;
 use crate::study::stability::{
     planned_points, stability, StabilityInput, StabilityOptions, StabilityReport, Sweep,
 };
@@ -29,9 +29,7 @@ pub struct StabilityView {
     pub on_selected: bool,
     /// The sweep shown.
     pub sweep: usize,
-    job: Option<(StabilityKey, BackgroundJob<StabilityReport>)>,
-    pub report: Option<(StabilityKey, Arc<StabilityReport>)>,
-    pub error: Option<String>,
+    study: KeyedJob<StabilityKey, StabilityReport>,
 }
 
 impl StabilityView {
@@ -42,15 +40,13 @@ impl StabilityView {
         key: StabilityKey,
         map: Option<(Arc<HeightMap>, String)>,
     ) {
-        self.cancel();
-        self.error = None;
         let options = StabilityOptions {
             wavelength_m: key.wavelength_nm * 1e-9,
             aperture_deg: key.aperture_deg,
             n: key.n,
             ..StabilityOptions::quick()
         };
-        let job = BackgroundJob::spawn(ctx, move |progress| {
+        self.study.start(ctx, key, move |progress| {
             let input = map.as_ref().map(|(map, name)| StabilityInput {
                 map,
                 name: name.clone(),
@@ -61,37 +57,15 @@ impl StabilityView {
             })
             .map_err(|e| e.to_string())
         });
-        self.job = Some((key, job));
-    }
-
-    pub fn cancel(&mut self) {
-        if let Some((_, job)) = self.job.take() {
-            job.cancel();
-        }
     }
 
     pub fn is_running(&self) -> bool {
-        self.job.is_some()
+        self.study.is_running()
     }
 
-    /// Cancels a running study whose inputs are no longer `current`; takes a finished answer.
-    fn poll(&mut self, current: &StabilityKey) {
-        if let Some((key, _)) = &self.job {
-            if key != current {
-                self.cancel();
-                self.error = Some("cancelled: the surface or the geometry changed".into());
-                return;
-            }
-        }
-        let Some(answer) = self.job.as_ref().and_then(|(_, job)| job.poll()) else {
-            return;
-        };
-        if let Some((key, _)) = self.job.take() {
-            match answer {
-                Ok(report) => self.report = Some((key, Arc::new(report))),
-                Err(error) => self.error = Some(error),
-            }
-        }
+    /// The last report and the inputs it was made for.
+    pub fn report(&self) -> Option<(StabilityKey, Arc<StabilityReport>)> {
+        self.study.answer.clone()
     }
 
     /// Draws the window. `scene` is the key of the scene's wavelength, aperture and index (its
@@ -110,7 +84,7 @@ impl StabilityView {
             },
             ..scene
         };
-        self.poll(&current);
+        self.study.poll(Some(&current));
         let mut open = self.open;
         egui::Window::new("Where methods fail")
             .open(&mut open)
@@ -155,15 +129,8 @@ impl StabilityView {
                 ui.label("select a loaded surface");
             }
         });
-        if let Some((_, job)) = &self.job {
-            if progress_row(ui, job.progress(), "points") {
-                self.cancel();
-            }
-        }
-        if let Some(error) = &self.error {
-            ui.colored_label(ui.visuals().error_fg_color, error);
-        }
-        let Some((key, report)) = self.report.clone() else {
+        self.study.status_ui(ui, "points");
+        let Some((key, report)) = self.report() else {
             return;
         };
         if key != current {

@@ -111,6 +111,22 @@ fn the_window_keeps_working_while_a_file_dialog_is_open_and_acts_on_the_answer()
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
 
+/// Replaces the path field's text with `path` and clicks Save.
+fn save_as_typed(harness: &mut Harness<'static, GonioApp>, path: &std::path::Path) {
+    harness
+        .get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL)
+        .focus();
+    harness.run_steps(1);
+    harness.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
+    harness.run_steps(1);
+    harness
+        .get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL)
+        .type_text(&path.display().to_string());
+    harness.run_steps(2);
+    harness.get_by_label("Save").click();
+    harness.run_steps(2);
+}
+
 #[test]
 fn without_a_file_dialog_the_app_asks_for_the_path_and_confirms_the_save() {
     let mut harness = harness();
@@ -132,32 +148,12 @@ fn without_a_file_dialog_the_app_asks_for_the_path_and_confirms_the_save() {
     // A folder that does not exist is refused with a reason, and nothing is written.
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("no/such/scene.json");
-    let field = harness.get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL);
-    field.focus();
-    harness.run_steps(1);
-    harness.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
-    harness.run_steps(1);
-    harness
-        .get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL)
-        .type_text(&missing.display().to_string());
-    harness.run_steps(2);
-    harness.get_by_label("Save").click();
-    harness.run_steps(2);
+    save_as_typed(&mut harness, &missing);
     harness.get_by_label_contains("does not exist");
     assert!(!missing.exists());
     // A path in a folder that exists is saved, without the extension typed, and confirmed.
     let chosen = dir.path().join("mine");
-    let field = harness.get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL);
-    field.focus();
-    harness.run_steps(1);
-    harness.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
-    harness.run_steps(1);
-    harness
-        .get_by_role_and_label(Role::TextInput, PATH_FIELD_LABEL)
-        .type_text(&chosen.display().to_string());
-    harness.run_steps(2);
-    harness.get_by_label("Save").click();
-    harness.run_steps(2);
+    save_as_typed(&mut harness, &chosen);
     assert!(harness.state().path_prompt().is_none());
     settle(&mut harness);
     let written = dir.path().join("mine.json");

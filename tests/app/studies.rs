@@ -121,8 +121,7 @@ fn the_representative_study_is_cancelled_when_the_geometry_changes_and_then_comp
     let (_, report) = harness
         .state_mut()
         .representative_view_mut()
-        .report
-        .clone()
+        .report()
         .expect("a report");
     assert!((report.theta_deg - 60.0).abs() < 1e-9);
     // The full 128-point map and smaller windows (down to three correlation lengths), at the
@@ -156,8 +155,7 @@ fn the_speed_accuracy_view_marks_the_scene_and_applies_a_point() {
     let (_, report) = harness
         .state_mut()
         .accuracy_view_mut()
-        .report
-        .clone()
+        .report()
         .expect("a report");
     let scene_rays = harness.state().scene().rays as u64;
     // The scene's own ray count is one of the tracer's points, and marked.
@@ -195,8 +193,7 @@ fn where_methods_fail_runs_the_sweeps_in_the_background_and_charts_each() {
     let (key, report) = harness
         .state_mut()
         .stability_view_mut()
-        .report
-        .clone()
+        .report()
         .expect("a report");
     assert_eq!(key.wavelength_nm, 600.0);
     assert!((report.wavelength_m - 600e-9).abs() < 1e-15);
