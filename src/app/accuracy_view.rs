@@ -23,6 +23,8 @@ pub enum SettingChange {
     BounceLimit { limit: u32, rays: usize },
     /// An analytic model answering beside the trace.
     Model(ModelChoice),
+    /// The Auto model at this precision, beside the trace.
+    Auto { precision: f64 },
 }
 
 impl SettingChange {
@@ -39,6 +41,14 @@ impl SettingChange {
                 .map(|limit| SettingChange::BounceLimit { limit, rays }),
             "facet_model" => Some(SettingChange::Model(ModelChoice::Facet)),
             "fresnel" => Some(SettingChange::Model(ModelChoice::Fresnel)),
+            "auto" => point
+                .setting
+                .strip_prefix("precision ")
+                .and_then(|rest| rest.split(" %").next())
+                .and_then(|percent| percent.parse::<f64>().ok())
+                .map(|percent| SettingChange::Auto {
+                    precision: percent / 100.0,
+                }),
             _ => None,
         }
     }
@@ -59,6 +69,7 @@ pub fn app_options(scene_rays: usize) -> AccuracyOptions {
         decimations: vec![2, 4],
         bounce_limits: vec![1, 2, 3],
         receptor_steps_deg: vec![2.0],
+        auto_precisions: vec![0.1, 0.03],
     }
 }
 

@@ -66,6 +66,10 @@ impl GonioApp {
                 self.scene.rays = rays;
             }
             SettingChange::Model(model) => self.scene.model = model,
+            SettingChange::Auto { precision } => {
+                self.scene.model = crate::study::model_choice::ModelChoice::Auto;
+                self.scene.precision = precision;
+            }
         }
     }
 

@@ -93,6 +93,7 @@ fn method_colour(method: &str) -> RGBColor {
         "threads" => RGBColor(120, 120, 120),
         "facet_model" => RGBColor(170, 40, 40),
         "fresnel" => RGBColor(0, 0, 0),
+        "auto" => RGBColor(0, 90, 50),
         _ => RGBColor(60, 60, 60),
     }
 }
@@ -226,7 +227,7 @@ pub fn speed_accuracy_chart(report: &AccuracyReport, path: &Path) -> Result<(), 
             // their colour does not.
             if matches!(
                 method,
-                "decimated" | "lamp_sampling" | "facet_model" | "fresnel"
+                "decimated" | "lamp_sampling" | "facet_model" | "fresnel" | "auto"
             ) {
                 chart
                     .draw_series(points.iter().filter(|p| p.0 == method).map(|p| {

@@ -6,7 +6,8 @@
 //! several seeds, so that its error is the root mean square over draws, not one lucky draw), the
 //! bounce limit (1 = single scattering, 2, 3), the map decimated 2, 4 and 8 times, the receptor's
 //! angular step, plain random lamp points against the deterministic lattice, one thread against
-//! all, the single-bounce facet model at the map's Sdq, and the flat surface's Fresnel value.
+//! all, the single-bounce facet model at the map's Sdq, the flat surface's Fresnel value, and
+//! `--model auto` at several precisions (whatever model it chose, timed whole).
 //!
 //! `time_s` is what one answer costs once the levelled map is in memory: the trace (the median
 //! over seeds and repetitions) or the model's evaluation. What a method prepares once per map (the
@@ -14,11 +15,13 @@
 //! reference: `gloss_error` = |gloss - reference| / reference (root mean square over seeds) and
 //! `indicatrix_error` the relative L2 distance over the viewing angles.
 
+use super::model_choice::{answer_gloss, ModelAnswer, ModelChoice, ModelRequest, MIN_PRECISION};
 use super::StudyError;
 use crate::optics::facet_indicatrix;
 use crate::surface::HeightMap;
 use crate::trace::{trace, Heightfield, LampSampling, TraceConfig, TraceResult};
 use serde::Serialize;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// What [`speed_accuracy`] measures.
@@ -40,6 +43,8 @@ pub struct AccuracyOptions {
     pub bounce_limits: Vec<u32>,
     /// Receptor angular steps, degrees, coarser than the reference's.
     pub receptor_steps_deg: Vec<f64>,
+    /// Precisions asked of `--model auto` (each one point: the model it chose, its rays and time).
+    pub auto_precisions: Vec<f64>,
 }
 
 impl Default for AccuracyOptions {
@@ -53,6 +58,7 @@ impl Default for AccuracyOptions {
             decimations: vec![2, 4, 8],
             bounce_limits: vec![1, 2, 3],
             receptor_steps_deg: vec![2.0, 5.0],
+            auto_precisions: vec![0.1, 0.03, 0.01],
         }
     }
 }
@@ -93,6 +99,15 @@ impl AccuracyOptions {
         {
             return bad("receptor steps must be between 0.01 and 45 degrees".into());
         }
+        if self
+            .auto_precisions
+            .iter()
+            .any(|p| !(p.is_finite() && (MIN_PRECISION..=1.0).contains(p)))
+        {
+            return bad(format!(
+                "auto precisions must be between {MIN_PRECISION} and 1"
+            ));
+        }
         Ok(())
     }
 }
@@ -101,7 +116,7 @@ impl AccuracyOptions {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AccuracyPoint {
     /// `trace`, `single_scatter`, `bounce_limited`, `decimated`, `receptor_step`,
-    /// `lamp_sampling`, `threads`, `facet_model` or `fresnel`.
+    /// `lamp_sampling`, `threads`, `facet_model`, `fresnel` or `auto`.
     pub method: String,
     /// The setting, in words (`10000 rays`, `limit 2`, `x4`, ...).
     pub setting: String,
@@ -179,7 +194,7 @@ pub fn planned_traces(options: &AccuracyOptions) -> usize {
             + options.decimations.len()
             + options.receptor_steps_deg.len()
             + 1)
-        + options.repeat * 3
+        + options.repeat * (3 + options.auto_precisions.len())
 }
 
 /// Measures every method on `map` (levelled) for `config` (the full model: its bounce limit, lamp
@@ -439,6 +454,35 @@ pub fn speed_accuracy(
         median(&mut times),
         0.0,
     ));
+    // No more model than the scene needs, at each precision: whatever auto chose, timed whole
+    // (its pilot, its batches or its analytic answer) on the map's heightfield.
+    for &precision in &options.auto_precisions {
+        let request = ModelRequest {
+            choice: ModelChoice::Auto,
+            precision,
+            ..ModelRequest::default()
+        };
+        let mut times = Vec::new();
+        let mut answer = None;
+        for _ in 0..options.repeat {
+            let (answered, seconds) = timed(|| {
+                answer_gloss(
+                    map,
+                    Some(&field),
+                    config,
+                    &request,
+                    &AtomicBool::new(false),
+                    &mut |_| {},
+                )
+            })?;
+            times.push(seconds);
+            answer = Some(answered);
+            tick(on_trace)?;
+        }
+        if let Some(answer) = answer {
+            points.push(comparison.auto(&answer, precision, median(&mut times)));
+        }
+    }
     mark_pareto(&mut points);
     Ok(AccuracyReport {
         reference: AccuracyReference {
@@ -538,6 +582,33 @@ impl Comparison<'_> {
     }
 
     /// An analytic point: its indicatrix at the reference's angles, its gloss at theta.
+    /// A point of `--model auto` at `precision`: its answer against the reference. Where auto adds
+    /// the coherent part of Eq. 3 the geometric reference lacks it, and the error says so.
+    fn auto(&self, answer: &ModelAnswer, precision: f64, time_s: f64) -> AccuracyPoint {
+        let reference = self.reference;
+        let indicatrix = resampled(
+            &answer.view_angles_deg,
+            &answer.indicatrix,
+            &reference.view_angles_deg,
+        );
+        AccuracyPoint {
+            method: "auto".into(),
+            setting: format!(
+                "precision {} %: {}",
+                precision * 100.0,
+                answer.model_used.name()
+            ),
+            rays: answer.rays,
+            draws: 1,
+            time_s,
+            prepare_s: 0.0,
+            gloss: answer.gloss,
+            gloss_error: ((answer.gloss - reference.gloss) / reference.gloss).abs(),
+            indicatrix_error: relative_l2(&indicatrix, &reference.indicatrix),
+            pareto: false,
+        }
+    }
+
     fn analytic(
         &self,
         method: &str,

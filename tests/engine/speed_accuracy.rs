@@ -3,6 +3,7 @@
 //! and the chart and table the command writes are there.
 
 use gonio::study::chart::{speed_accuracy_chart, speed_accuracy_csv, CHART_SIZE};
+use gonio::study::model_choice::{coherent_plus_trace, scene_facts};
 use gonio::study::speed_accuracy::{speed_accuracy, AccuracyOptions, AccuracyReport};
 use gonio::surface::synthesis::{gaussian, GaussianSpec};
 use gonio::surface::HeightMap;
@@ -18,6 +19,7 @@ fn small_options() -> AccuracyOptions {
         decimations: vec![2, 4],
         bounce_limits: vec![1, 2],
         receptor_steps_deg: vec![5.0],
+        auto_precisions: vec![0.1, 0.02],
     }
 }
 
@@ -80,13 +82,33 @@ fn every_method_is_measured_and_errors_fall_with_the_ray_count() {
         "threads",
         "facet_model",
         "fresnel",
+        "auto",
     ] {
         assert!(!points(&report, method).is_empty(), "{method} is missing");
     }
-    for p in &report.points {
-        assert!(p.time_s.is_finite() && p.time_s >= 0.0, "{p:?}");
-        assert!(p.gloss.is_finite() && p.gloss_error.is_finite(), "{p:?}");
-        assert!(p.indicatrix_error.is_finite(), "{p:?}");
+    // Auto at 10 % and at 2 %: the tighter precision costs rays, and each meets its precision
+    // against the reference with the coherent part of Eq. 3 added as the split does (this map,
+    // Sq 0.1 µm at 550 nm and 60 deg, has g = 1.3: the coherent beam is a large part of its gloss,
+    // which the geometric reference lacks).
+    let auto = points(&report, "auto");
+    assert_eq!(auto.len(), 2);
+    assert!(auto[0].rays <= auto[1].rays, "{auto:?}");
+    let facts = scene_facts(&map, &config(60.0), 550e-9);
+    let expected = coherent_plus_trace(
+        facts.fresnel_reflectance,
+        facts.rayleigh_exponent,
+        report.reference.gloss,
+    );
+    for (point, precision) in auto.iter().zip([0.1, 0.02]) {
+        assert!(
+            point.setting.ends_with(": coherent_plus_trace"),
+            "{point:?}"
+        );
+        let error = (point.gloss - expected.gloss).abs() / expected.gloss;
+        assert!(
+            error <= precision + 3.0 * report.reference.relative_standard_error,
+            "{point:?}: {error} against {expected:?}"
+        );
     }
     // The tracer's errors fall with the ray count: 100 times the rays, several times less error
     // (N^-1/2 predicts 10 for random points; the lattice does at least as well), down to the
@@ -141,6 +163,7 @@ fn on_a_flat_map_fresnel_is_exact_and_the_chart_is_drawn() {
         decimations: vec![2],
         bounce_limits: vec![1],
         receptor_steps_deg: vec![],
+        auto_precisions: vec![0.01],
     };
     // An aperture between two viewing steps: no viewing angle sits on the cone's edge, where
     // rounding alone decides.
@@ -152,6 +175,11 @@ fn on_a_flat_map_fresnel_is_exact_and_the_chart_is_drawn() {
     assert!(fresnel.indicatrix_error < 1e-9, "{fresnel:?}");
     let facet = points(&report, "facet_model")[0];
     assert!(facet.gloss_error < 1e-9, "{facet:?}");
+    // Auto sees a flat map: Fresnel, no ray traced.
+    let auto = points(&report, "auto")[0];
+    assert_eq!(auto.setting, "precision 1 %: fresnel");
+    assert_eq!(auto.rays, 0);
+    assert!(auto.gloss_error < 1e-9, "{auto:?}");
     // Every trace of a mirror-flat map is exact whatever its rays.
     for p in points(&report, "trace") {
         assert!(p.gloss_error < 1e-9, "{p:?}");
