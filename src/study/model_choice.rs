@@ -828,6 +828,23 @@ impl Tracer<'_, '_> {
             };
             let traced = combined.rays;
             let budget_left = (request.max_rays as u64).saturating_sub(traced);
+            if gloss <= 0.0 {
+                // More rays cannot make a relative precision of nothing.
+                let mut answer = traced_answer(
+                    ModelUsed::Trace,
+                    format!(
+                        "traced: {why_not_analytic}; no light reached the gloss cone in {traced} \
+                         rays, so no relative precision exists"
+                    ),
+                    combined,
+                    None,
+                    Some(max_bounces),
+                    self.request,
+                    facts,
+                );
+                answer.precision_reached = None;
+                return Ok(answer);
+            }
             if reached <= precision || budget_left == 0 {
                 let model = if wave {
                     ModelUsed::CoherentPlusTrace
@@ -1069,6 +1086,39 @@ mod tests {
         // At 50 % the cut may reach 0.005: the limit is 2 plus one of margin.
         assert_eq!(bounce_limit(&pilot, 0.5, 100), 3);
         assert_eq!(bounce_limit(&pilot, 0.01, 2), 2);
+    }
+
+    #[test]
+    fn a_map_that_sends_nothing_into_the_cone_stops_after_the_pilot() {
+        // A plane tilted by 27 deg, not levelled: the mirror beam leaves 53 deg from the
+        // specular direction, and nothing enters the cone.
+        let map = HeightMap::from_fn(64, 64, 1e-6, 1e-6, |x, _| 0.5 * x).unwrap();
+        let mut config = TraceConfig::default();
+        config.lamp.radius =
+            crate::trace::Lamp::radius_fitting(map.width(), map.height(), config.lamp.theta);
+        let answer = answer_gloss(
+            &map,
+            None,
+            &config,
+            &ModelRequest::of(ModelChoice::Auto),
+            &AtomicBool::new(false),
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!(
+            answer.model_used,
+            ModelUsed::Trace,
+            "{}",
+            answer.model_reason
+        );
+        assert_eq!(answer.rays, PILOT_RAYS as u64);
+        assert_eq!(answer.gloss, 0.0);
+        assert_eq!(answer.precision_reached, None);
+        assert!(
+            answer.model_reason.contains("no light"),
+            "{}",
+            answer.model_reason
+        );
     }
 
     #[test]
