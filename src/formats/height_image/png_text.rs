@@ -2,82 +2,51 @@
 //! where Gwyddion stores its scale keys (`Gwy::XReal`, ...).
 
 use crate::formats::BinaryReader;
-use std::io::Read;
+use std::io::Cursor;
 
 /// Longest decompressed text gonio reads from one compressed chunk.
-const MAX_TEXT_BYTES: u64 = 1 << 20;
+const MAX_TEXT_BYTES: usize = 1 << 20;
 
-/// The text of a tEXt or zTXt chunk. The specification says Latin-1, but writers such as
-/// Gwyddion put UTF-8 there (`µm`): valid UTF-8 is read as UTF-8, anything else as Latin-1.
-fn latin1(bytes: &[u8]) -> String {
-    match std::str::from_utf8(bytes) {
-        Ok(text) => text.to_string(),
-        Err(_) => bytes.iter().map(|&b| char::from(b)).collect(),
-    }
+/// Text the png crate decoded as Latin-1 (as the specification says tEXt and zTXt are), read again
+/// as UTF-8 when its bytes are valid UTF-8: writers such as Gwyddion put UTF-8 there (`µm`).
+fn utf8_if_valid(latin1: &str) -> String {
+    let bytes: Option<Vec<u8>> = latin1.chars().map(|c| u8::try_from(c).ok()).collect();
+    bytes
+        .and_then(|bytes| String::from_utf8(bytes).ok())
+        .unwrap_or_else(|| latin1.to_owned())
 }
 
-fn inflate(bytes: &[u8]) -> Option<Vec<u8>> {
-    let mut out = Vec::new();
-    flate2::read::ZlibDecoder::new(bytes)
-        .take(MAX_TEXT_BYTES)
-        .read_to_end(&mut out)
-        .ok()?;
-    Some(out)
-}
-
-/// Splits `keyword\0rest`.
-fn keyword(data: &[u8]) -> Option<(String, &[u8])> {
-    let nul = data.iter().position(|&b| b == 0)?;
-    Some((latin1(data.get(..nul)?), data.get(nul + 1..)?))
-}
-
-fn decode_chunk(kind: &[u8], data: &[u8]) -> Option<(String, String)> {
-    match kind {
-        b"tEXt" => {
-            let (key, text) = keyword(data)?;
-            Some((key, latin1(text)))
-        }
-        b"zTXt" => {
-            let (key, rest) = keyword(data)?;
-            let (&method, compressed) = rest.split_first()?;
-            (method == 0).then_some(())?;
-            Some((key, latin1(&inflate(compressed)?)))
-        }
-        b"iTXt" => {
-            let (key, rest) = keyword(data)?;
-            let (&compressed, rest) = rest.split_first()?;
-            let (_method, rest) = rest.split_first()?;
-            let (_language, rest) = keyword(rest)?;
-            let (_translated, text) = keyword(rest)?;
-            let text = if compressed == 1 {
-                inflate(text)?
-            } else {
-                text.to_vec()
-            };
-            Some((key, String::from_utf8_lossy(&text).into_owned()))
-        }
-        _ => None,
-    }
-}
-
-/// All readable text chunks as (keyword, text), in file order. Damaged chunks are skipped; a
-/// truncated file ends the list (the image decoder reports the damage).
+/// The text chunks before the image data (where Gwyddion writes its keys) as (keyword, text):
+/// tEXt, then zTXt, then iTXt, each in file order, through the png crate. Compressed texts are
+/// inflated up to [`MAX_TEXT_BYTES`]; one that fails is skipped. A file the png crate cannot read
+/// up to its image data gives none (the image decoder reports the damage).
 pub(crate) fn text_chunks(bytes: &[u8]) -> Vec<(String, String)> {
-    let mut reader = BinaryReader::new(bytes, "PNG");
-    let mut out = Vec::new();
-    if reader.skip(8).is_err() {
-        return out;
-    }
-    while let Ok(length) = reader.u32_be() {
-        let Ok(kind) = reader.take(4) else { break };
-        let Ok(data) = reader.take(length as usize) else {
-            break;
-        };
-        if reader.skip(4).is_err() || kind == b"IEND" {
-            break;
+    let mut decoder = png::Decoder::new(Cursor::new(bytes));
+    // The image decoder checks the data; the keys are read as they are.
+    decoder.ignore_checksums(true);
+    let Ok(reader) = decoder.read_info() else {
+        return Vec::new();
+    };
+    let info = reader.info();
+    let mut out: Vec<(String, String)> = info
+        .uncompressed_latin1_text
+        .iter()
+        .map(|chunk| (chunk.keyword.clone(), utf8_if_valid(&chunk.text)))
+        .collect();
+    for chunk in &info.compressed_latin1_text {
+        let mut chunk = chunk.clone();
+        if chunk.decompress_text_with_limit(MAX_TEXT_BYTES).is_ok() {
+            if let Ok(text) = chunk.get_text() {
+                out.push((chunk.keyword.clone(), utf8_if_valid(&text)));
+            }
         }
-        if let Some(entry) = decode_chunk(kind, data) {
-            out.push(entry);
+    }
+    for chunk in &info.utf8_text {
+        let mut chunk = chunk.clone();
+        if chunk.decompress_text_with_limit(MAX_TEXT_BYTES).is_ok() {
+            if let Ok(text) = chunk.get_text() {
+                out.push((chunk.keyword.clone(), text));
+            }
         }
     }
     out
@@ -100,41 +69,49 @@ pub(crate) fn header(bytes: &[u8]) -> Option<(u32, u32, u8, u8)> {
 mod tests {
     use super::*;
 
-    fn chunk(kind: &[u8], data: &[u8]) -> Vec<u8> {
-        let mut out = (data.len() as u32).to_be_bytes().to_vec();
-        out.extend_from_slice(kind);
-        out.extend_from_slice(data);
-        out.extend_from_slice(&[0; 4]); // CRC is not checked here
+    /// A 2 x 1 grey PNG with the text chunks `add` puts before its image data.
+    fn png_with(add: impl FnOnce(&mut png::Encoder<'_, &mut Vec<u8>>)) -> Vec<u8> {
+        let mut out = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut out, 2, 1);
+            encoder.set_color(png::ColorType::Grayscale);
+            encoder.set_depth(png::BitDepth::Eight);
+            add(&mut encoder);
+            let mut writer = encoder.write_header().unwrap();
+            writer.write_image_data(&[0, 255]).unwrap();
+        }
         out
     }
 
     #[test]
-    fn reads_all_three_text_chunks_and_stops_at_truncation() {
-        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
-        png.extend(chunk(b"tEXt", b"Gwy::XReal\x001e-05"));
-        let mut compressed = Vec::new();
-        {
-            use std::io::Write;
-            let mut encoder =
-                flate2::write::ZlibEncoder::new(&mut compressed, flate2::Compression::default());
-            encoder.write_all(b"nm").unwrap();
-            encoder.finish().unwrap();
-        }
-        png.extend(chunk(
-            b"zTXt",
-            &[b"Gwy::ZUnit\0\0".as_slice(), &compressed].concat(),
-        ));
-        png.extend(chunk(b"iTXt", b"Gwy::Title\0\0\0\0\0H\xc3\xb6he"));
-        png.extend(chunk(b"tEXt", b"no-nul"));
-        png.extend_from_slice(&[0, 0, 0, 99, b't']);
-        let chunks = text_chunks(&png);
+    fn reads_all_three_text_chunks_and_utf8_in_latin1_ones() {
+        let png = png_with(|encoder| {
+            encoder
+                .add_text_chunk("Gwy::XReal".into(), "1e-05".into())
+                .unwrap();
+            encoder
+                .add_ztxt_chunk("Gwy::ZUnit".into(), "nm".into())
+                .unwrap();
+            encoder
+                .add_itxt_chunk("Gwy::Title".into(), "Höhe".into())
+                .unwrap();
+        });
+        let mut chunks = text_chunks(&png);
+        chunks.sort();
         assert_eq!(
             chunks,
             vec![
+                ("Gwy::Title".to_string(), "Höhe".to_string()),
                 ("Gwy::XReal".to_string(), "1e-05".to_string()),
                 ("Gwy::ZUnit".to_string(), "nm".to_string()),
-                ("Gwy::Title".to_string(), "Höhe".to_string()),
             ]
         );
+        // Gwyddion writes UTF-8 bytes into tEXt ("µm" as C2 B5 6D): read as UTF-8, while real
+        // Latin-1 (a lone B5) stays Latin-1.
+        assert_eq!(utf8_if_valid("\u{c2}\u{b5}m"), "µm");
+        assert_eq!(utf8_if_valid("\u{b5}m"), "µm");
+        // Not a PNG, or cut before its image data: no text, no panic.
+        assert!(text_chunks(b"not a png").is_empty());
+        assert!(text_chunks(&png[..40]).is_empty());
     }
 }
