@@ -1061,6 +1061,26 @@ mod tests {
     use super::*;
     use crate::optics::Material;
 
+    /// Auto on `map` with the default set-up (n = 1.5) and a lamp whose spot fits the map.
+    fn auto_with_a_fitting_lamp(map: &HeightMap) -> (TraceConfig, ModelAnswer) {
+        let mut config = TraceConfig {
+            material: Material::dielectric(1.5).unwrap(),
+            ..TraceConfig::default()
+        };
+        config.lamp.radius =
+            crate::trace::Lamp::radius_fitting(map.width(), map.height(), config.lamp.theta);
+        let answer = answer_gloss(
+            map,
+            None,
+            &config,
+            &ModelRequest::of(ModelChoice::Auto),
+            &AtomicBool::new(false),
+            &mut |_| {},
+        )
+        .unwrap();
+        (config, answer)
+    }
+
     #[test]
     fn the_split_tends_to_the_mirror_and_to_the_tracer() {
         let mirror = coherent_plus_trace(0.2, 0.0, 0.05);
@@ -1093,18 +1113,7 @@ mod tests {
         // A plane tilted by 27 deg, not levelled: the mirror beam leaves 53 deg from the
         // specular direction, and nothing enters the cone.
         let map = HeightMap::from_fn(64, 64, 1e-6, 1e-6, |x, _| 0.5 * x).unwrap();
-        let mut config = TraceConfig::default();
-        config.lamp.radius =
-            crate::trace::Lamp::radius_fitting(map.width(), map.height(), config.lamp.theta);
-        let answer = answer_gloss(
-            &map,
-            None,
-            &config,
-            &ModelRequest::of(ModelChoice::Auto),
-            &AtomicBool::new(false),
-            &mut |_| {},
-        )
-        .unwrap();
+        let (_, answer) = auto_with_a_fitting_lamp(&map);
         assert_eq!(
             answer.model_used,
             ModelUsed::Trace,
@@ -1124,21 +1133,7 @@ mod tests {
     #[test]
     fn a_flat_map_is_fresnel_exactly() {
         let map = HeightMap::new(32, 32, 1e-6, 1e-6, vec![0.0; 1024]).unwrap();
-        let mut config = TraceConfig {
-            material: Material::dielectric(1.5).unwrap(),
-            ..TraceConfig::default()
-        };
-        config.lamp.radius =
-            crate::trace::Lamp::radius_fitting(map.width(), map.height(), config.lamp.theta);
-        let answer = answer_gloss(
-            &map,
-            None,
-            &config,
-            &ModelRequest::of(ModelChoice::Auto),
-            &AtomicBool::new(false),
-            &mut |_| {},
-        )
-        .unwrap();
+        let (config, answer) = auto_with_a_fitting_lamp(&map);
         assert_eq!(answer.model_used, ModelUsed::Fresnel);
         assert_eq!(answer.rays, 0);
         let expected = config
