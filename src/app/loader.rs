@@ -6,11 +6,9 @@
 use super::mesh::{build_mesh, MeshData};
 use super::spectra::{surface_spectra, SurfaceSpectra};
 use super::state::SurfaceSource;
-use crate::formats::{load, load_channels, ChannelChoice, ChannelInfo, ReadOptions};
+use crate::formats::{load_channels, ChannelInfo, ReadOptions};
 use crate::formats::{parse_measured_csv, MeasuredCurve};
 use crate::roughness::{roughness_report, RoughnessReport};
-use crate::study::MAGNIFICATIONS;
-use crate::surface::synthesis::paper;
 use crate::surface::{HeightMap, Levelling};
 use crate::trace::{EdgeMode, Heightfield};
 use std::path::PathBuf;
@@ -165,31 +163,7 @@ pub fn load_surface(
         })
     };
     report(LoadStage::Reading);
-    let raw = match source {
-        SurfaceSource::Synthetic {
-            grade,
-            magnification,
-            nx,
-            ny,
-            seed,
-        } => {
-            let objective = MAGNIFICATIONS
-                .get(*magnification)
-                .ok_or_else(|| format!("no objective number {magnification}"))?;
-            paper(*grade, objective, *nx, *ny, *seed).map_err(|e| e.to_string())?
-        }
-        SurfaceSource::File(path) => {
-            load(path, &ReadOptions::default()).map_err(|e| format!("{}: {e}", path.display()))?
-        }
-        SurfaceSource::FileChannel { path, channel } => load(
-            path,
-            &ReadOptions {
-                channel: ChannelChoice::Index(*channel),
-                ..ReadOptions::default()
-            },
-        )
-        .map_err(|e| format!("{}: {e}", path.display()))?,
-    };
+    let raw = source.load_map()?;
     // The file's channels, for the channel picker (none listed for single-channel files).
     let channels = source
         .path()

@@ -4,6 +4,7 @@
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, InputOptions, LevelArg};
 use super::model_choice_args::ModelChoiceArgs;
+use super::progress::progress_bar;
 use crate::study::gloss::{
     gloss_study_loading, relative_to_reference, GlossRow, GlossStudyOptions, LampRadius,
 };
@@ -11,7 +12,6 @@ use crate::study::{MapInfo, StudyError};
 use crate::surface::{format_length, HeightMap};
 use serde::Serialize;
 use std::borrow::Cow;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -130,14 +130,11 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
         model: args.model.request()?,
     };
     let total = maps.len() + reference_maps.len();
-    // Progress on a terminal only (not into a log or a pipe).
-    let quiet = args.json || !std::io::stderr().is_terminal();
+    // Progress on a terminal only (not into a log, a pipe or the JSON).
+    let bar = progress_bar(total as u64, "tracing maps");
     let progress = |offset: usize| {
-        move |done: usize, _: usize| {
-            if !quiet {
-                eprint!("\rtraced {} of {total} maps", offset + done);
-            }
-        }
+        let bar = bar.clone();
+        move |done: usize, _: usize| bar.set_position((offset + done) as u64)
     };
     let mut objectives = gloss_study_loading(&maps, |k| store.take(k), &options, progress(0))?;
     let reference = if reference_maps.is_empty() {
@@ -150,9 +147,7 @@ pub fn run(args: &GlossArgs) -> anyhow::Result<()> {
             progress(maps.len()),
         )?
     };
-    if !quiet {
-        eprintln!();
-    }
+    bar.finish_and_clear();
     if !reference.is_empty() {
         relative_to_reference(&mut objectives, &reference);
     }

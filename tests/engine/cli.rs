@@ -62,6 +62,56 @@ fn stats_json_has_every_key_and_matches_the_reference() {
 }
 
 #[test]
+fn stats_of_many_files_equals_each_single_run_and_goes_on_past_a_bad_file() {
+    let files = [
+        data("al3d/al3d-1.al3d"),
+        data("sur/sur-2.sur"),
+        data("instruments/nid-1.nid"),
+    ];
+    let junk = std::env::temp_dir().join(format!("gonio-batch-junk-{}.sur", std::process::id()));
+    std::fs::write(&junk, b"not a surface at all").unwrap();
+    let junk = junk.display().to_string();
+    let singles: Vec<serde_json::Value> = files
+        .iter()
+        .map(|f| {
+            let (code, out, err) = gonio(&["stats", f, "--json"]);
+            assert_eq!(code, 0, "{err}");
+            json(&out)
+        })
+        .collect();
+
+    // JSON: an array of the single objects, the failing file reported on stderr, exit code 1.
+    let (code, out, err) = gonio(&["stats", &files[0], &junk, &files[1], &files[2], "--json"]);
+    assert_ne!(code, 0, "a failed file makes the exit code non-zero");
+    assert!(err.contains(&junk) && err.contains("1 of 4"), "{err}");
+    let array = json(&out);
+    assert_eq!(array.as_array().unwrap().as_slice(), singles.as_slice());
+
+    // CSV: a row per readable file whose values are the single runs' values.
+    let (code, out, err) = gonio(&["stats", &files[0], &files[1], &files[2], "--csv"]);
+    assert_eq!(code, 0, "{err}");
+    let mut reader = csv::Reader::from_reader(out.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), files.len());
+    for (row, single) in rows.iter().zip(&singles) {
+        assert_eq!(&row[0], single["file"].as_str().unwrap());
+        for key in ["nx", "ny", "dx_m", "sq_m", "sdq", "lc_x_m", "str", "valid_fraction"] {
+            let column = header.iter().position(|h| h == key).unwrap();
+            let value: f64 = row[column].parse().unwrap();
+            assert_eq!(value, single[key].as_f64().unwrap(), "{key} of {}", &row[0]);
+        }
+        let format = header.iter().position(|h| h == "format").unwrap();
+        assert_eq!(&row[format], single["format"].as_str().unwrap_or(""));
+    }
+    // One file with --csv is a one-row table.
+    let (code, out, _) = gonio(&["stats", &files[0], "--csv"]);
+    assert_eq!(code, 0);
+    assert_eq!(out.lines().count(), 2);
+    let _ = std::fs::remove_file(&junk);
+}
+
+#[test]
 fn synth_convert_and_stats_round_trip() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("g.x3p");
