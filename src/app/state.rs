@@ -137,5 +137,4 @@ mod tests {
             serde_json::from_str(r#"{"path":"m.csv","colour":[1,2,3],"visible":true}"#).unwrap();
         assert_eq!(curve.surface, None);
     }
-
 }

@@ -41,9 +41,13 @@ pub struct AccuracyArgs {
 
 pub fn run(args: &AccuracyArgs) -> anyhow::Result<()> {
     let trace_args = &args.trace;
+    let file = trace_args
+        .file
+        .as_ref()
+        .ok_or_else(|| anyhow::anyhow!("gonio accuracy needs a height map FILE"))?;
     let map = trace_args
         .input
-        .load(&trace_args.file)?
+        .load(file)?
         .apply_levelling(trace_args.level.into())?;
     let config = config_from_args(trace_args, map.width(), map.height())?;
     let options = AccuracyOptions {
@@ -77,7 +81,7 @@ pub fn run(args: &AccuracyArgs) -> anyhow::Result<()> {
     }
     println!(
         "{}: reference {} rays, gloss {:.5} (its own standard error {:.2e} relative), {:.2} s",
-        trace_args.file.display(),
+        file.display(),
         report.reference.rays,
         report.reference.gloss,
         report.reference.relative_standard_error,

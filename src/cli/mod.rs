@@ -19,7 +19,8 @@ mod study;
 mod synth;
 mod trace_command;
 
-use clap::{Parser, Subcommand};
+use clap::parser::ValueSource;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -54,7 +55,7 @@ pub enum Command {
     /// stops depending on the measured field.
     Representative(representative::RepresentativeArgs),
     /// Ray traces the virtual goniometer on a height map.
-    Trace(trace_command::TraceArgs),
+    Trace(trace_command::TraceCommandArgs),
     /// Analytic predictions (Fresnel, Beckmann-Davies, facet model) and the validity report.
     Model(model::ModelArgs),
     /// Times loading, statistics and tracing on this machine.
@@ -96,7 +97,10 @@ pub struct ConvertArgs {
 
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match parse_from(std::env::args_os()) {
+        Ok(cli) => cli,
+        Err(error) => error.exit(),
+    };
     if !matches!(cli.command, None | Some(Command::App(_))) {
         end_quietly_when_the_output_closes();
     }
@@ -107,6 +111,27 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Parses a command line, noting for `gonio trace` which arguments were given on it (they override
+/// a replayed configuration or a scene; a default does not).
+pub fn parse_from<I, T>(words: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let matches = Cli::command().try_get_matches_from(words)?;
+    let mut cli = Cli::from_arg_matches(&matches)?;
+    if let (Some(Command::Trace(args)), Some(("trace", trace))) =
+        (cli.command.as_mut(), matches.subcommand())
+    {
+        args.given = trace
+            .ids()
+            .filter(|id| trace.value_source(id.as_str()) == Some(ValueSource::CommandLine))
+            .map(|id| id.to_string())
+            .collect();
+    }
+    Ok(cli)
 }
 
 /// A sub-command whose output is piped into a program that stops reading (`| head`) ends as Unix

@@ -326,7 +326,10 @@ mod tests {
         let header = reader.headers().unwrap().clone();
         let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), 2);
-        assert_eq!(&rows[0][0], report.file, "the csv crate quotes commas and quotes");
+        assert_eq!(
+            &rows[0][0], report.file,
+            "the csv crate quotes commas and quotes"
+        );
         for key in keys {
             let column = header.iter().position(|h| h == key).unwrap_or_else(|| {
                 panic!("no CSV column for the JSON parameter {key}");

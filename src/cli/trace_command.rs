@@ -3,17 +3,19 @@
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, with_threads, InputOptions, LevelArg};
 use super::model_choice_args::ModelChoiceArgs;
-use crate::optics::{gloss_units_at, Material, Polarisation};
+use super::progress::progress_bar;
+use crate::optics::{gloss_units_at, Polarisation};
 use crate::study::model_choice::{
     answer_gloss, CoherentSplit, ModelAnswer, ModelChoice, ModelRequest,
 };
+use crate::study::run_config::{DiskReceptorConfig, InputConfig, RunConfig};
+use crate::study::scene::Scene;
 use crate::surface::HeightMap;
 use crate::trace::warnings::trace_warnings;
-use crate::trace::{
-    DiskReceptor, EdgeMode, Heightfield, Lamp, LampSampling, TraceConfig, TraceResult,
-};
+use crate::trace::{EdgeMode, Heightfield, LampSampling, TraceConfig, TraceResult};
+use anyhow::Context;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -30,10 +32,29 @@ pub enum PolarisationArg {
     P,
 }
 
+/// `gonio trace`: the run's own arguments, and a run replayed or a scene traced.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TraceCommandArgs {
+    #[command(flatten)]
+    pub run: TraceArgs,
+    /// Replays a run: the JSON of an earlier `gonio trace --json` (its "config") or a bare
+    /// configuration object. Flags given on the command line override its values.
+    #[arg(long, value_name = "RUN.json", conflicts_with = "scene")]
+    pub config: Option<PathBuf>,
+    /// Traces every surface of a scene file saved by the app, with the scene's settings (flags
+    /// given on the command line override them). No FILE then.
+    #[arg(long, value_name = "SCENE.json")]
+    pub scene: Option<PathBuf>,
+    /// The ids of the arguments given on the command line (set after parsing), which override a
+    /// replayed configuration or a scene.
+    #[arg(skip)]
+    pub given: Vec<String>,
+}
+
 #[derive(Debug, Clone, clap::Args)]
 pub struct TraceArgs {
     /// Height map file.
-    pub file: PathBuf,
+    pub file: Option<PathBuf>,
     #[command(flatten)]
     pub goniometer: GoniometerArgs,
     #[command(flatten)]
@@ -86,6 +107,12 @@ pub struct TraceArgs {
 #[derive(Debug, Clone, Serialize)]
 pub struct TraceReport {
     pub file: String,
+    /// The version of gonio that made the report.
+    pub gonio_version: &'static str,
+    /// SHA-256 of the file's bytes (null for a synthetic surface of a scene).
+    pub input_sha256: Option<String>,
+    /// Every input of the run (`gonio trace FILE --config` replays it).
+    pub config: RunConfig,
     pub synthetic: bool,
     pub theta_deg: f64,
     pub phi_deg: f64,
@@ -143,52 +170,174 @@ pub struct TraceReport {
     pub warnings: Vec<String>,
 }
 
+/// The run the command line asks for (before any replayed configuration).
+pub fn run_config_from_args(args: &TraceArgs) -> RunConfig {
+    let um = 1e-6;
+    let goniometer = &args.goniometer;
+    let model = &args.model;
+    RunConfig {
+        theta_deg: goniometer.theta,
+        phi_deg: goniometer.phi,
+        rays: goniometer.rays,
+        lamp_radius_m: args.lamp_radius_um.map(|r| r * um),
+        lamp_distance_m: args.lamp_distance_um * um,
+        lamp_spread_deg: args.lamp_spread_deg,
+        lamp_sampling: if args.jitter {
+            LampSampling::Jittered
+        } else {
+            LampSampling::Fibonacci
+        },
+        jitter: args.jitter,
+        aperture_deg: goniometer.aperture_deg,
+        receptor: args.receptor_radius_um.map(|r| DiskReceptorConfig {
+            radius_m: r * um,
+            distance_m: args.receptor_distance_um * um,
+        }),
+        n: goniometer.n,
+        k: goniometer.k,
+        polarisation: match args.polarisation {
+            PolarisationArg::Unpolarised => Polarisation::Unpolarised,
+            PolarisationArg::S => Polarisation::S,
+            PolarisationArg::P => Polarisation::P,
+        },
+        mirror: args.mirror,
+        diffuse_albedo: args.diffuse_albedo,
+        edges: match args.edges {
+            EdgeArg::Clip => EdgeMode::Clip,
+            EdgeArg::Periodic => EdgeMode::Periodic,
+        },
+        max_bounces: goniometer.max_bounces,
+        roulette_threshold: TraceConfig::default().roulette_threshold,
+        seed: goniometer.seed,
+        level: args.level.into(),
+        threads: args.threads,
+        model: model.model.choice(),
+        precision: model.precision,
+        wavelength_nm: model.wavelength_nm,
+        max_rays: model.max_rays,
+        input: InputConfig {
+            spacing_um: args.input.spacing_um.clone(),
+            z_scale: args.input.z_scale,
+            channel: args.input.channel.clone(),
+        },
+    }
+}
+
 /// The trace configuration from the command line, for a map of the given size.
 pub fn config_from_args(
     args: &TraceArgs,
     width_m: f64,
     height_m: f64,
 ) -> anyhow::Result<TraceConfig> {
-    let um = 1e-6;
-    let goniometer = &args.goniometer;
-    let material = if args.mirror {
-        Material::perfect_mirror()
-    } else {
-        goniometer.material()?
-    };
-    let mut config = goniometer.config(material);
-    config.lamp.radius = args
-        .lamp_radius_um
-        .map(|r| r * um)
-        .unwrap_or_else(|| Lamp::radius_fitting(width_m, height_m, config.lamp.theta));
-    config.lamp.distance = args.lamp_distance_um * um;
-    config.lamp.spread = args.lamp_spread_deg.to_radians();
-    config.lamp.sampling = if args.jitter {
-        LampSampling::Jittered
-    } else {
-        LampSampling::Fibonacci
-    };
-    config.receptor.disk = args.receptor_radius_um.map(|r| DiskReceptor {
-        radius: r * um,
-        distance: args.receptor_distance_um * um,
-        position: None,
-    });
-    config.receptor.hemisphere = None;
-    config.polarisation = match args.polarisation {
-        PolarisationArg::Unpolarised => Polarisation::Unpolarised,
-        PolarisationArg::S => Polarisation::S,
-        PolarisationArg::P => Polarisation::P,
-    };
-    config.diffuse_albedo = args.diffuse_albedo;
-    config.edges = match args.edges {
-        EdgeArg::Clip => EdgeMode::Clip,
-        EdgeArg::Periodic => EdgeMode::Periodic,
-    };
-    Ok(config)
+    Ok(run_config_from_args(args).trace_config(width_m, height_m)?)
 }
 
+/// The arguments of `gonio trace` that set a value of [`RunConfig`] and override a replayed
+/// configuration or a scene when given (clap's ids: the field names). [`overridden`] handles each;
+/// a test checks that the list is every argument of the command.
+#[cfg(test)]
+const OVERRIDING_ARGUMENTS: [&str; 29] = [
+    "theta",
+    "phi",
+    "rays",
+    "aperture_deg",
+    "n",
+    "k",
+    "max_bounces",
+    "seed",
+    "model",
+    "precision",
+    "wavelength_nm",
+    "max_rays",
+    "lamp_radius_um",
+    "lamp_distance_um",
+    "lamp_spread_deg",
+    "receptor_radius_um",
+    "receptor_distance_um",
+    "polarisation",
+    "mirror",
+    "diffuse_albedo",
+    "edges",
+    "jitter",
+    "threads",
+    "level",
+    "spacing_um",
+    "z_scale",
+    "channel",
+    // Not part of a run: how its result is shown, and what is run.
+    "json",
+    "file",
+];
+
+/// `base` (a replayed configuration or a scene's) with the values of the arguments `given` on the
+/// command line taken from `command_line`.
+fn overridden(
+    base: RunConfig,
+    command_line: &RunConfig,
+    args: &TraceArgs,
+    given: &[String],
+) -> RunConfig {
+    let given = |id: &str| given.iter().any(|g| g == id);
+    let mut run = base;
+    macro_rules! take {
+        ($id:literal => $($field:ident).+) => {
+            if given($id) {
+                run.$($field).+ = command_line.$($field).+.clone();
+            }
+        };
+    }
+    take!("theta" => theta_deg);
+    take!("phi" => phi_deg);
+    take!("rays" => rays);
+    take!("aperture_deg" => aperture_deg);
+    take!("n" => n);
+    take!("k" => k);
+    take!("max_bounces" => max_bounces);
+    take!("seed" => seed);
+    take!("model" => model);
+    take!("precision" => precision);
+    take!("wavelength_nm" => wavelength_nm);
+    take!("max_rays" => max_rays);
+    take!("lamp_radius_um" => lamp_radius_m);
+    take!("lamp_distance_um" => lamp_distance_m);
+    take!("lamp_spread_deg" => lamp_spread_deg);
+    take!("receptor_radius_um" => receptor);
+    take!("polarisation" => polarisation);
+    take!("mirror" => mirror);
+    take!("diffuse_albedo" => diffuse_albedo);
+    take!("edges" => edges);
+    take!("level" => level);
+    take!("threads" => threads);
+    take!("spacing_um" => input.spacing_um);
+    take!("z_scale" => input.z_scale);
+    take!("channel" => input.channel);
+    if given("jitter") {
+        run.jitter = true;
+        run.lamp_sampling = LampSampling::Jittered;
+    }
+    if given("receptor_distance_um") {
+        if let Some(disk) = run.receptor.as_mut() {
+            disk.distance_m = args.receptor_distance_um * 1e-6;
+        }
+    }
+    run
+}
+
+/// SHA-256 of a file's bytes, lower-case hex.
+fn file_sha256(path: &Path) -> anyhow::Result<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
+#[allow(clippy::too_many_arguments)]
 fn report(
     file: String,
+    input_sha256: Option<String>,
+    run: &RunConfig,
     map: &HeightMap,
     config: &TraceConfig,
     request: &ModelRequest,
@@ -208,6 +357,12 @@ fn report(
     };
     TraceReport {
         file,
+        gonio_version: env!("CARGO_PKG_VERSION"),
+        input_sha256,
+        config: RunConfig {
+            lamp_radius_m: Some(config.lamp.radius),
+            ..run.clone()
+        },
         synthetic: map.metadata.synthetic,
         theta_deg: config.lamp.theta.to_degrees(),
         phi_deg: config.lamp.phi.to_degrees(),
@@ -256,44 +411,165 @@ fn report(
     }
 }
 
-pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
-    let map = args
-        .input
-        .load(&args.file)?
-        .apply_levelling(args.level.into())?;
-    let config = config_from_args(args, map.width(), map.height())?;
-    let request = args.model.request()?;
+/// Traces a levelled map as `run` asks, with the progress on a terminal.
+fn trace_run(
+    file: String,
+    input_sha256: Option<String>,
+    map: &HeightMap,
+    run: &RunConfig,
+) -> anyhow::Result<TraceReport> {
+    let config = run.trace_config(map.width(), map.height())?;
+    let request = run.model_request()?;
+    let bar = progress_bar(run.rays as u64, &format!("tracing {file}"));
     let work = || -> anyhow::Result<TraceReport> {
         // The tracer asked for by name gets its heightfield here, timed; auto builds one only
         // when it traces.
         let (field, build_s) = if request.choice == ModelChoice::Trace {
             let started = Instant::now();
-            let field = Heightfield::new(&map, config.edges)?;
+            let field = Heightfield::new(map, config.edges)?;
             (Some(field), Some(started.elapsed().as_secs_f64()))
         } else {
             (None, None)
         };
         let answer = answer_gloss(
-            &map,
+            map,
             field.as_ref(),
             &config,
             &request,
             &AtomicBool::new(false),
-            &mut |_| {},
+            &mut |progress| {
+                bar.set_length(progress.planned_rays.max(progress.rays));
+                bar.set_position(progress.rays);
+            },
         )?;
         Ok(report(
-            args.file.display().to_string(),
-            &map,
+            file.clone(),
+            input_sha256.clone(),
+            run,
+            map,
             &config,
             &request,
             &answer,
             build_s,
         ))
     };
-    let report = with_threads(args.threads, work)?;
-    if args.json {
+    let report = with_threads(run.threads, work);
+    bar.finish_and_clear();
+    report
+}
+
+/// The input options of a run, for the reader.
+fn input_options(run: &RunConfig) -> InputOptions {
+    InputOptions {
+        spacing_um: run.input.spacing_um.clone(),
+        z_scale: run.input.z_scale,
+        channel: run.input.channel.clone(),
+    }
+}
+
+pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
+    if let Some(scene) = &args.scene {
+        if args.run.file.is_some() {
+            anyhow::bail!("--scene traces the scene's own surfaces: give no FILE with it");
+        }
+        return run_scene(args, scene);
+    }
+    let file = args
+        .run
+        .file
+        .as_ref()
+        .context("gonio trace needs a height map FILE (or --scene SCENE.json)")?;
+    let command_line = run_config_from_args(&args.run);
+    let mut replayed_sha256 = None;
+    let run = match &args.config {
+        None => command_line,
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let base = RunConfig::from_json(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            replayed_sha256 = serde_json::from_str::<serde_json::Value>(&text)
+                .ok()
+                .and_then(|v| v.get("input_sha256")?.as_str().map(str::to_owned));
+            overridden(base, &command_line, &args.run, &args.given)
+        }
+    };
+    let sha256 = file_sha256(file)?;
+    let map = input_options(&run).load(file)?.apply_levelling(run.level)?;
+    let mut report = trace_run(file.display().to_string(), Some(sha256.clone()), &map, &run)?;
+    if let Some(expected) = replayed_sha256.filter(|expected| *expected != sha256) {
+        report.warnings.push(format!(
+            "the file's SHA-256 ({sha256}) is not the replayed run's ({expected}): the heights \
+             are not the ones that run traced"
+        ));
+    }
+    if args.run.json {
         return print_json(&report);
     }
+    print_report(&report);
+    Ok(())
+}
+
+/// `--scene`: every surface of an app scene, each traced with the scene's settings; a surface
+/// that cannot be read is reported and the others go on.
+fn run_scene(args: &TraceCommandArgs, path: &Path) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let scene: Scene = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a gonio scene", path.display()))?;
+    if scene.surfaces.is_empty() {
+        anyhow::bail!("{} has no surfaces", path.display());
+    }
+    let command_line = run_config_from_args(&args.run);
+    let run = overridden(
+        RunConfig::from_scene(&scene),
+        &command_line,
+        &args.run,
+        &args.given,
+    );
+    let folder = path.parent().unwrap_or(Path::new("."));
+    let mut reports = Vec::new();
+    let mut failed = 0;
+    for entry in &scene.surfaces {
+        let source = entry.source.resolved_against(folder);
+        let label = match source.path() {
+            Some(file) => file.display().to_string(),
+            None => source.label(),
+        };
+        let traced = (|| -> anyhow::Result<TraceReport> {
+            let sha256 = source.path().map(file_sha256).transpose()?;
+            let map = source
+                .load_map()
+                .map_err(anyhow::Error::msg)?
+                .apply_levelling(run.level)?;
+            trace_run(label.clone(), sha256, &map, &run)
+        })();
+        match traced {
+            Ok(report) => reports.push(report),
+            Err(error) => {
+                failed += 1;
+                eprintln!("gonio: {label}: {error:#}");
+            }
+        }
+    }
+    if args.run.json {
+        print_json(&reports)?;
+    } else {
+        for report in &reports {
+            print_report(report);
+        }
+    }
+    if failed > 0 {
+        anyhow::bail!(
+            "{failed} of {} surfaces could not be traced",
+            scene.surfaces.len()
+        );
+    }
+    Ok(())
+}
+
+/// The human table of a trace.
+fn print_report(report: &TraceReport) {
     println!(
         "{}{}",
         report.file,
@@ -363,5 +639,122 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
     for warning in &report.warnings {
         println!("  warning: {warning}");
     }
-    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{Args, CommandFactory};
+
+    #[test]
+    fn every_argument_of_a_run_overrides_a_replayed_configuration() {
+        let command = TraceCommandArgs::augment_args(clap::Command::new("trace"));
+        let ids: Vec<String> = command
+            .get_arguments()
+            .map(|a| a.get_id().to_string())
+            .filter(|id| !["config", "scene", "help"].contains(&id.as_str()))
+            .collect();
+        for id in &ids {
+            assert!(
+                OVERRIDING_ARGUMENTS.contains(&id.as_str()),
+                "--{id} is neither an input of RunConfig nor listed as outside it"
+            );
+        }
+        for id in OVERRIDING_ARGUMENTS {
+            assert!(
+                ids.iter().any(|i| i == id),
+                "{id} is no argument of gonio trace"
+            );
+        }
+    }
+
+    #[test]
+    fn given_flags_replace_the_replayed_values_and_nothing_else() {
+        let parse = |words: &[&str]| {
+            let cli = crate::cli::parse_from(words.iter().copied()).unwrap();
+            match cli.command {
+                Some(crate::cli::Command::Trace(args)) => args,
+                _ => panic!("not a trace"),
+            }
+        };
+        let base = RunConfig {
+            theta_deg: 60.0,
+            rays: 1234,
+            seed: 9,
+            receptor: Some(DiskReceptorConfig {
+                radius_m: 2e-5,
+                distance_m: 1e-3,
+            }),
+            ..RunConfig::default()
+        };
+        let args = parse(&[
+            "gonio",
+            "trace",
+            "m.x3p",
+            "--rays",
+            "500",
+            "--receptor-distance-um",
+            "800",
+            "--jitter",
+        ]);
+        assert!(args.given.contains(&"rays".to_owned()), "{:?}", args.given);
+        assert!(
+            !args.given.contains(&"theta".to_owned()),
+            "defaults are not given"
+        );
+        let command_line = run_config_from_args(&args.run);
+        let run = overridden(base.clone(), &command_line, &args.run, &args.given);
+        assert_eq!(run.rays, 500);
+        assert_eq!(
+            run.theta_deg, 60.0,
+            "a default does not override the replayed value"
+        );
+        assert_eq!(run.seed, 9);
+        assert_eq!(run.receptor.unwrap().distance_m, 800.0 * 1e-6);
+        assert_eq!(run.receptor.unwrap().radius_m, 2e-5);
+        assert_eq!(run.sampling(), LampSampling::Jittered);
+        // With nothing given, the replayed configuration stands as it is.
+        let args = parse(&["gonio", "trace", "m.x3p"]);
+        let run = overridden(
+            base.clone(),
+            &run_config_from_args(&args.run),
+            &args.run,
+            &args.given,
+        );
+        assert_eq!(run, base);
+        let _ = crate::cli::Cli::command();
+    }
+
+    #[test]
+    fn a_runs_command_line_gives_back_the_run() {
+        let run = RunConfig {
+            theta_deg: 61.25,
+            phi_deg: 10.0,
+            rays: 77_777,
+            lamp_radius_m: Some(12.5 * 1e-6),
+            lamp_spread_deg: 0.5,
+            receptor: Some(DiskReceptorConfig {
+                // Lengths as the app and the command line make them, from µm.
+                radius_m: 25.0 * 1e-6,
+                distance_m: 1e-3,
+            }),
+            polarisation: Polarisation::P,
+            edges: EdgeMode::Periodic,
+            level: crate::surface::Levelling::None,
+            model: crate::study::model_choice::ModelChoice::Auto,
+            precision: 0.03,
+            max_bounces: 7,
+            seed: 5,
+            jitter: true,
+            lamp_sampling: LampSampling::Jittered,
+            ..RunConfig::default()
+        };
+        let mut words = vec!["gonio".to_owned(), "trace".to_owned(), "m.x3p".to_owned()];
+        words.extend(run.command_line_arguments());
+        let cli = crate::cli::parse_from(words.iter().map(String::as_str)).unwrap();
+        let Some(crate::cli::Command::Trace(args)) = cli.command else {
+            panic!("not a trace");
+        };
+        assert_eq!(run_config_from_args(&args.run), run);
+    }
 }

@@ -19,6 +19,7 @@ pub mod manifest;
 pub mod model_choice;
 pub mod multiscale;
 pub mod representative;
+pub mod run_config;
 pub mod scene;
 pub mod speed_accuracy;
 pub mod stability;

@@ -136,6 +136,26 @@ impl SurfaceSource {
         }
     }
 
+    /// The source with a relative file path taken from `folder` (the scene file's) when it names
+    /// no file from the working directory.
+    pub fn resolved_against(&self, folder: &std::path::Path) -> SurfaceSource {
+        let resolve = |path: &PathBuf| {
+            if path.is_relative() && !path.exists() && folder.join(path).exists() {
+                folder.join(path)
+            } else {
+                path.clone()
+            }
+        };
+        match self {
+            SurfaceSource::Synthetic { .. } => self.clone(),
+            SurfaceSource::File(path) => SurfaceSource::File(resolve(path)),
+            SurfaceSource::FileChannel { path, channel } => SurfaceSource::FileChannel {
+                path: resolve(path),
+                channel: *channel,
+            },
+        }
+    }
+
     /// The file read, for file sources.
     pub fn path(&self) -> Option<&std::path::Path> {
         match self {
@@ -501,5 +521,4 @@ mod tests {
         let back: Scene = serde_json::from_str(&json).unwrap();
         assert_eq!(back, scene);
     }
-
 }

@@ -96,7 +96,16 @@ fn stats_of_many_files_equals_each_single_run_and_goes_on_past_a_bad_file() {
     assert_eq!(rows.len(), files.len());
     for (row, single) in rows.iter().zip(&singles) {
         assert_eq!(&row[0], single["file"].as_str().unwrap());
-        for key in ["nx", "ny", "dx_m", "sq_m", "sdq", "lc_x_m", "str", "valid_fraction"] {
+        for key in [
+            "nx",
+            "ny",
+            "dx_m",
+            "sq_m",
+            "sdq",
+            "lc_x_m",
+            "str",
+            "valid_fraction",
+        ] {
             let column = header.iter().position(|h| h == key).unwrap();
             let value: f64 = row[column].parse().unwrap();
             assert_eq!(value, single[key].as_f64().unwrap(), "{key} of {}", &row[0]);

@@ -7,6 +7,7 @@ mod common;
 mod analysis_robustness;
 mod cli;
 mod cli_formats;
+mod cli_runs;
 mod cli_studies;
 mod formats_al3d;
 mod formats_instruments;
