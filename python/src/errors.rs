@@ -1,7 +1,7 @@
 //! Engine errors as Python exceptions, and the checks of the numbers Python hands over.
 
 use gonio::formats::FormatError;
-use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError, PyValueError};
 use pyo3::PyErr;
 
 /// A `ValueError` with the error's message (with its causes, for an `anyhow` chain).
@@ -9,13 +9,19 @@ pub fn value_error(error: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{error:#}"))
 }
 
-/// A reader's error: `OSError` when the file cannot be read at all, else `ValueError`; both say
-/// which file.
+/// A reader's error: `OSError` when the file cannot be read at all (`FileNotFoundError`,
+/// `PermissionError` where the system says so), else `ValueError`; both say which file.
 pub fn format_error(path: &str, error: FormatError) -> PyErr {
-    let message = format!("cannot read {path}: {error}");
-    match error {
-        FormatError::Io { .. } => PyOSError::new_err(message),
-        _ => PyValueError::new_err(message),
+    match &error {
+        FormatError::Io { reason, .. } => {
+            let message = error.to_string();
+            match reason.kind() {
+                std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+                std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+                _ => PyOSError::new_err(message),
+            }
+        }
+        _ => PyValueError::new_err(format!("cannot read {path}: {error}")),
     }
 }
 
