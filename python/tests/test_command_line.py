@@ -1,6 +1,7 @@
 """Python against the command line: the same numbers as `gonio stats --json` and
 `gonio trace --json` for the same file. Runs where a `gonio` binary is at hand (the one
-`cargo test` builds under target/, or $GONIO_BIN); skipped elsewhere."""
+`cargo test` builds under target/, or $GONIO_BIN, built from the same source); skipped
+elsewhere."""
 
 import json
 import os
@@ -16,13 +17,14 @@ from conftest import REPOSITORY
 
 
 def gonio_binary():
-    candidates = [os.environ.get("GONIO_BIN")]
-    candidates += [str(REPOSITORY / "target" / profile / "gonio") for profile in ("release", "debug")]
-    candidates.append(shutil.which("gonio"))
-    for candidate in candidates:
-        if candidate and Path(candidate).is_file() and os.access(candidate, os.X_OK):
-            return candidate
-    return None
+    """$GONIO_BIN, else the newest of the repository's builds, else `gonio` on the PATH."""
+    if os.environ.get("GONIO_BIN"):
+        return os.environ["GONIO_BIN"]
+    built = [REPOSITORY / "target" / profile / "gonio" for profile in ("release", "debug")]
+    built = [path for path in built if path.is_file() and os.access(path, os.X_OK)]
+    if built:
+        return str(max(built, key=lambda path: path.stat().st_mtime))
+    return shutil.which("gonio")
 
 
 BINARY = gonio_binary()
