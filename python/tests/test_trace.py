@@ -119,3 +119,30 @@ def test_bad_options_raise_value_error(options):
 def test_a_map_with_no_measured_point_is_refused():
     with pytest.raises(ValueError, match="valid points"):
         gonio.trace(np.full((8, 8), np.nan), 1e-6)
+
+
+def test_tracing_releases_the_gil(rough):
+    """Python threads keep running while a trace runs: the main thread's longest pause stays far
+    below the trace's duration (it would last the whole trace with the GIL held)."""
+    import threading
+    import time
+
+    timings = {}
+
+    def work():
+        started = time.perf_counter()
+        gonio.trace(rough, rays=1_000_000, threads=1)
+        timings["trace_s"] = time.perf_counter() - started
+
+    worker = threading.Thread(target=work)
+    last = time.perf_counter()
+    longest_pause = 0.0
+    worker.start()
+    while worker.is_alive():
+        now = time.perf_counter()
+        longest_pause = max(longest_pause, now - last)
+        last = now
+        time.sleep(0.001)
+    worker.join()
+    assert timings["trace_s"] > 0.05, "the trace is too short to tell"
+    assert longest_pause < timings["trace_s"] / 3
