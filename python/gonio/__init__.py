@@ -84,14 +84,16 @@ def _as_map(
     channel: Optional[Union[int, str]],
 ) -> HeightMap:
     """The map a function was given: a HeightMap as it is, a path loaded, an array wrapped."""
-    if isinstance(source, HeightMap):
-        if dx is not None or dy is not None:
-            raise ValueError("dx and dy are for an array of heights, not for a HeightMap")
-        return source
     if isinstance(source, (str, os.PathLike)):
         if dx is not None or dy is not None:
             raise ValueError("dx and dy are for an array of heights, not for a file")
         return load(source, channel)
+    if channel is not None:
+        raise ValueError("channel is for a file, not for a map or an array")
+    if isinstance(source, HeightMap):
+        if dx is not None or dy is not None:
+            raise ValueError("dx and dy are for an array of heights, not for a HeightMap")
+        return source
     if dx is None:
         raise ValueError("an array of heights needs its spacing: dx (and dy), in metres")
     return HeightMap(source, dx, dy)

@@ -95,6 +95,7 @@ def test_channels_of_a_multi_channel_file():
     by_name = gonio.load(path, channel="Height")
     assert by_index.metadata["channel"] == by_name.metadata["channel"] == "Height"
     assert gonio.load(path).metadata["channel"] == "ZSensor"
+    assert gonio.stats(path, channel="Height")["channel"] == "Height"
     with pytest.raises(ValueError, match="no channel"):
         gonio.load(path, channel="Nonexistent")
 
@@ -136,6 +137,9 @@ def test_synth_paper_grade_at_an_objective():
         (lambda: gonio.stats(np.full((4, 4), 1e9), 1e-6), ValueError),
         (lambda: gonio.stats(np.full((4, 4), np.nan), 1e-6), ValueError),
         (lambda: gonio.stats(np.zeros((4, 4)), 1e-6, level="tilted"), ValueError),
+        (lambda: gonio.stats(np.zeros((4, 4)), 1e-6, channel=1), ValueError),
+        (lambda: gonio.stats(gonio.synth("flat", nx=4, ny=4), 1e-6), ValueError),
+        (lambda: gonio.stats(DATA / "al3d" / "al3d-1.al3d", 1e-6), ValueError),
         (lambda: gonio.synth("wavy"), ValueError),
         (lambda: gonio.synth("flat", nx=0), ValueError),
         (lambda: gonio.synth("gaussian", nx=16, ny=16, sq_um=-1), ValueError),
