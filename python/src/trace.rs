@@ -1,244 +1,16 @@
-//! `gonio.trace`: the virtual goniometer on a map, as `gonio trace --json` runs and reports it
-//! (the same defaults, the same levelling before the trace, the same document).
+//! `gonio.trace`: the virtual goniometer on a map, as `gonio trace --json` runs and reports it:
+//! the options become the engine's run configuration and the command line's own report is
+//! returned (the same defaults, the same levelling, the same document, `config` included).
 
 use crate::errors::{positive_count, value_error};
 use crate::height_map::PyHeightMap;
 use crate::stats::levelling;
-use gonio::optics::{gloss_units_at, ComplexIndex, Material, Polarisation};
-use gonio::study::model_choice::{
-    answer_gloss, CoherentSplit, ModelAnswer, ModelChoice, ModelRequest,
-};
-use gonio::surface::HeightMap;
-use gonio::trace::warnings::trace_warnings;
-use gonio::trace::{
-    DiskReceptor, EdgeMode, Heightfield, Lamp, LampSampling, TraceConfig, TraceResult,
-};
+use gonio::optics::Polarisation;
+use gonio::study::model_choice::ModelChoice;
+use gonio::study::run_config::{DiskReceptorConfig, RunConfig};
+use gonio::trace::{EdgeMode, LampSampling, TraceConfig};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use serde::Serialize;
-use std::sync::atomic::AtomicBool;
-use std::time::Instant;
-
-/// The options of `gonio trace`, in the command line's units (degrees, µm, nm).
-struct TraceOptions {
-    theta_deg: f64,
-    phi_deg: f64,
-    rays: usize,
-    aperture_deg: f64,
-    n: f64,
-    k: f64,
-    max_bounces: u32,
-    seed: u64,
-    model: ModelChoice,
-    precision: f64,
-    wavelength_nm: f64,
-    max_rays: usize,
-    lamp_radius_um: Option<f64>,
-    lamp_distance_um: f64,
-    lamp_spread_deg: f64,
-    receptor_radius_um: Option<f64>,
-    receptor_distance_um: f64,
-    polarisation: Polarisation,
-    mirror: bool,
-    diffuse_albedo: f64,
-    edges: EdgeMode,
-    jitter: bool,
-}
-
-/// The JSON document of `gonio trace` (the same keys in the same order); `file` is null for a
-/// map that was not read from a file.
-#[derive(Debug, Serialize)]
-struct TraceReport {
-    file: Option<String>,
-    synthetic: bool,
-    theta_deg: f64,
-    phi_deg: f64,
-    lamp_radius_m: f64,
-    model_used: &'static str,
-    model_reason: String,
-    precision: Option<f64>,
-    precision_reached: Option<f64>,
-    rays: u64,
-    max_bounces_used: Option<u32>,
-    wavelength_nm: f64,
-    rayleigh_exponent: f64,
-    coherent: Option<CoherentSplit>,
-    reflectance: Option<f64>,
-    lost_side: Option<f64>,
-    trapped: Option<f64>,
-    through_holes: Option<f64>,
-    absorbed: Option<f64>,
-    diffuse: Option<f64>,
-    missed_fraction: Option<f64>,
-    below_plane_fraction: Option<f64>,
-    mean_bounces: Option<f64>,
-    bounce_fractions: Vec<f64>,
-    bounce_histogram: Vec<u64>,
-    gloss: f64,
-    gloss_standard_error: f64,
-    gloss_units: f64,
-    gloss_standard: String,
-    receptor: Option<f64>,
-    indicatrix: Vec<[f64; 2]>,
-    single_scatter_indicatrix: Vec<[f64; 2]>,
-    lobe_in_plane_std_deg: Option<f64>,
-    lobe_out_of_plane_std_deg: Option<f64>,
-    build_s: Option<f64>,
-    elapsed_s: f64,
-    rays_per_second: Option<f64>,
-    warnings: Vec<String>,
-}
-
-/// The trace set-up of these options for a map of `width_m` x `height_m`, as the command line
-/// builds it.
-fn config(options: &TraceOptions, width_m: f64, height_m: f64) -> anyhow::Result<TraceConfig> {
-    let um = 1e-6;
-    let material = if options.mirror {
-        Material::perfect_mirror()
-    } else {
-        Material::from_index(ComplexIndex::new(options.n, options.k))?
-    };
-    let mut config = TraceConfig::goniometer(
-        options.theta_deg,
-        options.phi_deg,
-        options.aperture_deg,
-        options.rays,
-        material,
-        options.max_bounces,
-        options.seed,
-    );
-    config.lamp.radius = options
-        .lamp_radius_um
-        .map(|r| r * um)
-        .unwrap_or_else(|| Lamp::radius_fitting(width_m, height_m, config.lamp.theta));
-    config.lamp.distance = options.lamp_distance_um * um;
-    config.lamp.spread = options.lamp_spread_deg.to_radians();
-    config.lamp.sampling = if options.jitter {
-        LampSampling::Jittered
-    } else {
-        LampSampling::Fibonacci
-    };
-    config.receptor.disk = options.receptor_radius_um.map(|r| DiskReceptor {
-        radius: r * um,
-        distance: options.receptor_distance_um * um,
-        position: None,
-    });
-    config.receptor.hemisphere = None;
-    config.polarisation = options.polarisation;
-    config.diffuse_albedo = options.diffuse_albedo;
-    config.edges = options.edges;
-    Ok(config)
-}
-
-/// The report of one answer, as the command line writes it.
-fn report(
-    file: Option<String>,
-    map: &HeightMap,
-    config: &TraceConfig,
-    request: &ModelRequest,
-    answer: &ModelAnswer,
-    build_s: Option<f64>,
-) -> TraceReport {
-    let (gloss_units, gloss_standard) =
-        gloss_units_at(answer.gloss, config.lamp.theta.to_degrees());
-    let traced = answer.trace.as_ref();
-    let of_trace = |value: fn(&TraceResult) -> f64| traced.map(value);
-    let indicatrix = answer
-        .view_angles_deg
-        .iter()
-        .zip(&answer.indicatrix)
-        .map(|(&t, &v)| [t, v])
-        .collect();
-    TraceReport {
-        file,
-        synthetic: map.metadata.synthetic,
-        theta_deg: config.lamp.theta.to_degrees(),
-        phi_deg: config.lamp.phi.to_degrees(),
-        lamp_radius_m: config.lamp.radius,
-        model_used: answer.model_used.name(),
-        model_reason: answer.model_reason.clone(),
-        precision: (request.choice == ModelChoice::Auto).then_some(request.precision),
-        precision_reached: answer.precision_reached,
-        rays: answer.rays,
-        max_bounces_used: answer.max_bounces,
-        wavelength_nm: request.wavelength_m * 1e9,
-        rayleigh_exponent: answer.facts.rayleigh_exponent,
-        coherent: answer.coherent,
-        reflectance: of_trace(|t| t.reflectance),
-        lost_side: of_trace(|t| t.lost_side),
-        trapped: of_trace(|t| t.trapped),
-        through_holes: of_trace(|t| t.through_holes),
-        absorbed: of_trace(|t| t.absorbed),
-        diffuse: of_trace(|t| t.diffuse),
-        missed_fraction: of_trace(|t| t.missed_fraction),
-        below_plane_fraction: of_trace(|t| t.below_plane_fraction),
-        mean_bounces: of_trace(|t| t.mean_bounces),
-        bounce_fractions: traced
-            .map(|t| t.bounce_fractions.clone())
-            .unwrap_or_default(),
-        bounce_histogram: traced
-            .map(|t| t.bounce_histogram.clone())
-            .unwrap_or_default(),
-        gloss: answer.gloss,
-        gloss_standard_error: answer.gloss_standard_error,
-        gloss_units,
-        gloss_standard,
-        receptor: traced.and_then(|t| t.receptor),
-        indicatrix,
-        single_scatter_indicatrix: traced
-            .map(|t| t.single_scatter_points())
-            .unwrap_or_default(),
-        lobe_in_plane_std_deg: of_trace(|t| t.lobe.in_plane_std_deg),
-        lobe_out_of_plane_std_deg: of_trace(|t| t.lobe.out_of_plane_std_deg),
-        build_s,
-        elapsed_s: traced.map_or(0.0, |t| t.elapsed_s),
-        rays_per_second: of_trace(|t| t.rays_per_second),
-        warnings: traced
-            .map(|t| trace_warnings(t, &config.lamp, map))
-            .unwrap_or_default(),
-    }
-}
-
-/// Levels the map, traces (or answers with the model asked for) and reports, on `threads`
-/// worker threads when given.
-fn run(
-    map: &HeightMap,
-    file: Option<String>,
-    levelling: gonio::surface::Levelling,
-    options: &TraceOptions,
-    request: &ModelRequest,
-    threads: Option<usize>,
-) -> anyhow::Result<TraceReport> {
-    let map = map.apply_levelling(levelling)?;
-    let config = config(options, map.width(), map.height())?;
-    let work = || -> anyhow::Result<TraceReport> {
-        // The tracer asked for by name gets its heightfield here, timed; auto builds one only
-        // when it traces.
-        let (field, build_s) = if request.choice == ModelChoice::Trace {
-            let started = Instant::now();
-            let field = Heightfield::new(&map, config.edges)?;
-            (Some(field), Some(started.elapsed().as_secs_f64()))
-        } else {
-            (None, None)
-        };
-        let answer = answer_gloss(
-            &map,
-            field.as_ref(),
-            &config,
-            request,
-            &AtomicBool::new(false),
-            &mut |_| {},
-        )?;
-        Ok(report(file, &map, &config, request, &answer, build_s))
-    };
-    match threads {
-        Some(threads) => rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()?
-            .install(work),
-        None => work(),
-    }
-}
 
 /// `name` as one of `choices`, compared without regard to case.
 fn choose<T: Copy>(what: &str, name: &str, choices: &[(&str, T)]) -> PyResult<T> {
@@ -294,34 +66,36 @@ pub fn trace(
     threads: Option<i64>,
     level: &str,
 ) -> PyResult<String> {
-    let options = TraceOptions {
+    let um = 1e-6;
+    let threads = match threads {
+        None => None,
+        Some(count) if (1..=1024).contains(&count) => Some(count as usize),
+        Some(count) => {
+            return Err(PyValueError::new_err(format!(
+                "threads must be between 1 and 1024, not {count}"
+            )))
+        }
+    };
+    let run = RunConfig {
         theta_deg: theta,
         phi_deg: phi,
         rays: positive_count("rays", rays)?,
+        lamp_radius_m: lamp_radius_um.map(|r| r * um),
+        lamp_distance_m: lamp_distance_um * um,
+        lamp_spread_deg,
+        lamp_sampling: if jitter {
+            LampSampling::Jittered
+        } else {
+            LampSampling::Fibonacci
+        },
+        jitter,
         aperture_deg,
+        receptor: receptor_radius_um.map(|r| DiskReceptorConfig {
+            radius_m: r * um,
+            distance_m: receptor_distance_um * um,
+        }),
         n,
         k,
-        max_bounces: u32::try_from(positive_count("max_bounces", max_bounces)?)
-            .map_err(value_error)?,
-        seed,
-        model: choose(
-            "model",
-            model,
-            &[
-                ("trace", ModelChoice::Trace),
-                ("auto", ModelChoice::Auto),
-                ("facet", ModelChoice::Facet),
-                ("fresnel", ModelChoice::Fresnel),
-            ],
-        )?,
-        precision,
-        wavelength_nm,
-        max_rays: positive_count("max_rays", max_rays)?,
-        lamp_radius_um,
-        lamp_distance_um,
-        lamp_spread_deg,
-        receptor_radius_um,
-        receptor_distance_um,
         polarisation: choose(
             "polarisation",
             polarisation,
@@ -338,30 +112,42 @@ pub fn trace(
             edges,
             &[("clip", EdgeMode::Clip), ("periodic", EdgeMode::Periodic)],
         )?,
-        jitter,
+        max_bounces: u32::try_from(positive_count("max_bounces", max_bounces)?)
+            .map_err(value_error)?,
+        roulette_threshold: TraceConfig::default().roulette_threshold,
+        seed,
+        level: levelling(level)?,
+        threads,
+        model: choose(
+            "model",
+            model,
+            &[
+                ("trace", ModelChoice::Trace),
+                ("auto", ModelChoice::Auto),
+                ("facet", ModelChoice::Facet),
+                ("fresnel", ModelChoice::Fresnel),
+            ],
+        )?,
+        precision,
+        wavelength_nm,
+        max_rays: positive_count("max_rays", max_rays)?,
+        input: Default::default(),
     };
-    let threads = match threads {
-        None => None,
-        Some(count) if (1..=1024).contains(&count) => Some(count as usize),
-        Some(count) => {
-            return Err(PyValueError::new_err(format!(
-                "threads must be between 1 and 1024, not {count}"
-            )))
-        }
-    };
-    let request = ModelRequest {
-        choice: options.model,
-        precision: options.precision,
-        wavelength_m: options.wavelength_nm * 1e-9,
-        max_rays: options.max_rays,
-    };
-    request.validate().map_err(value_error)?;
-    let levelling = levelling(level)?;
+    // Refused before any work: an impossible geometry or model request.
+    run.model_request().map_err(value_error)?;
     let source = &*map;
     let height_map = &source.map;
     let file = source.file.clone();
     let report = py
-        .allow_threads(|| run(height_map, file, levelling, &options, &request, threads))
+        .allow_threads(|| -> anyhow::Result<_> {
+            // The file's bytes as the command line hashes them (null for heights from an array).
+            let sha256 = file
+                .as_deref()
+                .map(|path| gonio::cli::file_sha256(std::path::Path::new(path)))
+                .transpose()?;
+            let levelled = height_map.apply_levelling(run.level)?;
+            gonio::cli::trace_report(file, sha256, &levelled, &run, false)
+        })
         .map_err(value_error)?;
     serde_json::to_string(&report).map_err(value_error)
 }

@@ -146,6 +146,7 @@ pub struct GonioApp {
     pub(crate) representative_view: super::representative_view::RepresentativeView,
     pub(crate) accuracy_view: super::accuracy_view::AccuracyView,
     pub(crate) stability_view: super::stability_view::StabilityView,
+    pub(crate) command_view: super::command_view::CommandView,
 }
 
 /// What the app runs with: its background threads, its window, its GPU, and whether it saves its
@@ -315,6 +316,7 @@ impl GonioApp {
             representative_view: Default::default(),
             accuracy_view: Default::default(),
             stability_view: Default::default(),
+            command_view: Default::default(),
         };
         app.scene.surfaces.clear();
         app.scene.curves.clear();

@@ -126,6 +126,14 @@ impl GonioApp {
                         self.ask_save(save);
                     }
                 }
+                ui.separator();
+                if ui
+                    .button(format!("{}…", super::command_view::COMMAND_WINDOW_TITLE))
+                    .on_hover_text("The gonio trace commands that trace this scene, to copy")
+                    .clicked()
+                {
+                    self.command_view.open = true;
+                }
             });
             self.studies_menu_ui(ui);
             ui.separator();

@@ -10,6 +10,7 @@
 
 pub mod accuracy_view;
 mod background;
+pub mod command_view;
 pub mod controls;
 pub mod dialogs;
 pub mod dispersion;

@@ -135,6 +135,9 @@ impl GonioApp {
                 .and_then(|slot| Some((slot.id, slot.loaded()?.map.clone(), slot.label())));
             self.stability_view.ui(ctx, scene, selected);
         }
+        if self.command_view.open {
+            self.command_view.ui(ctx, &self.scene);
+        }
         if self.study_view.is_running()
             || self.representative_view.is_running()
             || self.accuracy_view.is_running()

@@ -25,6 +25,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 pub use input::InputOptions;
+pub use stats::{report as stats_report, StatsReport};
+pub use trace_command::{file_sha256, trace_report, TraceReport};
 
 /// gonio: a virtual goniometer for paper and print gloss.
 #[derive(Debug, Parser)]

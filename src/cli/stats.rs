@@ -33,7 +33,8 @@ pub struct StatsArgs {
 /// The JSON document of `gonio stats`.
 #[derive(Debug, Clone, Serialize)]
 pub struct StatsReport {
-    pub file: String,
+    /// The file read (null for heights given as an array, in Python).
+    pub file: Option<String>,
     pub format: Option<String>,
     pub synthetic: bool,
     pub nx: usize,
@@ -51,11 +52,15 @@ pub struct StatsReport {
 }
 
 /// Parameters of a map after levelling.
-pub fn report(file: &str, map: &HeightMap, levelling: Levelling) -> anyhow::Result<StatsReport> {
+pub fn report(
+    file: Option<&str>,
+    map: &HeightMap,
+    levelling: Levelling,
+) -> anyhow::Result<StatsReport> {
     let levelled = map.apply_levelling(levelling)?;
     let roughness = roughness(&levelled)?;
     Ok(StatsReport {
-        file: file.to_string(),
+        file: file.map(str::to_owned),
         format: map.metadata.source_format.clone(),
         synthetic: map.metadata.synthetic,
         nx: map.nx(),
@@ -102,7 +107,7 @@ fn list_channels(args: &StatsArgs, file: &std::path::Path) -> anyhow::Result<()>
 /// The parameters of one file.
 fn file_report(args: &StatsArgs, file: &std::path::Path) -> anyhow::Result<StatsReport> {
     let map = args.input.load(file)?;
-    report(&file.display().to_string(), &map, args.level.into())
+    report(Some(&file.display().to_string()), &map, args.level.into())
 }
 
 pub fn run(args: &StatsArgs) -> anyhow::Result<()> {
@@ -225,7 +230,7 @@ pub fn stats_csv(reports: &[StatsReport]) -> anyhow::Result<Vec<u8>> {
     writer.write_record(&header)?;
     for report in reports {
         let mut row: Vec<String> = vec![
-            report.file.clone(),
+            report.file.clone().unwrap_or_default(),
             report.format.clone().unwrap_or_default(),
             report.synthetic.to_string(),
             report.nx.to_string(),
@@ -256,7 +261,7 @@ fn print_table(report: &StatsReport) {
     let r = &report.roughness;
     println!(
         "{}{}",
-        report.file,
+        report.file.as_deref().unwrap_or("heights"),
         if report.synthetic {
             "  (synthetic)"
         } else {
@@ -317,7 +322,7 @@ mod tests {
             seed: 3,
         })
         .expect("synthetic map");
-        let report = report("a, \"quoted\" name.x3p", &map, Levelling::Plane).unwrap();
+        let report = report(Some("a, \"quoted\" name.x3p"), &map, Levelling::Plane).unwrap();
         let json = serde_json::to_value(report.roughness).unwrap();
         let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
         assert_eq!(keys.len(), PARAMETER_COLUMNS.len());
@@ -327,7 +332,8 @@ mod tests {
         let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
         assert_eq!(rows.len(), 2);
         assert_eq!(
-            &rows[0][0], report.file,
+            &rows[0][0],
+            report.file.as_deref().unwrap(),
             "the csv crate quotes commas and quotes"
         );
         for key in keys {

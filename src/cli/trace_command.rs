@@ -106,7 +106,8 @@ pub struct TraceArgs {
 /// they are null when an analytic model answered.
 #[derive(Debug, Clone, Serialize)]
 pub struct TraceReport {
-    pub file: String,
+    /// The file traced, or the surface's name (null for heights given as an array, in Python).
+    pub file: Option<String>,
     /// The version of gonio that made the report.
     pub gonio_version: &'static str,
     /// SHA-256 of the file's bytes (null for a synthetic surface of a scene).
@@ -324,7 +325,7 @@ fn overridden(
 }
 
 /// SHA-256 of a file's bytes, lower-case hex.
-fn file_sha256(path: &Path) -> anyhow::Result<String> {
+pub fn file_sha256(path: &Path) -> anyhow::Result<String> {
     use sha2::{Digest, Sha256};
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     Ok(Sha256::digest(&bytes)
@@ -335,7 +336,7 @@ fn file_sha256(path: &Path) -> anyhow::Result<String> {
 
 #[allow(clippy::too_many_arguments)]
 fn report(
-    file: String,
+    file: Option<String>,
     input_sha256: Option<String>,
     run: &RunConfig,
     map: &HeightMap,
@@ -411,16 +412,24 @@ fn report(
     }
 }
 
-/// Traces a levelled map as `run` asks, with the progress on a terminal.
-fn trace_run(
-    file: String,
+/// Traces a levelled map as `run` asks and reports it as `gonio trace --json` does; with
+/// `show_progress`, a bar on stderr when it is a terminal.
+pub fn trace_report(
+    file: Option<String>,
     input_sha256: Option<String>,
     map: &HeightMap,
     run: &RunConfig,
+    show_progress: bool,
 ) -> anyhow::Result<TraceReport> {
     let config = run.trace_config(map.width(), map.height())?;
     let request = run.model_request()?;
-    let bar = progress_bar(run.rays as u64, &format!("tracing {file}"));
+    let bar = progress_bar(
+        run.rays as u64,
+        &format!("tracing {}", file.as_deref().unwrap_or("heights")),
+    );
+    if !show_progress {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
     let work = || -> anyhow::Result<TraceReport> {
         // The tracer asked for by name gets its heightfield here, timed; auto builds one only
         // when it traces.
@@ -496,7 +505,13 @@ pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
     };
     let sha256 = file_sha256(file)?;
     let map = input_options(&run).load(file)?.apply_levelling(run.level)?;
-    let mut report = trace_run(file.display().to_string(), Some(sha256.clone()), &map, &run)?;
+    let mut report = trace_report(
+        Some(file.display().to_string()),
+        Some(sha256.clone()),
+        &map,
+        &run,
+        true,
+    )?;
     if let Some(expected) = replayed_sha256.filter(|expected| *expected != sha256) {
         report.warnings.push(format!(
             "the file's SHA-256 ({sha256}) is not the replayed run's ({expected}): the heights \
@@ -542,7 +557,7 @@ fn run_scene(args: &TraceCommandArgs, path: &Path) -> anyhow::Result<()> {
                 .load_map()
                 .map_err(anyhow::Error::msg)?
                 .apply_levelling(run.level)?;
-            trace_run(label.clone(), sha256, &map, &run)
+            trace_report(Some(label.clone()), sha256, &map, &run, true)
         })();
         match traced {
             Ok(report) => reports.push(report),
@@ -572,7 +587,7 @@ fn run_scene(args: &TraceCommandArgs, path: &Path) -> anyhow::Result<()> {
 fn print_report(report: &TraceReport) {
     println!(
         "{}{}",
-        report.file,
+        report.file.as_deref().unwrap_or("heights"),
         if report.synthetic {
             "  (synthetic)"
         } else {
@@ -756,5 +771,100 @@ mod tests {
             panic!("not a trace");
         };
         assert_eq!(run_config_from_args(&args.run), run);
+    }
+
+    /// Splits a command as a POSIX shell would for the words [`shell_quote`] writes.
+    fn shell_words(line: &str) -> Vec<String> {
+        let mut words = Vec::new();
+        let mut word = String::new();
+        let mut quoted = false;
+        let mut in_word = false;
+        let mut chars = line.chars();
+        while let Some(c) = chars.next() {
+            match c {
+                '\\' if !quoted => {
+                    word.extend(chars.next());
+                    in_word = true;
+                }
+                '\'' => {
+                    quoted = !quoted;
+                    in_word = true;
+                }
+                ' ' if !quoted => {
+                    if in_word {
+                        words.push(std::mem::take(&mut word));
+                    }
+                    in_word = false;
+                }
+                _ => {
+                    word.push(c);
+                    in_word = true;
+                }
+            }
+        }
+        if in_word {
+            words.push(word);
+        }
+        words
+    }
+
+    #[test]
+    fn the_apps_command_lines_run_the_scenes_settings() {
+        use crate::study::scene::{Scene, SurfaceEntry, SurfaceSource, PALETTE};
+        let mut scene = Scene {
+            lamp_theta_deg: 62.5,
+            lamp_radius_um: 12.3,
+            receptor_radius_um: 7.0,
+            aperture_deg: 0.9,
+            rays: 123_456,
+            index_n: 1.567,
+            model: crate::study::model_choice::ModelChoice::Auto,
+            precision: 0.02,
+            polarisation: Polarisation::S,
+            ..Scene::default()
+        };
+        scene.surfaces.push(SurfaceEntry::new(
+            SurfaceSource::File("my maps/it's a map.x3p".into()),
+            PALETTE[1],
+        ));
+        scene.surfaces.push(SurfaceEntry::new(
+            SurfaceSource::FileChannel {
+                path: "afm.nid".into(),
+                channel: 2,
+            },
+            PALETTE[2],
+        ));
+        let lines = scene.command_lines();
+        assert_eq!(lines.len(), 3);
+        let expected = RunConfig::from_scene(&scene);
+        for (line, expected_file) in
+            lines
+                .iter()
+                .zip([None, Some("my maps/it's a map.x3p"), Some("afm.nid")])
+        {
+            let trace = line.rsplit(" && ").next().unwrap();
+            let words = shell_words(trace);
+            let cli = crate::cli::parse_from(&words).unwrap_or_else(|e| panic!("{line}: {e}"));
+            let Some(crate::cli::Command::Trace(args)) = cli.command else {
+                panic!("not a trace: {line}");
+            };
+            if let Some(file) = expected_file {
+                assert_eq!(args.run.file.as_deref(), Some(Path::new(file)));
+            }
+            let mut run = run_config_from_args(&args.run);
+            if expected_file == Some("afm.nid") {
+                assert_eq!(run.input.channel.as_deref(), Some("2"));
+                run.input.channel = None;
+            }
+            assert_eq!(run, expected, "{line}");
+        }
+        // The synthetic grade is written first, by gonio synth.
+        let synth = shell_words(lines[0].split(" && ").next().unwrap());
+        let cli = crate::cli::parse_from(&synth).unwrap();
+        assert!(
+            matches!(cli.command, Some(crate::cli::Command::Synth(_))),
+            "{}",
+            lines[0]
+        );
     }
 }

@@ -438,6 +438,49 @@ impl Scene {
         })
     }
 
+    /// Shell commands that trace each surface of the scene as the app does: `gonio trace FILE`
+    /// with every setting as a flag; a synthetic grade is first written by `gonio synth paper`
+    /// (a model, not a measurement) and traced from that file.
+    pub fn command_lines(&self) -> Vec<String> {
+        use super::run_config::{shell_quote, RunConfig};
+        let arguments: Vec<String> = RunConfig::from_scene(self)
+            .command_line_arguments()
+            .iter()
+            .map(|word| shell_quote(word))
+            .collect();
+        let arguments = arguments.join(" ");
+        self.surfaces
+            .iter()
+            .map(|entry| match &entry.source {
+                SurfaceSource::Synthetic {
+                    grade,
+                    magnification,
+                    nx,
+                    ny,
+                    seed,
+                } => {
+                    let objective = MAGNIFICATIONS
+                        .get(*magnification)
+                        .map(|m| m.label)
+                        .unwrap_or("x50");
+                    let file = format!("{}-{objective}-seed{seed}.x3p", grade.name());
+                    format!(
+                        "gonio synth paper --grade {} --magnification {objective} --nx {nx} --ny {ny} --seed {seed} -o {file} && gonio trace {file} {arguments}",
+                        shell_quote(grade.name()),
+                        file = shell_quote(&file),
+                    )
+                }
+                SurfaceSource::File(path) => {
+                    format!("gonio trace {} {arguments}", shell_quote(&path.display().to_string()))
+                }
+                SurfaceSource::FileChannel { path, channel } => format!(
+                    "gonio trace {} --channel {channel} {arguments}",
+                    shell_quote(&path.display().to_string())
+                ),
+            })
+            .collect()
+    }
+
     /// The next unused palette colour.
     pub fn next_colour(&self) -> [u8; 3] {
         let used = self.surfaces.len() + self.curves.len();

@@ -538,3 +538,33 @@ fn a_screenshot_run_leaves_the_saved_settings_alone() {
     let saved: gonio::app::Scene = eframe::get_value(&storage, "gonio-scene").unwrap();
     assert_eq!(saved.lamp_theta_deg, 60.0);
 }
+
+#[test]
+fn the_command_line_window_gives_the_scenes_commands_and_copies_them() {
+    use gonio::app::command_view::COMMAND_WINDOW_TITLE;
+    let mut harness = harness();
+    harness.state_mut().scene_mut().lamp_theta_deg = 61.5;
+    harness.run_steps(2);
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    harness
+        .get_by_label(&format!("{COMMAND_WINDOW_TITLE}…"))
+        .click();
+    harness.run_steps(3);
+    let expected = harness.state_mut().scene().command_lines().join("\n");
+    assert!(expected.contains("gonio trace") && expected.contains("--theta 61.5"));
+    // The window shows the commands of the scene as it is now.
+    harness.get_by_value(&expected);
+    harness.get_by_label("Copy").click();
+    harness.step();
+    let copied = harness
+        .output()
+        .platform_output
+        .commands
+        .iter()
+        .find_map(|command| match command {
+            egui::OutputCommand::CopyText(text) => Some(text.clone()),
+            _ => None,
+        });
+    assert_eq!(copied.as_deref(), Some(expected.as_str()));
+}
