@@ -41,8 +41,10 @@ fn logarithmic(
     .on_hover_text(tooltip);
 }
 
-/// Draws the controls; edits `scene` in place (the app notices the change and retraces).
-pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
+/// Draws the controls; edits `scene` in place (the app notices the change and retraces). Returns
+/// what a preset button changed, for the app to say.
+pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) -> Option<String> {
+    let mut preset_said = None;
     ui.heading("Goniometer");
     ui.horizontal_wrapped(|ui| {
         for preset in &ANGLE_PRESETS {
@@ -51,13 +53,13 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
                 .on_hover_text(preset.tooltip)
                 .clicked()
             {
-                scene.apply_angle_preset(preset);
+                preset_said = Some(scene.apply_angle_preset(preset));
             }
         }
     });
     ui.horizontal_wrapped(|ui| {
         ui.label("Objective:").on_hover_text(
-            "The paper's lamp and receptor radii per objective (Section 4B): the lamp spot must \
+            "The reference study's lamp and receptor radii per objective (Vernhes et al. 2008, Section 4B): the lamp spot must \
              stay inside the measured field, so smaller fields need smaller lamps. All at 1000 µm.",
         );
         for (index, objective) in MAGNIFICATIONS.iter().enumerate() {
@@ -72,7 +74,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
                 .on_hover_text(tip)
                 .clicked()
             {
-                scene.apply_magnification_preset(index);
+                preset_said = Some(scene.apply_magnification_preset(index));
             }
         }
     });
@@ -126,7 +128,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         "Source spread",
         "°",
         "Half-angle of the cone each lamp point emits into (0: perfectly collimated, as in the \
-         paper). A real goniometer's source aperture blurs the specular peak by about this much.",
+         reference study). A real goniometer's source aperture blurs the specular peak by about this much.",
     );
     ui.separator();
     ui.label(egui::RichText::new("Receptor").strong());
@@ -138,12 +140,12 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         "°",
         "Half-angle of the angular receptor's acceptance cone around each viewing direction V(t). \
          The indicatrix I(t) is the fraction of the incident light leaving inside that cone, and \
-         gloss is I(θ): the paper's 'fraction of the light scattered into Θ ± Δθ'. A wider cone \
+         gloss is I(θ): the reference study's 'fraction of the light scattered into Θ ± Δθ'. A wider cone \
          collects more of a rough surface's blurred lobe.",
     );
     ui.checkbox(&mut scene.disk_receptor, "Disk receptor (reference study)")
         .on_hover_text(
-            "Also measure with the paper's virtual receptor: a disk of radius r_R at distance d_R \
+            "Also measure with the reference study's virtual receptor: a disk of radius r_R at distance d_R \
              facing the map along V(t). Unlike the angular cone it depends on where each ray \
              leaves the map (near-field geometry).",
         );
@@ -154,7 +156,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
             1.0..=500.0,
             "Receptor radius",
             " µm",
-            "Radius of the disk receptor. The paper uses the lamp's radius (250/120/60/25/12 µm \
+            "Radius of the disk receptor. The reference study uses the lamp's radius (250/120/60/25/12 µm \
              for x5..x100).",
         );
         logarithmic(
@@ -270,7 +272,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
             (EdgeMode::Periodic, "Periodic"),
         ],
         "Clip: the map is all there is; light leaving its sides downwards is lost (the \
-         paper's set-up). Periodic: the map tiles the plane, so a large spot still lands on \
+         reference study's set-up). Periodic: the map tiles the plane, so a large spot still lands on \
          surface.",
     );
     choice(
@@ -278,7 +280,7 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         "Levelling",
         &mut scene.levelling,
         &[(Levelling::Plane, "Mean plane"), (Levelling::None, "None")],
-        "Removes the least-squares mean plane before analysis (the paper: heights 'calculated \
+        "Removes the least-squares mean plane before analysis (the reference study: heights 'calculated \
          according to the mean plan'). A tilt left in the map tilts the specular lobe by \
          twice the tilt angle.",
     );
@@ -288,11 +290,12 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) {
         300.0..=1000.0,
         "Wavelength λ",
         " nm",
-        "Wavelength for the analytic models and the validity report (the paper's goniometer: \
+        "Wavelength for the analytic models and the validity report (the reference study's goniometer: \
          550 nm). The ray tracer itself is geometric optics: valid when σ and the correlation \
          length are large compared with λ (Tang & Buckius), Beckmann-Davies' Eq. 3 when \
          g = (4π σ cos θ / λ)² is small.",
     );
+    preset_said
 }
 
 /// A drop-down choice among a few named values, with a tooltip.

@@ -199,7 +199,12 @@ impl GonioApp {
             .resizable(true)
             .default_size(310.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| controls_ui(ui, &mut self.scene));
+                let said = egui::ScrollArea::vertical()
+                    .show(ui, |ui| controls_ui(ui, &mut self.scene))
+                    .inner;
+                if let Some(said) = said {
+                    self.notifications.info(said, self.now);
+                }
             });
         egui::Panel::right("surfaces")
             .resizable(true)

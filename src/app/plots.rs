@@ -168,7 +168,13 @@ pub fn plots_ui(
     } else {
         0.0
     };
-    let plot_height = (available - 150.0 - table_height).max(160.0);
+    // Room for the readouts: the gloss and energy rows, and the chosen model's answer.
+    let readouts_height = if scene.model == crate::study::model_choice::ModelChoice::Trace {
+        150.0
+    } else {
+        230.0
+    };
+    let plot_height = (available - readouts_height - table_height).max(160.0);
     let quantity = match mode {
         Normalisation::Raw => "I(t)",
         Normalisation::OwnMax => "I(t) / its max",
@@ -333,10 +339,16 @@ pub fn plots_ui(
         }
     });
     output.plot_rect = Some(response.response.rect);
-    if mode == Normalisation::Reference {
-        peak_table_ui(ui, &peaks, surfaces);
-    }
-    readouts_ui(ui, scene, &visible, view.show_timings);
+    // Below the plot, what does not fit a short window scrolls (the model's rows, many surfaces).
+    egui::ScrollArea::vertical()
+        .id_salt("readouts")
+        .max_height(ui.available_height())
+        .show(ui, |ui| {
+            if mode == Normalisation::Reference {
+                peak_table_ui(ui, &peaks, surfaces);
+            }
+            readouts_ui(ui, scene, &visible, view.show_timings);
+        });
     output
 }
 

@@ -361,20 +361,27 @@ pub const ANGLE_PRESETS: [GeometryPreset; 4] = [
 ];
 
 impl Scene {
-    /// Applies a standard's incidence and receptor aperture.
-    pub fn apply_angle_preset(&mut self, preset: &GeometryPreset) {
+    /// Applies a standard's incidence and receptor aperture; says what changed ("ISO 20°: lamp
+    /// θ 20° (was 75°), receptor aperture 0.9° (was 2°)"), or that nothing did.
+    pub fn apply_angle_preset(&mut self, preset: &GeometryPreset) -> String {
+        let before = self.clone();
         self.lamp_theta_deg = preset.theta_deg;
         self.aperture_deg = preset.aperture_deg;
+        preset_changes(preset.label, &before, self)
     }
 
     /// Applies the paper's lamp and receptor radii for objective `index` of [`MAGNIFICATIONS`]
-    /// (250/120/60/25/12 um at 1000 um, Section 4B).
-    pub fn apply_magnification_preset(&mut self, index: usize) {
+    /// (250/120/60/25/12 um at 1000 um, Section 4B); says what changed.
+    pub fn apply_magnification_preset(&mut self, index: usize) -> String {
+        let before = self.clone();
         if let Some(magnification) = MAGNIFICATIONS.get(index) {
             self.lamp_radius_um = magnification.lamp_radius_m * 1e6;
             self.receptor_radius_um = magnification.lamp_radius_m * 1e6;
             self.lamp_distance_um = 1000.0;
             self.receptor_distance_um = 1000.0;
+            preset_changes(magnification.label, &before, self)
+        } else {
+            format!("no objective number {index}")
         }
     }
 
@@ -488,6 +495,56 @@ impl Scene {
     }
 }
 
+/// "LABEL: what NEW (was OLD), ..." for the settings a preset changed, or "LABEL: already set".
+fn preset_changes(label: &str, before: &Scene, after: &Scene) -> String {
+    let number = |value: f64| format!("{}", (value * 1000.0).round() / 1000.0);
+    let settings: [(&str, f64, f64, &str); 6] = [
+        ("lamp θ", before.lamp_theta_deg, after.lamp_theta_deg, "°"),
+        (
+            "receptor aperture",
+            before.aperture_deg,
+            after.aperture_deg,
+            "°",
+        ),
+        (
+            "lamp radius",
+            before.lamp_radius_um,
+            after.lamp_radius_um,
+            " µm",
+        ),
+        (
+            "lamp distance",
+            before.lamp_distance_um,
+            after.lamp_distance_um,
+            " µm",
+        ),
+        (
+            "receptor radius",
+            before.receptor_radius_um,
+            after.receptor_radius_um,
+            " µm",
+        ),
+        (
+            "receptor distance",
+            before.receptor_distance_um,
+            after.receptor_distance_um,
+            " µm",
+        ),
+    ];
+    let changes: Vec<String> = settings
+        .iter()
+        .filter(|(_, old, new, _)| old != new)
+        .map(|(name, old, new, unit)| {
+            format!("{name} {}{unit} (was {}{unit})", number(*new), number(*old))
+        })
+        .collect();
+    if changes.is_empty() {
+        format!("{label}: already set")
+    } else {
+        format!("{label}: {}", changes.join(", "))
+    }
+}
+
 /// Chunks of [`CHUNK_RAYS`] rays asked for in the first progress batch: the tracer rounds a batch
 /// up to a whole group of lamp rays ([`crate::trace::GROUP_RAYS`]), so the first plot comes after
 /// the first group, an estimate over the whole lamp spot.
@@ -517,10 +574,20 @@ mod tests {
     #[test]
     fn magnification_preset_sets_the_papers_radii() {
         let mut scene = Scene::default();
-        scene.apply_magnification_preset(0);
+        let said = scene.apply_magnification_preset(0);
         assert!((scene.lamp_radius_um - 250.0).abs() < 1e-9);
+        assert_eq!(
+            said,
+            "x5: lamp radius 250 µm (was 25 µm), receptor radius 250 µm (was 25 µm)"
+        );
         scene.apply_magnification_preset(4);
         assert!((scene.receptor_radius_um - 12.0).abs() < 1e-9);
+        assert_eq!(scene.apply_magnification_preset(4), "x100: already set");
+        let said = scene.apply_angle_preset(&ANGLE_PRESETS[1]);
+        assert_eq!(
+            said,
+            "ISO 20°: lamp θ 20° (was 75°), receptor aperture 0.9° (was 2°)"
+        );
     }
 
     #[test]

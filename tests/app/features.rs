@@ -557,14 +557,42 @@ fn the_command_line_window_gives_the_scenes_commands_and_copies_them() {
     harness.get_by_value(&expected);
     harness.get_by_label("Copy").click();
     harness.step();
-    let copied = harness
-        .output()
-        .platform_output
-        .commands
-        .iter()
-        .find_map(|command| match command {
-            egui::OutputCommand::CopyText(text) => Some(text.clone()),
-            _ => None,
-        });
+    let copied =
+        harness
+            .output()
+            .platform_output
+            .commands
+            .iter()
+            .find_map(|command| match command {
+                egui::OutputCommand::CopyText(text) => Some(text.clone()),
+                _ => None,
+            });
     assert_eq!(copied.as_deref(), Some(expected.as_str()));
+}
+
+#[test]
+fn a_preset_says_what_it_changed() {
+    let mut harness = harness();
+    let before = harness.state_mut().scene().aperture_deg;
+    harness.get_by_label("ISO 20°").click();
+    harness.run_steps(2);
+    let scene = harness.state_mut().scene().clone();
+    assert_eq!(scene.lamp_theta_deg, 20.0);
+    assert_eq!(scene.aperture_deg, 0.9);
+    let said: Vec<String> = harness
+        .state_mut()
+        .notifications()
+        .iter()
+        .map(|n| n.text.clone())
+        .collect();
+    let preset = said
+        .iter()
+        .find(|text| text.starts_with("ISO 20°:"))
+        .unwrap_or_else(|| panic!("no word of the preset in {said:?}"));
+    assert!(
+        preset.contains(&format!("receptor aperture 0.9° (was {before}°)")),
+        "{preset}"
+    );
+    // The toast is on screen for the user.
+    harness.get_by_label_contains("receptor aperture");
 }

@@ -7,6 +7,7 @@ mod dialogs;
 mod features;
 mod formats;
 mod interaction;
+mod layout;
 mod models;
 mod snapshot;
 mod studies;

@@ -191,3 +191,36 @@ fn the_3d_pass_is_drawn_again_only_when_the_view_changes() {
         "and it shows the new lamp"
     );
 }
+
+/// The main view at `size`, compared with the snapshot `name` (the layout test checks that
+/// nothing overlaps at these sizes; the pictures show it).
+fn main_view_snapshot_at(name: &str, size: [f32; 2]) {
+    let Some(renderer) = renderer_or_skip() else {
+        return;
+    };
+    let mut harness = Harness::builder()
+        .with_size(size)
+        .renderer(renderer)
+        .build_eframe(|cc| GonioApp::new_for_test(cc, GonioApp::test_scene()));
+    harness.step();
+    assert!(harness
+        .state_mut()
+        .wait_until_idle(Duration::from_secs(120)));
+    harness.run_steps(4);
+    harness.snapshot_options(
+        name,
+        &SnapshotOptions::new()
+            .threshold(2.0)
+            .max_failed_pixels(2000),
+    );
+}
+
+#[test]
+fn main_view_snapshot_at_a_laptops_1366_by_768() {
+    main_view_snapshot_at("app_main_view_1366x768", [1366.0, 768.0]);
+}
+
+#[test]
+fn main_view_snapshot_at_a_desktops_1920_by_1080() {
+    main_view_snapshot_at("app_main_view_1920x1080", [1920.0, 1080.0]);
+}
