@@ -253,7 +253,7 @@ pub fn stats_csv(reports: &[StatsReport]) -> anyhow::Result<Vec<u8>> {
         row.push(report.warnings.join("; "));
         writer.write_record(&row)?;
     }
-    Ok(writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The human table of one report.
