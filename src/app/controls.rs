@@ -9,6 +9,9 @@ use crate::trace::EdgeMode;
 use eframe::egui;
 use egui::Ui;
 
+/// The most rays the app traces per surface (a change must still retrace in seconds).
+pub const MAX_APP_RAYS: usize = 2_000_000;
+
 /// Label of the lamp polar-angle slider (the tests find it by this name).
 pub const LAMP_POLAR_LABEL: &str = "Lamp polar angle θ";
 
@@ -42,7 +45,7 @@ fn logarithmic(
 }
 
 /// Draws the controls; edits `scene` in place (the app notices the change and retraces). Returns
-/// what a preset button changed, for the app to say.
+/// what a preset button changed, or that a typed ray count was cut, for the app to say.
 pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) -> Option<String> {
     let mut preset_said = None;
     ui.heading("Goniometer");
@@ -209,18 +212,27 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) -> Option<String> {
     ui.separator();
     ui.label(egui::RichText::new("Tracing").strong());
     let mut rays = scene.rays as f64;
-    logarithmic(
-        ui,
-        &mut rays,
-        1000.0..=2_000_000.0,
-        "Rays",
-        "",
+    ui.add(
+        egui::Slider::new(&mut rays, 1000.0..=MAX_APP_RAYS as f64)
+            .logarithmic(true)
+            .clamping(egui::SliderClamping::Never)
+            .text("Rays"),
+    )
+    .on_hover_text(
         "Number of lamp rays (the reference study, Vernhes et al. 2008: 50 000). Monte Carlo noise \
          on gloss falls as 1/√N. The app traces at most 2 000 000 rays per surface (a larger \
-         typed value is cut to it, so that a change still retraces in seconds); `gonio trace` \
-         takes more.",
+         typed value is cut to it, and the app says so, so that a change still retraces in \
+         seconds); `gonio trace` takes more.",
     );
-    scene.rays = rays.round().max(1.0) as usize;
+    if rays > MAX_APP_RAYS as f64 {
+        preset_said = Some(format!(
+            "Rays: {} asked, the app traces at most {} per surface (use gonio trace --rays for more)",
+            rays.round(),
+            MAX_APP_RAYS
+        ));
+        rays = MAX_APP_RAYS as f64;
+    }
+    scene.rays = rays.round().clamp(1.0, MAX_APP_RAYS as f64) as usize;
     let mut bounces = scene.max_bounces as f64;
     logarithmic(
         ui,

@@ -1140,6 +1140,16 @@ impl GonioApp {
 
     // ---- read-only views for tests and panels ----
 
+    /// The surface the 3D view shows: the one shown alone ("solo"), else the selected one, else
+    /// the first.
+    pub fn surface_in_3d_view(&self) -> Option<u64> {
+        self.solo
+            .filter(|id| self.surfaces.iter().any(|s| s.id == *id))
+            .or(self.selected)
+            .filter(|id| self.surfaces.iter().any(|s| s.id == *id))
+            .or_else(|| self.surfaces.first().map(|s| s.id))
+    }
+
     pub fn scene(&self) -> &Scene {
         &self.scene
     }

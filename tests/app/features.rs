@@ -596,3 +596,61 @@ fn a_preset_says_what_it_changed() {
     // The toast is on screen for the user.
     harness.get_by_label_contains("receptor aperture");
 }
+
+#[test]
+fn frame_all_brings_a_steep_lamp_into_view_and_solo_shows_its_surface_in_3d() {
+    use gonio::app::view3d::FRAME_ALL_LABEL;
+    let mut harness = harness();
+    harness.state_mut().scene_mut().lamp_theta_deg = 20.0;
+    harness.run_steps(2);
+    let before = harness.state().camera();
+    harness.get_by_label(FRAME_ALL_LABEL).click();
+    harness.run_steps(2);
+    let framed = harness.state().camera();
+    assert_ne!(framed, before, "the camera moved");
+    assert_eq!(framed.pan, [0.0, 0.0]);
+    let (handle, _) = harness
+        .state()
+        .lamp_handle()
+        .expect("the lamp handle is drawn");
+    let screen = harness.ctx.content_rect();
+    assert!(
+        screen.contains(handle),
+        "the lamp at {handle:?} is in the window"
+    );
+
+    // "solo" on a second surface shows that surface in the 3D view too.
+    harness.state_mut().add_synthetic(SurfaceSource::Synthetic {
+        grade: PaperGrade::QMinus,
+        magnification: 3,
+        nx: 128,
+        ny: 128,
+        seed: 1,
+    });
+    settle(&mut harness);
+    let ids: Vec<u64> = harness.state().surfaces().iter().map(|s| s.id).collect();
+    assert_eq!(ids.len(), 2);
+    // The new surface is selected, and shown.
+    assert_eq!(harness.state().surface_in_3d_view(), Some(ids[1]));
+    harness.get_all_by_label("solo").next().unwrap().click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().surface_in_3d_view(), Some(ids[0]));
+}
+
+#[test]
+fn a_ray_count_above_the_apps_limit_is_cut_with_a_word() {
+    use eframe::egui::accesskit::Role;
+    use gonio::app::controls::MAX_APP_RAYS;
+    let mut harness = harness();
+    harness
+        .get_by_role_and_label(Role::Slider, "Rays")
+        .set_value_accesskit(5_000_000.0);
+    harness.run_steps(2);
+    assert_eq!(harness.state().scene().rays, MAX_APP_RAYS);
+    let said = harness
+        .state()
+        .notifications()
+        .iter()
+        .any(|n| n.text.contains("5000000 asked") && n.text.contains("at most 2000000"));
+    assert!(said, "the cut is said");
+}

@@ -44,6 +44,38 @@ impl Camera {
         projection * Mat4::look_at_rh(eye, target, Vec3::Z)
     }
 
+    /// The camera turned the same way, centred on the map, at the nearest distance (up to 60 view
+    /// units) that shows every point within `margin` of the view's centre in normalised device
+    /// coordinates (1: the edges).
+    pub fn framing(&self, aspect: f32, points: &[Vec3], margin: f32) -> Camera {
+        let at = |distance: f32| Camera {
+            distance,
+            pan: [0.0, 0.0],
+            ..*self
+        };
+        let fits = |distance: f32| {
+            let camera = at(distance);
+            points.iter().all(|point| {
+                camera
+                    .project(aspect, *point)
+                    .is_some_and(|[x, y]| x.abs() <= margin && y.abs() <= margin)
+            })
+        };
+        let (mut near, mut far) = (0.5f32, 60.0f32);
+        if !fits(far) {
+            return at(far);
+        }
+        for _ in 0..40 {
+            let middle = 0.5 * (near + far);
+            if fits(middle) {
+                far = middle;
+            } else {
+                near = middle;
+            }
+        }
+        at(far)
+    }
+
     /// Normalised device coordinates (x right, y up, in [-1, 1] on screen) of a view-space point,
     /// or None behind the eye.
     pub fn project(&self, aspect: f32, point: Vec3) -> Option<[f32; 2]> {
@@ -221,5 +253,42 @@ mod tests {
         let p = from_ndc(rect, [0.5, -0.5]);
         let back = to_ndc(rect, p);
         assert!((back[0] - 0.5).abs() < 1e-6 && (back[1] + 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn framing_keeps_every_point_in_view_and_comes_as_close_as_it_can() {
+        // A lamp nearly overhead (ISO 20 deg) and one near grazing, 3 units out, and the map.
+        let points: Vec<Vec3> = [20f32, 85.0]
+            .iter()
+            .flat_map(|theta| {
+                let t = theta.to_radians();
+                [
+                    Vec3::new(-3.0 * t.sin(), 0.0, 3.0 * t.cos()),
+                    Vec3::new(3.0 * t.sin(), 0.0, 3.0 * t.cos()),
+                ]
+            })
+            .chain([Vec3::new(1.0, 1.0, 0.0), Vec3::new(-1.0, -1.0, 0.0)])
+            .collect();
+        let start = Camera {
+            distance: 2.0,
+            pan: [0.7, -0.3],
+            ..Camera::default()
+        };
+        let framed = start.framing(1.6, &points, 0.9);
+        assert_eq!(framed.pan, [0.0, 0.0]);
+        assert_eq!((framed.yaw, framed.pitch), (start.yaw, start.pitch));
+        let inside = |camera: &Camera| {
+            points.iter().all(|p| {
+                camera
+                    .project(1.6, *p)
+                    .is_some_and(|[x, y]| x.abs() <= 0.9 && y.abs() <= 0.9)
+            })
+        };
+        assert!(inside(&framed));
+        let closer = Camera {
+            distance: framed.distance * 0.97,
+            ..framed
+        };
+        assert!(!inside(&closer), "no nearer camera shows them all");
     }
 }

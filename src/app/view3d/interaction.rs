@@ -7,8 +7,8 @@ use super::camera::{
 };
 use super::gpu::{uniform_bytes, ViewCallback};
 use super::overlay::{
-    colour_map, hemisphere_triangles, overlay_lines, overlay_set_up, path_lines, OverlayCache,
-    OverlayKey, OverlayVertices, MAX_DISPLAY_DISTANCE,
+    colour_map, drawn_disk_radius, hemisphere_triangles, overlay_lines, overlay_points,
+    overlay_set_up, path_lines, OverlayCache, OverlayKey, OverlayVertices, MAX_DISPLAY_DISTANCE,
 };
 use crate::app::gonio_app::{GonioApp, SlotStatus};
 use crate::app::mesh::MeshData;
@@ -23,6 +23,8 @@ pub const LAMP_HANDLE_MIN_RADIUS: f32 = 14.0;
 
 /// Label of the ray-path checkbox (the tests find it by this name).
 pub const RAY_PATHS_LABEL: &str = "Ray paths";
+/// The 3D toolbar's button that brings the map, lamp and receptor into view.
+pub const FRAME_ALL_LABEL: &str = "Frame all";
 /// Label of the exit-hemisphere checkbox.
 pub const HEMISPHERE_LABEL: &str = "Exit hemisphere";
 
@@ -41,7 +43,7 @@ impl GonioApp {
     fn lamp_centre_view(&self, mesh: &MeshData) -> Option<(DVec3, f64)> {
         let config = self.scene.trace_config().ok()?;
         let distance = (config.lamp.distance / mesh.metres_per_unit).min(MAX_DISPLAY_DISTANCE);
-        let radius = config.lamp.radius / mesh.metres_per_unit;
+        let radius = drawn_disk_radius(config.lamp.radius / mesh.metres_per_unit);
         Some((config.lamp.towards_lamp() * distance, radius))
     }
 
@@ -224,9 +226,8 @@ impl GonioApp {
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
         let selected = self
-            .selected
-            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
-            .or_else(|| self.surfaces.first());
+            .surface_in_3d_view()
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id));
         let mesh = selected
             .and_then(|s| s.loaded())
             .and_then(|l| l.mesh.clone());
@@ -403,6 +404,15 @@ impl GonioApp {
                     .text("z exaggeration"),
             )
             .on_hover_text("Heights drawn this many times the automatic scale (the full height range as a quarter of the map width). Paper is flat: its roughness is tiny compared with the field.");
+            if ui
+                .button(FRAME_ALL_LABEL)
+                .on_hover_text("Turn nothing, but move the eye so that the map, the lamp and the receptor are all in view (the disks are drawn at a readable size, the spot on the map to scale).")
+                .clicked()
+            {
+                let aspect = rect.width() / rect.height().max(1.0);
+                let lines = overlay_lines(&overlay_set_up(&self.scene), &mesh);
+                self.camera = self.camera.framing(aspect, &overlay_points(&lines), 0.85);
+            }
             ui.checkbox(&mut self.view.show_ray_paths, RAY_PATHS_LABEL)
                 .on_hover_text("Draw a sample of the traced rays (the same rays, Fresnel weights and random streams as the trace): a stub of the incoming beam, each reflection on the (exaggerated) surface, and the exit direction. Coloured by the number of bounces: orange single scattering (what facet models describe), magenta 2, red 3 or more (multiple scattering in the valleys), grey rays lost through the side, a hole or the bounce limit.");
             ui.checkbox(&mut self.view.show_hemisphere, HEMISPHERE_LABEL)

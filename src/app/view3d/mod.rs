@@ -27,6 +27,9 @@ mod overlay;
 
 pub use camera::{from_ndc, lamp_angles_at, lamp_theta_in_plane_at, to_ndc, wrap_azimuth, Camera};
 pub use gpu::View3d;
-pub use interaction::{HEMISPHERE_LABEL, LAMP_HANDLE_MIN_RADIUS, RAY_PATHS_LABEL};
+pub use interaction::{FRAME_ALL_LABEL, HEMISPHERE_LABEL, LAMP_HANDLE_MIN_RADIUS, RAY_PATHS_LABEL};
 pub(crate) use overlay::OverlayCache;
-pub use overlay::{colour_map, dome_colour, path_colour, DOME_RADIUS, MAX_DISPLAY_DISTANCE};
+pub use overlay::{
+    colour_map, dome_colour, drawn_disk_radius, path_colour, DOME_RADIUS, DRAWN_DISK_RADIUS,
+    MAX_DISPLAY_DISTANCE,
+};

@@ -12,6 +12,17 @@ use std::sync::Arc;
 
 /// Longest lamp or receptor distance drawn, view units.
 pub const MAX_DISPLAY_DISTANCE: f64 = 3.0;
+/// Smallest and largest radius the lamp and receptor disks are drawn with, view units (the map's
+/// half-width is 1). A disk is drawn to scale between them and at the nearer bound outside, so it
+/// stays a usable handle on a wide field (a 25 µm lamp over a 1 mm map would be a few pixels) and
+/// does not cover a small one; the beam still lands on the spot, which is always drawn to scale.
+pub const DRAWN_DISK_RADIUS: std::ops::RangeInclusive<f64> = 0.12..=0.5;
+
+/// The radius a lamp or receptor disk of `radius` view units is drawn with.
+pub fn drawn_disk_radius(radius: f64) -> f64 {
+    radius.clamp(*DRAWN_DISK_RADIUS.start(), *DRAWN_DISK_RADIUS.end())
+}
+
 /// Radius of the exit-direction dome, view units (the map's half-width is 1).
 pub const DOME_RADIUS: f64 = 1.6;
 /// Length of the drawn incoming and escaping ray segments, view units.
@@ -79,6 +90,14 @@ pub(super) fn overlay_set_up(scene: &Scene) -> OverlaySetUp {
 }
 
 /// The overlay: lamp disk, beam, spot, specular direction and cone, disk receptor, map outline.
+/// The points of the overlay's lines (what "Frame all" keeps in view).
+pub(super) fn overlay_points(lines: &[LineVertex]) -> Vec<glam::Vec3> {
+    lines
+        .iter()
+        .map(|vertex| glam::Vec3::from_array(vertex.position))
+        .collect()
+}
+
 pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineVertex> {
     let mut lines = Vec::new();
     let unit = mesh.metres_per_unit;
@@ -90,15 +109,24 @@ pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineV
     let (axis_in_plane, axis_across) = lamp.disk_axes();
     let lamp_colour = [1.0, 0.85, 0.2, 1.0];
     let beam_colour = [1.0, 0.85, 0.2, 0.5];
-    let radius = lamp.radius / unit;
+    let true_radius = lamp.radius / unit;
+    let radius = drawn_disk_radius(true_radius);
     let distance = (lamp.distance / unit).min(MAX_DISPLAY_DISTANCE);
     let lamp_centre = towards_lamp * distance;
     let disk = circle(lamp_centre, axis_in_plane, axis_across, radius, radius, 48);
     push_loop(&mut lines, &disk, lamp_colour);
-    // Beam: rays from the disk's rim to the mean plane z = 0 along -L.
+    // Beam: from the drawn rim to where the true rim's rays meet the mean plane z = 0 along -L
+    // (the rim of the spot).
+    let to_scale = true_radius / radius;
     for point in disk.iter().step_by(6).chain(std::iter::once(&lamp_centre)) {
-        let t = point.z / towards_lamp.z.max(1e-6);
-        push_segment(&mut lines, *point, *point - towards_lamp * t, beam_colour);
+        let true_point = lamp_centre + (*point - lamp_centre) * to_scale;
+        let t = true_point.z / towards_lamp.z.max(1e-6);
+        push_segment(
+            &mut lines,
+            *point,
+            true_point - towards_lamp * t,
+            beam_colour,
+        );
     }
     // Spot: ellipse of semi-axes r (across) and r / cos theta (in the plane of incidence).
     let (across, along) = lamp.spot_semi_axes();
@@ -137,14 +165,8 @@ pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineV
     }
     if let Some(disk) = receptor.disk {
         let receptor_centre = specular * (disk.distance / unit).min(MAX_DISPLAY_DISTANCE);
-        let receptor = circle(
-            receptor_centre,
-            spec_a,
-            spec_b,
-            disk.radius / unit,
-            disk.radius / unit,
-            48,
-        );
+        let drawn = drawn_disk_radius(disk.radius / unit);
+        let receptor = circle(receptor_centre, spec_a, spec_b, drawn, drawn, 48);
         push_loop(&mut lines, &receptor, [0.4, 1.0, 0.5, 1.0]);
     }
     // Map outline.
