@@ -20,6 +20,7 @@ pub enum DialogPurpose {
     OpenScene,
     SaveScene,
     ExportIndicatrixCsv,
+    ExportBrdfCsv,
     ExportPlotPng,
     SaveScreenshot,
     OpenStudyManifest,

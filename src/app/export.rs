@@ -1,7 +1,8 @@
 //! Files the app writes: every write goes to a temporary file in the target's folder that is then
 //! renamed over the target, so a crash never leaves half a file.
 
-use crate::trace::TraceResult;
+use crate::study::brdf_file::brdf_csv;
+use crate::trace::{BrdfIncidence, TraceResult};
 use eframe::egui;
 use std::path::{Path, PathBuf};
 
@@ -43,6 +44,15 @@ pub fn indicatrix_csv(curves: &[(String, &TraceResult)]) -> String {
         out.push('\n');
     }
     out
+}
+
+/// The BRDF of one trace's exit hemisphere as CSV (study::brdf_file's columns; the standard
+/// error column is empty: one trace has no honest error), for a lamp at azimuth `phi_deg`.
+/// Errors when the trace has no hemisphere map.
+pub fn brdf_csv_bytes(result: &TraceResult, phi_deg: f64) -> Result<Vec<u8>, String> {
+    let brdf = BrdfIncidence::from_trace(result, phi_deg)
+        .ok_or_else(|| "the trace has no exit hemisphere".to_string())?;
+    brdf_csv(std::slice::from_ref(&brdf)).map_err(|e| e.to_string())
 }
 
 /// The part of a window screenshot (physical pixels) under `rect` (logical points), clamped to
@@ -166,6 +176,37 @@ mod tests {
             "no temporary left"
         );
         assert!(save_plot_png(&image, rect, 1.0, &dir.path().join("missing/plot.png")).is_err());
+    }
+
+    #[test]
+    fn the_brdf_csv_of_a_trace_holds_its_reflectance() {
+        use crate::trace::{HemisphereBins, HemisphereMap};
+        let bins = HemisphereBins {
+            polar_bins: 3,
+            azimuth_bins: 4,
+        };
+        let energy: Vec<f64> = (0..12).map(|k| 0.01 * k as f64).collect();
+        let result = TraceResult {
+            theta_deg: 40.0,
+            reflectance: energy.iter().sum(),
+            hemisphere: Some(HemisphereMap { bins, energy }),
+            ..TraceResult::default()
+        };
+        let bytes = brdf_csv_bytes(&result, 15.0).unwrap();
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
+        let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 12);
+        let number = |row: &csv::StringRecord, k: usize| row[k].parse::<f64>().unwrap();
+        let held: f64 = rows
+            .iter()
+            .map(|r| number(r, 4) * number(r, 2).to_radians().cos() * number(r, 5))
+            .sum();
+        assert!((held - result.reflectance).abs() < 1e-12);
+        assert!(rows
+            .iter()
+            .all(|r| number(r, 0) == 40.0 && number(r, 1) == 15.0));
+        let none = TraceResult::default();
+        assert!(brdf_csv_bytes(&none, 0.0).is_err());
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! other in the order they were queued (two saves to the same file land in order); each answers
 //! with a [`FileOutcome`] the app turns into a notification.
 
-use super::export::{indicatrix_csv, save_plot_png, write_atomically};
+use super::export::{brdf_csv_bytes, indicatrix_csv, save_plot_png, write_atomically};
 use super::state::{parse_scene_file, scene_file_json, Scene, ViewSettings};
 use crate::trace::TraceResult;
 use eframe::egui;
@@ -27,6 +27,12 @@ pub enum FileJob {
     ExportIndicatrix {
         path: PathBuf,
         curves: Vec<(String, TraceResult)>,
+    },
+    /// Write the BRDF of one trace's exit hemisphere (lamp azimuth `phi_deg`) as CSV.
+    ExportBrdf {
+        path: PathBuf,
+        result: Box<TraceResult>,
+        phi_deg: f64,
     },
     /// Crop a window screenshot to `rect` (points) and write it as PNG.
     ExportPlotPng {
@@ -91,6 +97,7 @@ fn study_file(result: &StudyResult, what: StudyExport) -> Result<Vec<u8>, String
 pub enum WrittenKind {
     Scene,
     IndicatrixCsv,
+    BrdfCsv,
     PlotPng,
     Study,
 }
@@ -101,6 +108,7 @@ impl WrittenKind {
         match self {
             WrittenKind::Scene => format!("saved scene {}", path.display()),
             WrittenKind::IndicatrixCsv => format!("exported {}", path.display()),
+            WrittenKind::BrdfCsv => format!("exported the BRDF as {}", path.display()),
             WrittenKind::PlotPng => format!("saved the plot as {}", path.display()),
             WrittenKind::Study => format!("exported the study as {}", path.display()),
         }
@@ -111,6 +119,7 @@ impl WrittenKind {
         match self {
             WrittenKind::Scene => format!("cannot save the scene: {error}"),
             WrittenKind::IndicatrixCsv => format!("cannot export the indicatrix: {error}"),
+            WrittenKind::BrdfCsv => format!("cannot export the BRDF: {error}"),
             WrittenKind::PlotPng => format!("cannot export the plot: {error}"),
             WrittenKind::Study => format!("cannot export the study: {error}"),
         }
@@ -163,6 +172,21 @@ pub fn run_file_job(job: FileJob) -> FileOutcome {
             FileOutcome::Written {
                 path,
                 kind: WrittenKind::IndicatrixCsv,
+                result,
+            }
+        }
+        FileJob::ExportBrdf {
+            path,
+            result,
+            phi_deg,
+        } => {
+            let result = brdf_csv_bytes(&result, phi_deg).and_then(|bytes| {
+                write_atomically(&path, &bytes)
+                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            });
+            FileOutcome::Written {
+                path,
+                kind: WrittenKind::BrdfCsv,
                 result,
             }
         }

@@ -652,6 +652,30 @@ impl GonioApp {
         })
     }
 
+    /// Writes the BRDF of the selected surface's exit hemisphere as CSV (the columns of `gonio
+    /// brdf`, with no standard error: one trace), atomically on the file thread. Errors when that
+    /// surface has no finished trace yet.
+    pub fn export_brdf(&mut self, path: &Path) -> Result<(), String> {
+        let slot = self
+            .selected
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
+            .or_else(|| self.surfaces.iter().find(|s| self.is_shown(s)));
+        let result = slot
+            .and_then(|s| s.result.as_ref())
+            .filter(|r| r.hemisphere.is_some())
+            .cloned();
+        let Some(result) = result else {
+            let error = "no exit hemisphere to export yet".to_string();
+            self.notifications.error(error.clone(), self.now);
+            return Err(error);
+        };
+        self.submit_file_job(FileJob::ExportBrdf {
+            path: path.to_path_buf(),
+            result: Box::new(result),
+            phi_deg: self.scene.lamp_phi_deg,
+        })
+    }
+
     /// Whether a surface is drawn (its visibility and the solo choice).
     pub fn is_shown(&self, slot: &SurfaceSlot) -> bool {
         match self.solo {
@@ -767,6 +791,9 @@ impl GonioApp {
             }
             DialogPurpose::ExportIndicatrixCsv => {
                 let _ = self.export_indicatrix(&path);
+            }
+            DialogPurpose::ExportBrdfCsv => {
+                let _ = self.export_brdf(&path);
             }
             DialogPurpose::ExportPlotPng => {
                 let _ = self.export_plot_png(path);

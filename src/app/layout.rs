@@ -29,7 +29,7 @@ const EXPORT_PLOT_PNG: SaveDialog = SaveDialog {
 };
 
 /// The File menu's save entries, in menu order.
-const SAVE_DIALOGS: [SaveDialog; 4] = [
+const SAVE_DIALOGS: [SaveDialog; 5] = [
     SaveDialog {
         label: "Save scene…",
         purpose: DialogPurpose::SaveScene,
@@ -41,6 +41,12 @@ const SAVE_DIALOGS: [SaveDialog; 4] = [
         purpose: DialogPurpose::ExportIndicatrixCsv,
         title: "Export the indicatrix",
         file_name: "indicatrix.csv",
+    },
+    SaveDialog {
+        label: "Export BRDF CSV…",
+        purpose: DialogPurpose::ExportBrdfCsv,
+        title: "Export the BRDF of the exit hemisphere",
+        file_name: "brdf.csv",
     },
     EXPORT_PLOT_PNG,
     SaveDialog {

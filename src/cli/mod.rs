@@ -5,6 +5,7 @@
 
 mod accuracy;
 mod bench;
+mod brdf;
 mod gloss_study;
 mod goniometer_args;
 mod input;
@@ -55,6 +56,9 @@ pub enum Command {
     Representative(representative::RepresentativeArgs),
     /// Ray traces the virtual goniometer on a height map.
     Trace(trace_command::TraceArgs),
+    /// The traced BRDF (sr^-1) over the exit hemisphere at several lamp directions, as CSV or in
+    /// the ASTM E1392 layout.
+    Brdf(brdf::BrdfArgs),
     /// Analytic predictions (Fresnel, Beckmann-Davies, facet model) and the validity report.
     Model(model::ModelArgs),
     /// Times loading, statistics and tracing on this machine.
@@ -165,6 +169,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Study(args) => study::run(&args),
         Command::Representative(args) => representative::run(&args),
         Command::Trace(args) => trace_command::run(&args),
+        Command::Brdf(args) => brdf::run(&args),
         Command::Model(args) => model::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Accuracy(args) => accuracy::run(&args),

@@ -5,10 +5,13 @@
 //! goniometer's values ([`grade_study`], described by a [`manifest`], with the synthetic
 //! [`demo`] and the [`agreement`] statistics), every method's error against its cost
 //! ([`speed_accuracy`]), where each method fails ([`stability`]), and the cheapest model that
-//! meets a precision ([`model_choice`]).
+//! meets a precision ([`model_choice`]), and the traced BRDF at several incidences ([`brdf`],
+//! written by [`brdf_file`]).
 
 pub mod agreement;
 pub mod benchmark;
+pub mod brdf;
+pub mod brdf_file;
 pub mod chart;
 pub mod demo;
 pub mod gloss;

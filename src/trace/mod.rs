@@ -4,6 +4,7 @@
 //! the rays; the bounce loop in [`trace`] weights each reflection by Fresnel; [`Receptor`] defines what
 //! is collected into a [`TraceResult`].
 
+mod brdf;
 mod config;
 mod error;
 mod fast_math;
@@ -21,6 +22,7 @@ mod tally;
 mod tracer;
 pub mod warnings;
 
+pub use brdf::{BrdfIncidence, BrdfSample};
 pub use config::{TraceConfig, MAX_BOUNCES, MAX_RAYS};
 pub use error::TraceError;
 pub use heightfield::{EdgeMode, Heightfield, HeightfieldError};

@@ -196,6 +196,51 @@ fn saving_exporting_and_opening_files_runs_off_the_ui_thread_with_notifications(
 }
 
 #[test]
+fn the_brdf_of_the_exit_hemisphere_is_exported_as_csv() {
+    let mut harness = harness();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("brdf.csv");
+    harness.state_mut().scene_mut().lamp_phi_deg = 20.0;
+    settle(&mut harness);
+    harness.state_mut().export_brdf(&path).unwrap();
+    settle(&mut harness);
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    let map = result.hemisphere.clone().unwrap();
+    let mut reader = csv::Reader::from_path(&path).unwrap();
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "theta_i_deg",
+            "phi_i_deg",
+            "theta_o_deg",
+            "phi_o_deg",
+            "brdf_per_sr",
+            "solid_angle_sr",
+            "standard_error"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), map.energy.len());
+    let number = |row: &csv::StringRecord, k: usize| row[k].parse::<f64>().unwrap();
+    assert!(rows
+        .iter()
+        .all(|r| number(r, 0) == result.theta_deg && number(r, 1) == 20.0));
+    // The hemisphere's energy is the trace's reflectance: the BRDF holds it.
+    let held: f64 = rows
+        .iter()
+        .map(|r| number(r, 4) * number(r, 2).to_radians().cos() * number(r, 5))
+        .sum();
+    assert!(
+        (held - result.reflectance).abs() < 1e-9,
+        "{held} vs {}",
+        result.reflectance
+    );
+    assert!(notified(&harness, Level::Info)
+        .iter()
+        .any(|t| t.starts_with("exported the BRDF")));
+}
+
+#[test]
 fn a_lamp_spot_larger_than_the_map_is_explained() {
     // The test scene is a 128 x 128 synthetic x50 grade (20 x 20 µm) under the paper's x50 lamp (25 µm
     // at 75°: a 193 x 50 µm spot), so most of the light misses the map and the readouts say so.

@@ -6,6 +6,7 @@ mod common;
 
 mod analysis_robustness;
 mod cli;
+mod cli_brdf;
 mod cli_formats;
 mod cli_studies;
 mod formats_al3d;
@@ -23,6 +24,7 @@ mod speed_accuracy;
 mod stability;
 mod study;
 mod synthesis;
+mod trace_brdf;
 mod trace_disk_receptor;
 mod trace_lobes;
 mod trace_physics;
