@@ -36,7 +36,10 @@ pub use binary_reader::BinaryReader;
 pub use channel::{ChannelChoice, ChannelInfo};
 pub use error::FormatError;
 pub use limits::Limits;
-pub use measured_curve::{parse_measured_csv, MeasuredCurve, MeasuredCurveError};
+pub use measured_curve::{
+    parse_measured_csv, read_measured_curves, AngleReference, AngleUnit, ColumnChoice,
+    MeasuredCsvOptions, MeasuredCurve, MeasuredCurveError,
+};
 pub use x3p_writer::{write_x3p, x3p_bytes};
 
 use crate::surface::HeightMap;

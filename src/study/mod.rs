@@ -5,14 +5,16 @@
 //! goniometer's values ([`grade_study`], described by a [`manifest`], with the synthetic
 //! [`demo`] and the [`agreement`] statistics), every method's error against its cost
 //! ([`speed_accuracy`]), where each method fails ([`stability`]), and the cheapest model that
-//! meets a precision ([`model_choice`]), and the traced BRDF at several incidences ([`brdf`],
-//! written by [`brdf_file`]).
+//! meets a precision ([`model_choice`]), the traced BRDF at several incidences ([`brdf`],
+//! written by [`brdf_file`]), and how a simulated indicatrix agrees with a measured curve
+//! ([`curve_agreement`]).
 
 pub mod agreement;
 pub mod benchmark;
 pub mod brdf;
 pub mod brdf_file;
 pub mod chart;
+pub mod curve_agreement;
 pub mod demo;
 pub mod gloss;
 pub mod grade_study;

@@ -11,6 +11,7 @@ mod cli_formats;
 mod cli_studies;
 mod formats_al3d;
 mod formats_instruments;
+mod formats_measured;
 mod formats_robustness;
 mod formats_sdf;
 mod formats_sur;
