@@ -9,6 +9,7 @@ mod brdf;
 mod gloss_study;
 mod goniometer_args;
 mod input;
+mod measured_args;
 mod model;
 mod model_choice_args;
 mod progress;

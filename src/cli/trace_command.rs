@@ -2,6 +2,7 @@
 
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, with_threads, InputOptions, LevelArg};
+use super::measured_args::{MeasuredArgs, MeasuredReport};
 use super::model_choice_args::ModelChoiceArgs;
 use crate::optics::{gloss_units_at, Material, Polarisation};
 use crate::study::model_choice::{
@@ -79,6 +80,8 @@ pub struct TraceArgs {
     pub json: bool,
     #[command(flatten)]
     pub input: InputOptions,
+    #[command(flatten)]
+    pub measured: MeasuredArgs,
 }
 
 /// The JSON document of `gonio trace`. The energy accounting and the lobe come from a trace:
@@ -141,6 +144,9 @@ pub struct TraceReport {
     /// What did not go as a goniometer would (light below the plane, past the map), with what to
     /// change: sentences.
     pub warnings: Vec<String>,
+    /// The agreement with `--measured` (absent without it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured: Option<MeasuredReport>,
 }
 
 /// The trace configuration from the command line, for a map of the given size.
@@ -253,6 +259,7 @@ fn report(
         warnings: traced
             .map(|t| trace_warnings(t, &config.lamp, map))
             .unwrap_or_default(),
+        measured: None,
     }
 }
 
@@ -290,7 +297,10 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
             build_s,
         ))
     };
-    let report = with_threads(args.threads, work)?;
+    let mut report = with_threads(args.threads, work)?;
+    report.measured = args
+        .measured
+        .compare(&report.indicatrix, report.theta_deg)?;
     if args.json {
         return print_json(&report);
     }
@@ -359,6 +369,9 @@ pub fn run(args: &TraceArgs) -> anyhow::Result<()> {
                 .map(|s| format!(", heightfield built in {:.1} ms", s * 1e3))
                 .unwrap_or_default()
         );
+    }
+    if let Some(measured) = &report.measured {
+        measured.print();
     }
     for warning in &report.warnings {
         println!("  warning: {warning}");

@@ -8,6 +8,7 @@ mod analysis_robustness;
 mod cli;
 mod cli_brdf;
 mod cli_formats;
+mod cli_measured;
 mod cli_studies;
 mod formats_al3d;
 mod formats_instruments;

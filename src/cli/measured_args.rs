@@ -1,0 +1,188 @@
+//! `gonio trace FILE --measured CURVE.csv`: the options that read a measured curve
+//! (formats::measured_curve) and the report of its agreement with the traced indicatrix
+//! (study::curve_agreement).
+
+use crate::formats::{
+    read_measured_curves, AngleReference, AngleUnit, ColumnChoice, MeasuredCsvOptions,
+};
+use crate::study::curve_agreement::curve_agreement;
+use anyhow::Context;
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum AngleUnitArg {
+    /// Radians when the angle column's header says `rad`, degrees otherwise.
+    #[default]
+    Auto,
+    Deg,
+    Rad,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum AngleFromArg {
+    /// The surface normal (the tracer's viewing angle t).
+    #[default]
+    Normal,
+    /// The specular direction (t = theta + angle).
+    Specular,
+}
+
+/// The measured-curve options of `gonio trace`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct MeasuredArgs {
+    /// A measured indicatrix (CSV or similar text: docs/conventions.md, "Measured curves") to
+    /// compare with the traced one.
+    #[arg(long, value_name = "CURVE.csv")]
+    pub measured: Option<PathBuf>,
+    /// Its value column: index from 0 or header name (default: the first that is not the angle
+    /// or incidence column).
+    #[arg(long, value_name = "N|NAME", requires = "measured")]
+    pub measured_column: Option<String>,
+    /// Its angle column: index from 0 or header name (default: the first column).
+    #[arg(long, value_name = "N|NAME", requires = "measured")]
+    pub measured_angle_column: Option<String>,
+    /// A column of lamp angles (one curve per incidence; the one at --theta is compared).
+    #[arg(long, value_name = "N|NAME", requires = "measured")]
+    pub measured_incidence_column: Option<String>,
+    /// Unit of its angles.
+    #[arg(long, value_enum, default_value_t = AngleUnitArg::Auto, requires = "measured")]
+    pub measured_angle_unit: AngleUnitArg,
+    /// What its angles are measured from.
+    #[arg(long, value_enum, default_value_t = AngleFromArg::Normal, requires = "measured")]
+    pub measured_angle_from: AngleFromArg,
+    /// Its angles are magnitudes: from the normal on the specular side, from the specular
+    /// direction towards the normal.
+    #[arg(long, requires = "measured")]
+    pub measured_unsigned: bool,
+}
+
+/// The `measured` object of `gonio trace`'s JSON.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeasuredReport {
+    pub file: String,
+    /// The value column compared (its header name, or `column N`).
+    pub column: String,
+    /// Traced peak / measured peak in raw units: meaningful only when the measured values are
+    /// fractions of the incident energy too (arbitrary units give an arbitrary ratio).
+    pub peak_ratio: f64,
+    /// Angle of the traced peak minus that of the measured one, degrees.
+    pub peak_offset_deg: f64,
+    /// R² of y = x between the peak-normalised curves at the measured angles.
+    pub r2: Option<f64>,
+    /// rms difference of the peak-normalised curves.
+    pub rms_difference: f64,
+    /// FWHM traced / FWHM measured.
+    pub width_ratio: Option<f64>,
+    /// Measured points inside the traced angles (those compared).
+    pub points_used: usize,
+    /// Measured points in the curve.
+    pub points: usize,
+}
+
+impl MeasuredArgs {
+    fn options(&self, theta_deg: f64) -> MeasuredCsvOptions {
+        let column = |c: &Option<String>| {
+            c.as_deref().map(|s| match s.parse::<ColumnChoice>() {
+                Ok(choice) => choice,
+                Err(never) => match never {},
+            })
+        };
+        MeasuredCsvOptions {
+            angle_column: column(&self.measured_angle_column),
+            value_columns: column(&self.measured_column).into_iter().collect(),
+            incidence_column: column(&self.measured_incidence_column),
+            angle_unit: match self.measured_angle_unit {
+                AngleUnitArg::Auto => AngleUnit::Auto,
+                AngleUnitArg::Deg => AngleUnit::Degrees,
+                AngleUnitArg::Rad => AngleUnit::Radians,
+            },
+            angle_reference: match self.measured_angle_from {
+                AngleFromArg::Normal => AngleReference::Normal,
+                AngleFromArg::Specular => AngleReference::Specular,
+            },
+            unsigned: self.measured_unsigned,
+            incidence_deg: Some(theta_deg),
+        }
+    }
+
+    /// The agreement of the traced `indicatrix` ([t_deg, value] pairs) at lamp angle
+    /// `theta_deg` with the measured curve, when one is given: its first value column unless
+    /// one is chosen, and with an incidence column the curve at `theta_deg`.
+    pub fn compare(
+        &self,
+        indicatrix: &[[f64; 2]],
+        theta_deg: f64,
+    ) -> anyhow::Result<Option<MeasuredReport>> {
+        let Some(path) = &self.measured else {
+            return Ok(None);
+        };
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read the measured curve {}", path.display()))?;
+        let curves = read_measured_curves(&text, &self.options(theta_deg))
+            .with_context(|| format!("cannot read the measured curve {}", path.display()))?;
+        let curve = if self.measured_incidence_column.is_some() {
+            let found = curves.iter().find(|c| {
+                c.incidence_deg
+                    .is_some_and(|i| (i - theta_deg).abs() < 1e-6)
+            });
+            let Some(curve) = found else {
+                let mut incidences: Vec<String> = curves
+                    .iter()
+                    .filter_map(|c| c.incidence_deg.map(|i| format!("{i}")))
+                    .collect();
+                incidences.dedup();
+                anyhow::bail!(
+                    "{} has no curve at the lamp's {theta_deg} deg (its incidences: {}); trace \
+                     with --theta at one of them",
+                    path.display(),
+                    incidences.join(", ")
+                );
+            };
+            curve
+        } else {
+            &curves[0]
+        };
+        let agreement = curve_agreement(indicatrix, &curve.points).with_context(|| {
+            format!(
+                "cannot compare with the measured curve {} ({})",
+                path.display(),
+                curve.name
+            )
+        })?;
+        Ok(Some(MeasuredReport {
+            file: path.display().to_string(),
+            column: curve.name.clone(),
+            peak_ratio: agreement.peak_ratio,
+            peak_offset_deg: agreement.peak_offset_deg,
+            r2: agreement.r2,
+            rms_difference: agreement.rms_difference,
+            width_ratio: agreement.width_ratio,
+            points_used: agreement.points_used,
+            points: curve.points.len(),
+        }))
+    }
+}
+
+impl MeasuredReport {
+    /// The lines of `gonio trace`'s table.
+    pub fn print(&self) {
+        let or_dash = |v: Option<f64>, digits: usize| {
+            v.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
+        };
+        println!(
+            "  measured {} ({}): {} of {} points compared",
+            self.file, self.column, self.points_used, self.points
+        );
+        println!(
+            "    after peak normalisation: R² (y = x) {}  rms difference {:.4}  width ratio {}",
+            or_dash(self.r2, 4),
+            self.rms_difference,
+            or_dash(self.width_ratio, 3)
+        );
+        println!(
+            "    peak ratio {:.4e} (raw units: meaningful only if the measured values are energy fractions)  peak offset {:+.2} deg",
+            self.peak_ratio, self.peak_offset_deg
+        );
+    }
+}
