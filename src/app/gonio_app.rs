@@ -92,11 +92,26 @@ impl SurfaceSlot {
 pub struct CurveSlot {
     pub id: u64,
     pub entry: CurveEntry,
+    /// The curve shown: the file's curve in `entry.column`, or its first.
     pub curve: Option<MeasuredCurve>,
+    /// Every curve of the file (one per value column, or per incidence), once read.
+    pub choices: Vec<MeasuredCurve>,
     pub error: Option<String>,
 }
 
 impl CurveSlot {
+    /// Shows the file's curve named `name` (its value column's header); false when there is none.
+    pub fn choose(&mut self, name: &str) -> bool {
+        match self.choices.iter().find(|c| c.name == name) {
+            Some(curve) => {
+                self.curve = Some(curve.clone());
+                self.entry.column = Some(name.to_string());
+                true
+            }
+            None => false,
+        }
+    }
+
     pub fn label(&self) -> String {
         self.entry
             .path
@@ -380,6 +395,7 @@ impl GonioApp {
             id,
             entry,
             curve: None,
+            choices: Vec::new(),
             error: None,
         });
         id
@@ -427,6 +443,7 @@ impl GonioApp {
             colour,
             visible: true,
             surface: None,
+            column: None,
         })
     }
 
@@ -479,6 +496,20 @@ impl GonioApp {
         for (k, slot) in self.surfaces.iter_mut().enumerate() {
             slot.entry.reference = k == index;
         }
+    }
+
+    /// Shows the curve named `name` of measured-curve file `curve_id` (one of its value columns);
+    /// false when the file has no such curve (or is not read yet).
+    pub fn choose_curve_column(&mut self, curve_id: u64, name: &str) -> bool {
+        let chosen = self
+            .curves
+            .iter_mut()
+            .find(|c| c.id == curve_id)
+            .is_some_and(|c| c.choose(name));
+        if chosen {
+            self.sync_scene_lists();
+        }
+        chosen
     }
 
     /// Says which surface (index in the scene's list) measured curve `curve_id` was measured on.
@@ -881,16 +912,31 @@ impl GonioApp {
                     return;
                 };
                 match result {
-                    Ok(curve) => {
+                    Ok(curves) => {
+                        let chosen = target
+                            .entry
+                            .column
+                            .as_ref()
+                            .and_then(|name| curves.iter().find(|c| &c.name == name))
+                            .or(curves.first())
+                            .cloned();
+                        let Some(curve) = chosen else {
+                            return;
+                        };
+                        let more = match curves.len() {
+                            1 => String::new(),
+                            n => format!(", column {} of {n}", curve.name),
+                        };
                         self.notifications.info(
                             format!(
-                                "loaded measured curve {} ({} points)",
+                                "loaded measured curve {} ({} points{more})",
                                 target.label(),
                                 curve.points.len()
                             ),
                             now,
                         );
                         target.curve = Some(curve);
+                        target.choices = curves;
                     }
                     Err(error) => {
                         self.notifications

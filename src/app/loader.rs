@@ -7,7 +7,7 @@ use super::mesh::{build_mesh, MeshData};
 use super::spectra::{surface_spectra, SurfaceSpectra};
 use super::state::SurfaceSource;
 use crate::formats::{load, load_channels, ChannelChoice, ChannelInfo, ReadOptions};
-use crate::formats::{parse_measured_csv, MeasuredCurve};
+use crate::formats::{read_measured_curves, MeasuredCsvOptions, MeasuredCurve};
 use crate::roughness::{roughness_report, RoughnessReport};
 use crate::study::MAGNIFICATIONS;
 use crate::surface::synthesis::paper;
@@ -141,7 +141,8 @@ pub enum LoadMessage {
     },
     Curve {
         slot: u64,
-        result: Result<MeasuredCurve, String>,
+        /// Every curve of the file (at least one).
+        result: Result<Vec<MeasuredCurve>, String>,
     },
 }
 
@@ -305,7 +306,7 @@ impl Loader {
                             result: std::fs::read_to_string(&path)
                                 .map_err(|e| format!("{}: {e}", path.display()))
                                 .and_then(|text| {
-                                    parse_measured_csv(&text)
+                                    read_measured_curves(&text, &MeasuredCsvOptions::default())
                                         .map_err(|e| format!("{}: {e}", path.display()))
                                 }),
                         },

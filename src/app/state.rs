@@ -167,6 +167,9 @@ pub struct CurveEntry {
     /// surface's measured curve.
     #[serde(default)]
     pub surface: Option<usize>,
+    /// The value column shown, by its name, for a file with several curves (None: the first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<String>,
 }
 
 /// How the indicatrices are scaled before they are drawn.

@@ -103,6 +103,25 @@ pub fn surface_list_ui(
                 (None, None) => format!("{} (loading…)", slot.label()),
             };
             ui.label(label);
+            if slot.choices.len() > 1 {
+                let shown = slot.curve.as_ref().map(|c| c.name.clone()).unwrap_or_default();
+                let mut picked = None;
+                egui::ComboBox::from_id_salt(("measured-column", slot.id))
+                    .selected_text(shown.clone())
+                    .width(90.0)
+                    .show_ui(ui, |ui| {
+                        for name in slot.choices.iter().map(|c| c.name.clone()) {
+                            if ui.selectable_label(name == shown, &name).clicked() {
+                                picked = Some(name);
+                            }
+                        }
+                    })
+                    .response
+                    .on_hover_text(CURVE_COLUMN_TOOLTIP);
+                if let Some(name) = picked {
+                    slot.choose(&name);
+                }
+            }
             let chosen = slot
                 .entry
                 .surface
@@ -141,6 +160,10 @@ fn level_colour(level: ValidityLevel) -> Color32 {
         ValidityLevel::Invalid => Color32::from_rgb(200, 40, 40),
     }
 }
+
+/// Tooltip of a measured curve's column choice (shown for files with several curves).
+pub const CURVE_COLUMN_TOOLTIP: &str =
+    "Which curve of the file: one per value column, named by the header.";
 
 /// Label of the grade field (tests find it by it).
 pub const GRADE_LABEL: &str = "grade";

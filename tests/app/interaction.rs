@@ -82,6 +82,51 @@ fn loads_a_sample_file_and_a_measured_curve() {
 }
 
 #[test]
+fn a_file_of_several_curves_lets_the_user_pick_the_column() {
+    let mut harness = harness();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/measured/tab-columns.txt"
+    );
+    let id = harness.state_mut().open_curve(path);
+    settle(&mut harness);
+    let slot = &harness.state().curves()[0];
+    let names: Vec<&str> = slot.choices.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["JET+", "C", "Q-"]);
+    assert_eq!(slot.curve.as_ref().unwrap().name, "JET+");
+    assert!(notified(&harness, Level::Info)
+        .iter()
+        .any(|t| t.contains("column JET+ of 3")));
+    // The column choice is a combo box beside the curve, showing the first column.
+    harness
+        .query_all_by_role(Role::ComboBox)
+        .find(|n| n.value().as_deref() == Some("JET+"))
+        .expect("the column's combo box")
+        .click();
+    harness.run_steps(2);
+    harness.get_by_label("Q-").click();
+    harness.run_steps(2);
+    let slot = &harness.state().curves()[0];
+    assert_eq!(slot.curve.as_ref().unwrap().name, "Q-");
+    assert_eq!(slot.curve.as_ref().unwrap().points.len(), 3);
+    assert_eq!(
+        harness.state().scene().curves[0].column.as_deref(),
+        Some("Q-")
+    );
+    assert!(harness.state_mut().choose_curve_column(id, "C"));
+    assert!(!harness.state_mut().choose_curve_column(id, "nothing"));
+    let curve = harness.state().curves()[0].curve.clone().unwrap();
+    assert_eq!(
+        curve.points,
+        vec![[60.0, 0.2], [70.0, 0.4], [75.0, 0.55], [80.0, 0.45]]
+    );
+    assert_eq!(
+        harness.state().scene().curves[0].column.as_deref(),
+        Some("C")
+    );
+}
+
+#[test]
 fn a_corrupt_file_shows_an_error_and_the_app_keeps_working() {
     let mut harness = harness();
     let dir = tempfile::tempdir().unwrap();
