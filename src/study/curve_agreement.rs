@@ -98,7 +98,7 @@ pub fn full_width_half_maximum(points: &[[f64; 2]]) -> Option<f64> {
             }
         });
     let (k, max) = top;
-    if !(max > 0.0) {
+    if max <= 0.0 {
         return None;
     }
     let half = max / 2.0;
@@ -121,10 +121,10 @@ pub fn curve_agreement(
     let simulated = sorted(simulated, "simulated")?;
     let measured = sorted(measured, "measured")?;
     let (sim_peak, meas_peak) = (peak(&simulated), peak(&measured));
-    if !(sim_peak[1] > 0.0) {
+    if sim_peak[1] <= 0.0 {
         return Err(CurveAgreementError::NoPeak("simulated"));
     }
-    if !(meas_peak[1] > 0.0) {
+    if meas_peak[1] <= 0.0 {
         return Err(CurveAgreementError::NoPeak("measured"));
     }
     let (lo, hi) = (simulated[0][0], simulated[simulated.len() - 1][0]);
