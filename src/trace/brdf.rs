@@ -1,5 +1,5 @@
 //! The BRDF of a traced hemisphere: the energy fractions of [`HemisphereMap`]'s equal-solid-angle
-//! bins turned into f = e / (dOmega <cos theta_o>) in sr^-1 (docs/physics.md, "BRDF"), for one
+//! bins turned into `f = e / (dOmega <cos theta_o>)` in sr^-1 (docs/physics.md, "BRDF"), for one
 //! trace or as the mean of independent traces with the standard error of that mean.
 //!
 //! The bins are bands uniform in u = 1 - cos(theta_o): cos theta_o is linear in u, so its average
