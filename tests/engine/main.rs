@@ -9,6 +9,7 @@ mod cli;
 mod cli_brdf;
 mod cli_formats;
 mod cli_measured;
+mod cli_runs;
 mod cli_studies;
 mod formats_al3d;
 mod formats_instruments;
