@@ -119,4 +119,8 @@ fn measured_errors_are_clear() {
     let (code, _, err) = gonio(&args);
     assert_ne!(code, 0);
     assert!(err.contains("--measured"), "{err}");
+    // A scene traces several maps: one measured curve does not go with it.
+    let (code, _, err) = gonio(&["trace", "--scene", "scene.json", "--measured", &curve_s]);
+    assert_ne!(code, 0);
+    assert!(err.contains("not --scene"), "{err}");
 }
