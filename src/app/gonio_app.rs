@@ -92,11 +92,26 @@ impl SurfaceSlot {
 pub struct CurveSlot {
     pub id: u64,
     pub entry: CurveEntry,
+    /// The curve shown: the file's curve in `entry.column`, or its first.
     pub curve: Option<MeasuredCurve>,
+    /// Every curve of the file (one per value column, or per incidence), once read.
+    pub choices: Vec<MeasuredCurve>,
     pub error: Option<String>,
 }
 
 impl CurveSlot {
+    /// Shows the file's curve named `name` (its value column's header); false when there is none.
+    pub fn choose(&mut self, name: &str) -> bool {
+        match self.choices.iter().find(|c| c.name == name) {
+            Some(curve) => {
+                self.curve = Some(curve.clone());
+                self.entry.column = Some(name.to_string());
+                true
+            }
+            None => false,
+        }
+    }
+
     pub fn label(&self) -> String {
         self.entry
             .path
@@ -382,6 +397,7 @@ impl GonioApp {
             id,
             entry,
             curve: None,
+            choices: Vec::new(),
             error: None,
         });
         id
@@ -429,6 +445,7 @@ impl GonioApp {
             colour,
             visible: true,
             surface: None,
+            column: None,
         })
     }
 
@@ -481,6 +498,20 @@ impl GonioApp {
         for (k, slot) in self.surfaces.iter_mut().enumerate() {
             slot.entry.reference = k == index;
         }
+    }
+
+    /// Shows the curve named `name` of measured-curve file `curve_id` (one of its value columns);
+    /// false when the file has no such curve (or is not read yet).
+    pub fn choose_curve_column(&mut self, curve_id: u64, name: &str) -> bool {
+        let chosen = self
+            .curves
+            .iter_mut()
+            .find(|c| c.id == curve_id)
+            .is_some_and(|c| c.choose(name));
+        if chosen {
+            self.sync_scene_lists();
+        }
+        chosen
     }
 
     /// Says which surface (index in the scene's list) measured curve `curve_id` was measured on.
@@ -654,6 +685,30 @@ impl GonioApp {
         })
     }
 
+    /// Writes the BRDF of the selected surface's exit hemisphere as CSV (the columns of `gonio
+    /// brdf`, with no standard error: one trace), atomically on the file thread. Errors when that
+    /// surface has no finished trace yet.
+    pub fn export_brdf(&mut self, path: &Path) -> Result<(), String> {
+        let slot = self
+            .selected
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
+            .or_else(|| self.surfaces.iter().find(|s| self.is_shown(s)));
+        let result = slot
+            .and_then(|s| s.result.as_ref())
+            .filter(|r| r.hemisphere.is_some())
+            .cloned();
+        let Some(result) = result else {
+            let error = "no exit hemisphere to export yet".to_string();
+            self.notifications.error(error.clone(), self.now);
+            return Err(error);
+        };
+        self.submit_file_job(FileJob::ExportBrdf {
+            path: path.to_path_buf(),
+            result: Box::new(result),
+            phi_deg: self.scene.lamp_phi_deg,
+        })
+    }
+
     /// Whether a surface is drawn (its visibility and the solo choice).
     pub fn is_shown(&self, slot: &SurfaceSlot) -> bool {
         match self.solo {
@@ -770,6 +825,9 @@ impl GonioApp {
             DialogPurpose::ExportIndicatrixCsv => {
                 let _ = self.export_indicatrix(&path);
             }
+            DialogPurpose::ExportBrdfCsv => {
+                let _ = self.export_brdf(&path);
+            }
             DialogPurpose::ExportPlotPng => {
                 let _ = self.export_plot_png(path);
             }
@@ -856,16 +914,31 @@ impl GonioApp {
                     return;
                 };
                 match result {
-                    Ok(curve) => {
+                    Ok(curves) => {
+                        let chosen = target
+                            .entry
+                            .column
+                            .as_ref()
+                            .and_then(|name| curves.iter().find(|c| &c.name == name))
+                            .or(curves.first())
+                            .cloned();
+                        let Some(curve) = chosen else {
+                            return;
+                        };
+                        let more = match curves.len() {
+                            1 => String::new(),
+                            n => format!(", column {} of {n}", curve.name),
+                        };
                         self.notifications.info(
                             format!(
-                                "loaded measured curve {} ({} points)",
+                                "loaded measured curve {} ({} points{more})",
                                 target.label(),
                                 curve.points.len()
                             ),
                             now,
                         );
                         target.curve = Some(curve);
+                        target.choices = curves;
                     }
                     Err(error) => {
                         self.notifications

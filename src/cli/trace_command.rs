@@ -2,6 +2,7 @@
 
 use super::goniometer_args::GoniometerArgs;
 use super::input::{print_json, with_threads, InputOptions, LevelArg};
+use super::measured_args::{MeasuredArgs, MeasuredReport};
 use super::model_choice_args::ModelChoiceArgs;
 use super::progress::progress_bar;
 use crate::optics::{gloss_units_at, Polarisation};
@@ -100,6 +101,8 @@ pub struct TraceArgs {
     pub json: bool,
     #[command(flatten)]
     pub input: InputOptions,
+    #[command(flatten)]
+    pub measured: MeasuredArgs,
 }
 
 /// The JSON document of `gonio trace`. The energy accounting and the lobe come from a trace:
@@ -169,6 +172,9 @@ pub struct TraceReport {
     /// What did not go as a goniometer would (light below the plane, past the map), with what to
     /// change: sentences.
     pub warnings: Vec<String>,
+    /// The agreement with `--measured` (absent without it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured: Option<MeasuredReport>,
 }
 
 /// The run the command line asks for (before any replayed configuration).
@@ -237,7 +243,7 @@ pub fn config_from_args(
 /// configuration or a scene when given (clap's ids: the field names). [`overridden`] handles each;
 /// a test checks that the list is every argument of the command.
 #[cfg(test)]
-const OVERRIDING_ARGUMENTS: [&str; 29] = [
+const OVERRIDING_ARGUMENTS: [&str; 36] = [
     "theta",
     "phi",
     "rays",
@@ -265,9 +271,16 @@ const OVERRIDING_ARGUMENTS: [&str; 29] = [
     "spacing_um",
     "z_scale",
     "channel",
-    // Not part of a run: how its result is shown, and what is run.
+    // Not part of a run: how its result is shown, what is run, and what it is compared with.
     "json",
     "file",
+    "measured",
+    "measured_column",
+    "measured_angle_column",
+    "measured_incidence_column",
+    "measured_angle_unit",
+    "measured_angle_from",
+    "measured_unsigned",
 ];
 
 /// `base` (a replayed configuration or a scene's) with the values of the arguments `given` on the
@@ -409,6 +422,7 @@ fn report(
         warnings: traced
             .map(|t| trace_warnings(t, &config.lamp, map))
             .unwrap_or_default(),
+        measured: None,
     }
 }
 
@@ -481,6 +495,11 @@ pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
         if args.run.file.is_some() {
             anyhow::bail!("--scene traces the scene's own surfaces: give no FILE with it");
         }
+        if args.run.measured.measured.is_some() {
+            anyhow::bail!(
+                "--measured compares the trace of one map: give it with FILE, not --scene"
+            );
+        }
         return run_scene(args, scene);
     }
     let file = args
@@ -518,6 +537,10 @@ pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
              are not the ones that run traced"
         ));
     }
+    report.measured = args
+        .run
+        .measured
+        .compare(&report.indicatrix, report.theta_deg)?;
     if args.run.json {
         return print_json(&report);
     }
@@ -650,6 +673,9 @@ fn print_report(report: &TraceReport) {
                 .map(|s| format!(", heightfield built in {:.1} ms", s * 1e3))
                 .unwrap_or_default()
         );
+    }
+    if let Some(measured) = &report.measured {
+        measured.print();
     }
     for warning in &report.warnings {
         println!("  warning: {warning}");

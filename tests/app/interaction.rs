@@ -82,6 +82,51 @@ fn loads_a_sample_file_and_a_measured_curve() {
 }
 
 #[test]
+fn a_file_of_several_curves_lets_the_user_pick_the_column() {
+    let mut harness = harness();
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/measured/tab-columns.txt"
+    );
+    let id = harness.state_mut().open_curve(path);
+    settle(&mut harness);
+    let slot = &harness.state().curves()[0];
+    let names: Vec<&str> = slot.choices.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["JET+", "C", "Q-"]);
+    assert_eq!(slot.curve.as_ref().unwrap().name, "JET+");
+    assert!(notified(&harness, Level::Info)
+        .iter()
+        .any(|t| t.contains("column JET+ of 3")));
+    // The column choice is a combo box beside the curve, showing the first column.
+    harness
+        .query_all_by_role(Role::ComboBox)
+        .find(|n| n.value().as_deref() == Some("JET+"))
+        .expect("the column's combo box")
+        .click();
+    harness.run_steps(2);
+    harness.get_by_label("Q-").click();
+    harness.run_steps(2);
+    let slot = &harness.state().curves()[0];
+    assert_eq!(slot.curve.as_ref().unwrap().name, "Q-");
+    assert_eq!(slot.curve.as_ref().unwrap().points.len(), 3);
+    assert_eq!(
+        harness.state().scene().curves[0].column.as_deref(),
+        Some("Q-")
+    );
+    assert!(harness.state_mut().choose_curve_column(id, "C"));
+    assert!(!harness.state_mut().choose_curve_column(id, "nothing"));
+    let curve = harness.state().curves()[0].curve.clone().unwrap();
+    assert_eq!(
+        curve.points,
+        vec![[60.0, 0.2], [70.0, 0.4], [75.0, 0.55], [80.0, 0.45]]
+    );
+    assert_eq!(
+        harness.state().scene().curves[0].column.as_deref(),
+        Some("C")
+    );
+}
+
+#[test]
 fn a_corrupt_file_shows_an_error_and_the_app_keeps_working() {
     let mut harness = harness();
     let dir = tempfile::tempdir().unwrap();
@@ -193,6 +238,51 @@ fn saving_exporting_and_opening_files_runs_off_the_ui_thread_with_notifications(
     assert!(errors[1].contains("cannot save the scene") && errors[1].contains("no-such-folder"));
     harness.get_by_label_contains("cannot open scene");
     assert_eq!(harness.state().scene().lamp_theta_deg, 62.0);
+}
+
+#[test]
+fn the_brdf_of_the_exit_hemisphere_is_exported_as_csv() {
+    let mut harness = harness();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("brdf.csv");
+    harness.state_mut().scene_mut().lamp_phi_deg = 20.0;
+    settle(&mut harness);
+    harness.state_mut().export_brdf(&path).unwrap();
+    settle(&mut harness);
+    let result = harness.state().surfaces()[0].result.clone().unwrap();
+    let map = result.hemisphere.clone().unwrap();
+    let mut reader = csv::Reader::from_path(&path).unwrap();
+    assert_eq!(
+        reader.headers().unwrap().iter().collect::<Vec<_>>(),
+        [
+            "theta_i_deg",
+            "phi_i_deg",
+            "theta_o_deg",
+            "phi_o_deg",
+            "brdf_per_sr",
+            "solid_angle_sr",
+            "standard_error"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), map.energy.len());
+    let number = |row: &csv::StringRecord, k: usize| row[k].parse::<f64>().unwrap();
+    assert!(rows
+        .iter()
+        .all(|r| number(r, 0) == result.theta_deg && number(r, 1) == 20.0));
+    // The hemisphere's energy is the trace's reflectance: the BRDF holds it.
+    let held: f64 = rows
+        .iter()
+        .map(|r| number(r, 4) * number(r, 2).to_radians().cos() * number(r, 5))
+        .sum();
+    assert!(
+        (held - result.reflectance).abs() < 1e-9,
+        "{held} vs {}",
+        result.reflectance
+    );
+    assert!(notified(&harness, Level::Info)
+        .iter()
+        .any(|t| t.starts_with("exported the BRDF")));
 }
 
 #[test]
