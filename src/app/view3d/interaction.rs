@@ -361,8 +361,12 @@ impl GonioApp {
             text_colour,
         );
         let hint = format!(
-            "drag the lamp disk: θ · alt-drag it: θ and φ · drag: orbit · right/shift-drag: pan · scroll: zoom · ctrl-drag: lamp · {} x {} mesh points · z x{:.0}",
-            mesh.points_x, mesh.points_y, exaggeration
+            "drag the lamp: θ · alt-drag it: θ, φ · drag: orbit · right-drag: pan · scroll: zoom · {} x {} points · heights x{:.0} ({:.2} × auto {:.0}) · disks not to scale",
+            mesh.points_x,
+            mesh.points_y,
+            exaggeration,
+            self.view.z_exaggeration,
+            mesh.auto_exaggeration
         );
         painter.text(
             rect.left_bottom() + egui::vec2(8.0, -6.0),
