@@ -1,19 +1,6 @@
 //! The command line as a user runs it: JSON keys, exit codes, error messages.
 
-use crate::common::gonio;
-use std::path::Path;
-
-fn data(path: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(path)
-        .display()
-        .to_string()
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
-}
+use crate::common::{data, gonio, json};
 
 #[test]
 fn stats_json_has_every_key_and_matches_the_reference() {

@@ -1,11 +1,7 @@
 //! `gonio trace FILE --measured CURVE.csv` as a user runs it: the `measured` object of the JSON,
 //! the table's lines, the reader's options and its errors.
 
-use crate::common::gonio;
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
-}
+use crate::common::{gonio, json};
 
 /// A rough synthetic map and the trace's arguments on it.
 fn map(dir: &std::path::Path) -> String {

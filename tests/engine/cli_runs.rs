@@ -1,20 +1,8 @@
 //! Reproducible runs from the command line: a trace's JSON says what made it, `--config` replays
 //! it to the last bit, given flags override it, and `--scene` traces what the app saved.
 
-use crate::common::gonio;
-use std::path::{Path, PathBuf};
-
-fn data(path: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(path)
-        .display()
-        .to_string()
-}
-
-fn json(text: &str) -> serde_json::Value {
-    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
-}
+use crate::common::{data, gonio, json};
+use std::path::PathBuf;
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gonio-runs-{}", std::process::id()));

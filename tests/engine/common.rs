@@ -3,6 +3,20 @@
 use gonio::formats::{read_bytes, ReadOptions};
 use std::path::Path;
 
+/// The path of a file under tests/data, as a command-line argument.
+pub fn data(path: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(path)
+        .display()
+        .to_string()
+}
+
+/// A command's JSON output, parsed (the text in the panic message when it is not JSON).
+pub fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
+}
+
 /// The bytes of a file under tests/data.
 pub fn data_bytes(path: &str) -> Vec<u8> {
     std::fs::read(
