@@ -435,8 +435,14 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                     ui.strong("surface");
                     ui.strong("progress");
                     ui.strong("gloss I(θ)")
-                        .on_hover_text("Fraction of the incident energy in the receptor cone around the specular direction, and in gloss units: 100 x signal / R_Fresnel(θ) of the standard's black glass (Eq. 1).");
-                    ui.strong("disk receptor");
+                        .on_hover_text("The angular gloss, what a gloss meter reads: the fraction of the incident energy leaving inside the receptor's cone (half-angle = the receptor aperture) around the specular direction, wherever on the map it leaves; and in gloss units: 100 x signal / R_Fresnel(θ) of the standard's black glass (Eq. 1).");
+                    ui.strong("disk receptor").on_hover_text(
+                        "The reference study's virtual receptor: the fraction of the incident \
+                         energy hitting a disk of the receptor radius at the receptor distance in \
+                         the specular direction. Unlike the angular gloss it depends on where the \
+                         light leaves the map (near-field geometry), so it is smaller when the \
+                         spot is larger than the disk.",
+                    );
                     ui.strong("R · side").on_hover_text(
                         "Reflectance (energy reflected upwards) and the share lost through the \
                          map's sides; the whole accounting is in the table below.",
