@@ -27,7 +27,12 @@ pub struct RepresentativeView {
     study: KeyedJob<RepresentativeKey, RepresentativeReport>,
     /// Relative tolerance of the study.
     pub tolerance: f64,
+    /// The window side drawn on the 3D view's map (with the lamp spot the study fits to it).
+    pub shown_window_m: Option<f64>,
 }
+
+/// The label before the window sizes that show a window in the 3D view.
+pub const SHOW_WINDOW_LABEL: &str = "Show in the 3D view:";
 
 impl RepresentativeView {
     /// Starts the study of `map` traced with `config` (its rays per window); a running one is
@@ -150,7 +155,42 @@ impl RepresentativeView {
             }
         });
         convergence_plot(ui, &report);
+        self.window_picker_ui(ui, &report);
         export
+    }
+
+    /// A button per window size: a click draws that window and the lamp spot fitted to it on the
+    /// 3D view's map (a second click takes it away).
+    fn window_picker_ui(&mut self, ui: &mut egui::Ui, report: &RepresentativeReport) {
+        let mut sizes: Vec<f64> = report.windows.iter().map(|r| r.window_size_m).collect();
+        sizes.sort_by(|a, b| b.total_cmp(a));
+        sizes.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+        ui.horizontal_wrapped(|ui| {
+            ui.label(SHOW_WINDOW_LABEL).on_hover_text(
+                "Draws the window (magenta square at the map's centre) and the spot of the lamp \
+                 the study fits to it on the map in the 3D view.",
+            );
+            for size in sizes {
+                let shown = self
+                    .shown_window_m
+                    .is_some_and(|w| (w - size).abs() <= 1e-9 * size);
+                let representative = report
+                    .representative_window_m
+                    .is_some_and(|w| (w - size).abs() <= 1e-9 * size);
+                let text = format!(
+                    "{}{}",
+                    crate::surface::format_length(size),
+                    if representative {
+                        " (representative)"
+                    } else {
+                        ""
+                    }
+                );
+                if ui.selectable_label(shown, text).clicked() {
+                    self.shown_window_m = (!shown).then_some(size);
+                }
+            }
+        });
     }
 }
 

@@ -6,6 +6,7 @@ use crate::common::{harness, settle, WAIT};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use gonio::app::controls::LAMP_POLAR_LABEL;
+use gonio::app::representative_view::SHOW_WINDOW_LABEL;
 use gonio::app::GonioApp;
 use gonio::formats::write_x3p;
 use gonio::surface::synthesis::{gaussian, GaussianSpec};
@@ -133,6 +134,24 @@ fn the_representative_study_is_cancelled_when_the_geometry_changes_and_then_comp
         report.windows
     );
     harness.get_by_label("Export chart (PNG)…");
+
+    // A window size picked in the study is drawn on the 3D view's map; picked again, it goes.
+    let mut sizes: Vec<f64> = report.windows.iter().map(|r| r.window_size_m).collect();
+    sizes.sort_by(|a, b| b.total_cmp(a));
+    sizes.dedup();
+    let smaller = sizes[1];
+    let mut label = gonio::surface::format_length(smaller);
+    if report.representative_window_m == Some(smaller) {
+        label.push_str(" (representative)");
+    }
+    assert_eq!(harness.state().window_in_3d_view(), None);
+    harness.get_by_label_contains(SHOW_WINDOW_LABEL);
+    harness.get_by_label(&label).click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().window_in_3d_view(), Some(smaller));
+    harness.get_by_label(&label).click();
+    harness.run_steps(2);
+    assert_eq!(harness.state().window_in_3d_view(), None);
 }
 
 #[test]

@@ -8,7 +8,8 @@ use super::camera::{
 use super::gpu::{uniform_bytes, ViewCallback};
 use super::overlay::{
     colour_map, drawn_disk_radius, hemisphere_triangles, overlay_lines, overlay_points,
-    overlay_set_up, path_lines, OverlayCache, OverlayKey, OverlayVertices, MAX_DISPLAY_DISTANCE,
+    overlay_set_up, path_lines, window_lines, OverlayCache, OverlayKey, OverlayVertices,
+    MAX_DISPLAY_DISTANCE,
 };
 use crate::app::gonio_app::{GonioApp, SlotStatus};
 use crate::app::mesh::MeshData;
@@ -155,9 +156,8 @@ impl GonioApp {
     /// What the overlay of `mesh` shows now (see [`OverlayKey`]).
     fn overlay_key(&self, mesh: &Arc<MeshData>, exaggeration: f64) -> OverlayKey {
         let slot = self
-            .selected
-            .and_then(|id| self.surfaces.iter().find(|s| s.id == id))
-            .or_else(|| self.surfaces.first());
+            .surface_in_3d_view()
+            .and_then(|id| self.surfaces.iter().find(|s| s.id == id));
         let paths = slot
             .filter(|_| self.view.show_ray_paths)
             .and_then(|slot| slot.paths.clone());
@@ -172,7 +172,18 @@ impl GonioApp {
             exaggeration,
             paths,
             hemisphere,
+            window_m: self.window_in_3d_view(),
         }
+    }
+
+    /// The representative-surface window drawn on the 3D view's map: the one picked in the
+    /// study's window, while that window is open and its study is of the surface shown.
+    pub fn window_in_3d_view(&self) -> Option<f64> {
+        let view = &self.representative_view;
+        let (key, _) = view.report()?;
+        (view.open && Some(key.surface_id) == self.surface_in_3d_view())
+            .then_some(view.shown_window_m)
+            .flatten()
     }
 
     /// The overlay's vertices for `key`: the cached ones while it is unchanged, else built anew
@@ -189,6 +200,9 @@ impl GonioApp {
         let (surfaces, builds) = (&self.surfaces, &mut self.counters.overlay_builds);
         self.frame_cache.overlay_cache.get_or_insert_with(|| {
             let mut lines = overlay_lines(&key.set_up, &key.mesh);
+            if let (Some(window), Some((lamp, _))) = (key.window_m, &key.set_up) {
+                lines.extend(window_lines(window, lamp, &key.mesh));
+            }
             if let Some(paths) = &key.paths {
                 lines.extend(path_lines(paths, &key.mesh, key.exaggeration));
             }

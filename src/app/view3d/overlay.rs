@@ -89,7 +89,6 @@ pub(super) fn overlay_set_up(scene: &Scene) -> OverlaySetUp {
         .map(|config| (config.lamp, config.receptor))
 }
 
-/// The overlay: lamp disk, beam, spot, specular direction and cone, disk receptor, map outline.
 /// The points of the overlay's lines (what "Frame all" keeps in view).
 pub(super) fn overlay_points(lines: &[LineVertex]) -> Vec<glam::Vec3> {
     lines
@@ -98,6 +97,7 @@ pub(super) fn overlay_points(lines: &[LineVertex]) -> Vec<glam::Vec3> {
         .collect()
 }
 
+/// The overlay: lamp disk, beam, spot, specular direction and cone, disk receptor, map outline.
 pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineVertex> {
     let mut lines = Vec::new();
     let unit = mesh.metres_per_unit;
@@ -181,6 +181,42 @@ pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineV
         ],
         [0.8, 0.8, 0.8, 0.6],
     );
+    lines
+}
+
+/// A window of the representative-surface study on the map: a square of side `window_m` at the
+/// map's centre (clipped to the map) and the spot of the lamp the study fits to it
+/// ([`Lamp::radius_fitting`] at the scene's incidence), in magenta.
+pub(super) fn window_lines(window_m: f64, lamp: &Lamp, mesh: &MeshData) -> Vec<LineVertex> {
+    let mut lines = Vec::new();
+    let unit = mesh.metres_per_unit;
+    let colour = [0.95, 0.35, 0.95, 1.0];
+    let half = 0.5 * window_m / unit;
+    let (hx, hy) = (half.min(mesh.half_x as f64), half.min(mesh.half_y as f64));
+    push_loop(
+        &mut lines,
+        &[
+            DVec3::new(-hx, -hy, 0.0),
+            DVec3::new(hx, -hy, 0.0),
+            DVec3::new(hx, hy, 0.0),
+            DVec3::new(-hx, hy, 0.0),
+        ],
+        colour,
+    );
+    let fitted = Lamp {
+        radius: Lamp::radius_fitting(window_m, window_m, lamp.theta),
+        ..*lamp
+    };
+    let (across, along) = fitted.spot_semi_axes();
+    let spot = circle(
+        DVec3::ZERO,
+        DVec3::new(lamp.phi.cos(), lamp.phi.sin(), 0.0),
+        DVec3::new(-lamp.phi.sin(), lamp.phi.cos(), 0.0),
+        along / unit,
+        across / unit,
+        64,
+    );
+    push_loop(&mut lines, &spot, colour);
     lines
 }
 
@@ -327,6 +363,8 @@ pub(super) struct OverlayKey {
     pub(super) paths: Option<Arc<Vec<RayPath>>>,
     /// (surface id, trace generation, rays so far) of the dome's trace.
     pub(super) hemisphere: Option<(u64, u64, u64)>,
+    /// The side of the representative-surface window shown on the map, metres.
+    pub(super) window_m: Option<f64>,
 }
 
 impl PartialEq for OverlayKey {
@@ -340,6 +378,7 @@ impl PartialEq for OverlayKey {
                 _ => false,
             }
             && self.hemisphere == other.hemisphere
+            && self.window_m == other.window_m
     }
 }
 
