@@ -231,8 +231,10 @@ pub fn plots_ui(
             );
             if view.show_single_scatter {
                 plot.line(
+                    // One legend entry per surface: its curves share the name (a click on the
+                    // entry hides them together) and differ by line style (the key below).
                     Line::new(
-                        format!("{name} single"),
+                        name.clone(),
                         PlotPoints::new(shape(
                             result.single_scatter_points().into_iter(),
                             scale,
@@ -253,7 +255,7 @@ pub fn plots_ui(
                         .map(|(&t, &v)| [t, v]);
                     plot.line(
                         Line::new(
-                            format!("{name} facet model"),
+                            name.clone(),
                             PlotPoints::new(shape(points, scale, log, polar)),
                         )
                         .color(c.gamma_multiply(0.8))
@@ -339,6 +341,9 @@ pub fn plots_ui(
         }
     });
     output.plot_rect = Some(response.response.rect);
+    if view.show_single_scatter || view.show_facet_model {
+        ui.label(egui::RichText::new(CURVE_STYLE_KEY).small().weak());
+    }
     // Below the plot, what does not fit a short window scrolls (the model's rows, many surfaces).
     egui::ScrollArea::vertical()
         .id_salt("readouts")
@@ -557,6 +562,10 @@ fn model_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot]) {
 
 /// Heading of the model readout.
 pub const MODEL_HEADING: &str = "Gloss from the chosen model";
+
+/// The key of the line styles: each surface has one legend entry for its curves.
+pub const CURVE_STYLE_KEY: &str =
+    "solid: traced indicatrix · dashed: its single-scatter part · dotted: facet model";
 
 /// Where the lamp's energy went, one row per traced surface, one column per destination.
 fn energy_ui(ui: &mut Ui, visible: &[&SurfaceSlot]) {

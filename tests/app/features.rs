@@ -654,3 +654,25 @@ fn a_ray_count_above_the_apps_limit_is_cut_with_a_word() {
         .any(|n| n.text.contains("5000000 asked") && n.text.contains("at most 2000000"));
     assert!(said, "the cut is said");
 }
+
+#[test]
+fn a_surfaces_curves_share_one_legend_entry_told_apart_by_line_style() {
+    use gonio::app::plots::CURVE_STYLE_KEY;
+    let mut harness = harness();
+    harness.state_mut().view_mut().show_single_scatter = true;
+    harness.state_mut().view_mut().show_facet_model = true;
+    harness.run_steps(3);
+    let name = harness.state().surfaces()[0].label();
+    assert!(harness.query_by_label(&format!("{name} single")).is_none());
+    assert!(harness
+        .query_by_label(&format!("{name} facet model"))
+        .is_none());
+    harness.get_by_label(CURVE_STYLE_KEY);
+    harness.state_mut().view_mut().show_single_scatter = false;
+    harness.state_mut().view_mut().show_facet_model = false;
+    harness.run_steps(3);
+    assert!(
+        harness.query_by_label(CURVE_STYLE_KEY).is_none(),
+        "no key without the styles"
+    );
+}
