@@ -242,7 +242,7 @@ pub fn plots_ui(
                             polar,
                         )),
                     )
-                    .color(c.gamma_multiply(0.7))
+                    .color(c)
                     .style(LineStyle::dashed_dense()),
                 );
             }
@@ -258,7 +258,7 @@ pub fn plots_ui(
                             name.clone(),
                             PlotPoints::new(shape(points, scale, log, polar)),
                         )
-                        .color(c.gamma_multiply(0.8))
+                        .color(c)
                         .style(LineStyle::dotted_dense()),
                     );
                 }
