@@ -354,7 +354,7 @@ mod tests {
     use crate::study::scene::{SurfaceEntry, SurfaceSource, PALETTE};
 
     #[test]
-    fn a_scene_run_traces_what_the_app_traces() {
+    fn a_scene_run_converts_the_apps_units() {
         let mut scene = Scene {
             lamp_theta_deg: 61.3,
             lamp_phi_deg: 17.0,
@@ -362,10 +362,12 @@ mod tests {
             lamp_distance_um: 850.0,
             lamp_spread_deg: 0.4,
             aperture_deg: 0.9,
+            receptor_radius_um: 30.0,
             index_n: 1.57,
             index_k: 0.01,
             polarisation: Polarisation::S,
             max_bounces: 7,
+            rays: 1234,
             edges: EdgeMode::Periodic,
             ..Scene::default()
         };
@@ -373,28 +375,44 @@ mod tests {
             SurfaceSource::File("a.x3p".into()),
             PALETTE[1],
         ));
-        let app = scene.trace_config().unwrap();
-        let run = RunConfig::from_scene(&scene)
+        let config = RunConfig::from_scene(&scene)
             .trace_config(1e-4, 1e-4)
             .unwrap();
-        // The app reports in small batches, sized by time, and bins the exit hemisphere for its
-        // 3D view; neither changes the numbers.
-        let mut run = TraceConfig {
-            batch_rays: app.batch_rays,
-            batch_seconds: app.batch_seconds,
-            ..run
-        };
-        run.receptor.hemisphere = app.receptor.hemisphere;
-        assert_eq!(format!("{run:?}"), format!("{app:?}"));
+        assert_eq!(config.lamp.theta, 61.3f64.to_radians());
+        assert_eq!(config.lamp.phi, 17f64.to_radians());
+        assert_eq!(
+            config.lamp.radius, 12e-6,
+            "µm to metres, not fitted to the map"
+        );
+        assert!((config.lamp.distance - 850e-6).abs() < 1e-18);
+        assert_eq!(config.lamp.spread, 0.4f64.to_radians());
+        assert_eq!(config.lamp.sampling, LampSampling::Fibonacci);
+        assert_eq!(config.receptor.aperture, 0.9f64.to_radians());
+        let disk = config.receptor.disk.unwrap();
+        assert!((disk.radius - 30e-6).abs() < 1e-18 && (disk.distance - 1e-3).abs() < 1e-18);
+        assert_eq!(config.material.index(), Some(ComplexIndex::new(1.57, 0.01)));
+        assert_eq!(config.polarisation, Polarisation::S);
+        assert_eq!(config.edges, EdgeMode::Periodic);
+        assert_eq!((config.max_bounces, config.rays, config.seed), (7, 1234, 1));
+        // The app's own configuration is this run with its batching and the exit dome.
+        let app = scene.trace_config().unwrap();
+        assert!(app.receptor.hemisphere.is_some() && app.batch_seconds > 0.0);
+        assert_eq!(app.lamp, config.lamp);
         scene.disk_receptor = false;
-        let run = RunConfig::from_scene(&scene);
-        assert_eq!(run.receptor, None);
+        assert_eq!(RunConfig::from_scene(&scene).receptor, None);
         scene.model = ModelChoice::Auto;
         scene.precision = 0.03;
         scene.wavelength_nm = 633.0;
+        let request = scene.model_request().unwrap();
         assert_eq!(
-            Some(RunConfig::from_scene(&scene).model_request().unwrap()),
-            scene.model_request()
+            (request.precision, request.wavelength_m),
+            (0.03, 633.0 * 1e-9)
+        );
+        scene.precision = 7.0;
+        assert_eq!(
+            scene.model_request().unwrap().precision,
+            1.0,
+            "clamped as the control is"
         );
     }
 

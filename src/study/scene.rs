@@ -4,13 +4,14 @@
 //! because that is how the controls show them; [`Scene::trace_config`] converts to the engine's SI
 //! units.
 
+use super::run_config::RunConfig;
 use crate::formats::{load, ChannelChoice, ReadOptions};
 use crate::optics::{ComplexIndex, Material, Polarisation};
-use crate::study::model_choice::{ModelChoice, ModelRequest, MIN_PRECISION};
+use crate::study::model_choice::{ModelChoice, ModelRequest};
 use crate::study::MAGNIFICATIONS;
 use crate::surface::synthesis::{paper, PaperGrade};
 use crate::surface::{HeightMap, Levelling};
-use crate::trace::{DiskReceptor, EdgeMode, Lamp, LampSampling, Receptor, TraceConfig, CHUNK_RAYS};
+use crate::trace::{EdgeMode, Lamp, LampSampling, Receptor, TraceConfig, CHUNK_RAYS};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -411,41 +412,22 @@ impl Scene {
     /// about [`BATCH_SECONDS`] each, whatever the machine (few enough that building and sending
     /// each partial result costs little, often enough that the plot refines live).
     pub fn trace_config(&self) -> Result<TraceConfig, String> {
-        let material = self.material()?;
-        let rays = self.rays.max(1);
-        let batch_rays = FIRST_BATCH_CHUNKS * CHUNK_RAYS;
-        let config = TraceConfig {
-            lamp: self.lamp(),
-            receptor: Receptor {
-                aperture: self.aperture_deg.to_radians(),
-                disk: self.disk_receptor.then_some(DiskReceptor {
-                    radius: self.receptor_radius_um * 1e-6,
-                    distance: self.receptor_distance_um * 1e-6,
-                    position: None,
-                }),
-                ..Receptor::default()
-            },
-            rays,
-            material,
-            polarisation: self.polarisation,
-            edges: self.edges,
-            max_bounces: self.max_bounces.max(1),
-            batch_rays,
-            batch_seconds: BATCH_SECONDS,
-            ..TraceConfig::default()
-        };
-        config.validate().map_err(|e| e.to_string())?;
+        // The same run `gonio trace --scene` makes (the scene always names its lamp radius, so
+        // no map size is needed), plus the 3D view's dome of exit directions and progress by time.
+        let mut config = RunConfig::from_scene(self)
+            .trace_config(0.0, 0.0)
+            .map_err(|e| e.to_string())?;
+        config.receptor.hemisphere = Receptor::default().hemisphere;
+        config.batch_rays = FIRST_BATCH_CHUNKS * CHUNK_RAYS;
+        config.batch_seconds = BATCH_SECONDS;
         Ok(config)
     }
 
     /// The model request beside the trace: None for the trace alone.
     pub fn model_request(&self) -> Option<ModelRequest> {
-        (self.model != ModelChoice::Trace).then(|| ModelRequest {
-            choice: self.model,
-            precision: self.precision.clamp(MIN_PRECISION, 1.0),
-            wavelength_m: self.wavelength_nm.clamp(100.0, 100_000.0) * 1e-9,
-            ..ModelRequest::default()
-        })
+        (self.model != ModelChoice::Trace)
+            .then(|| RunConfig::from_scene(self).model_request().ok())
+            .flatten()
     }
 
     /// Shell commands that trace each surface of the scene as the app does: `gonio trace FILE`
