@@ -128,18 +128,7 @@ pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineV
             beam_colour,
         );
     }
-    // Spot: ellipse of semi-axes r (across) and r / cos theta (in the plane of incidence).
-    let (across, along) = lamp.spot_semi_axes();
-    let horizontal = DVec3::new(lamp.phi.cos(), lamp.phi.sin(), 0.0);
-    let spot = circle(
-        DVec3::ZERO,
-        horizontal,
-        DVec3::new(-lamp.phi.sin(), lamp.phi.cos(), 0.0),
-        along / unit,
-        across / unit,
-        64,
-    );
-    push_loop(&mut lines, &spot, lamp_colour);
+    push_loop(&mut lines, &spot(&lamp, unit), lamp_colour);
     // Specular direction and the receptor's acceptance cone.
     let specular = lamp.specular();
     let specular_colour = [0.3, 0.9, 1.0, 1.0];
@@ -170,15 +159,9 @@ pub(super) fn overlay_lines(set_up: &OverlaySetUp, mesh: &MeshData) -> Vec<LineV
         push_loop(&mut lines, &receptor, [0.4, 1.0, 0.5, 1.0]);
     }
     // Map outline.
-    let (hx, hy) = (mesh.half_x as f64, mesh.half_y as f64);
     push_loop(
         &mut lines,
-        &[
-            DVec3::new(-hx, -hy, 0.0),
-            DVec3::new(hx, -hy, 0.0),
-            DVec3::new(hx, hy, 0.0),
-            DVec3::new(-hx, hy, 0.0),
-        ],
+        &rectangle(mesh.half_x as f64, mesh.half_y as f64),
         [0.8, 0.8, 0.8, 0.6],
     );
     lines
@@ -193,31 +176,37 @@ pub(super) fn window_lines(window_m: f64, lamp: &Lamp, mesh: &MeshData) -> Vec<L
     let colour = [0.95, 0.35, 0.95, 1.0];
     let half = 0.5 * window_m / unit;
     let (hx, hy) = (half.min(mesh.half_x as f64), half.min(mesh.half_y as f64));
-    push_loop(
-        &mut lines,
-        &[
-            DVec3::new(-hx, -hy, 0.0),
-            DVec3::new(hx, -hy, 0.0),
-            DVec3::new(hx, hy, 0.0),
-            DVec3::new(-hx, hy, 0.0),
-        ],
-        colour,
-    );
+    push_loop(&mut lines, &rectangle(hx, hy), colour);
     let fitted = Lamp {
         radius: Lamp::radius_fitting(window_m, window_m, lamp.theta),
         ..*lamp
     };
-    let (across, along) = fitted.spot_semi_axes();
-    let spot = circle(
+    push_loop(&mut lines, &spot(&fitted, unit), colour);
+    lines
+}
+
+/// The lamp's spot on the mean plane: the ellipse of semi-axes r (across) and r / cos theta (in
+/// the plane of incidence), view units.
+fn spot(lamp: &Lamp, unit: f64) -> Vec<DVec3> {
+    let (across, along) = lamp.spot_semi_axes();
+    circle(
         DVec3::ZERO,
         DVec3::new(lamp.phi.cos(), lamp.phi.sin(), 0.0),
         DVec3::new(-lamp.phi.sin(), lamp.phi.cos(), 0.0),
         along / unit,
         across / unit,
         64,
-    );
-    push_loop(&mut lines, &spot, colour);
-    lines
+    )
+}
+
+/// The corners of a rectangle of half-sides `hx`, `hy` on the mean plane, centred on the map.
+fn rectangle(hx: f64, hy: f64) -> [DVec3; 4] {
+    [
+        DVec3::new(-hx, -hy, 0.0),
+        DVec3::new(hx, -hy, 0.0),
+        DVec3::new(hx, hy, 0.0),
+        DVec3::new(-hx, hy, 0.0),
+    ]
 }
 
 /// Colour of a ray path by its number of bounces (1, 2, 3 or more), or grey when it did not
