@@ -5,7 +5,7 @@
 use crate::formats::{
     read_measured_curves, AngleReference, AngleUnit, ColumnChoice, MeasuredCsvOptions,
 };
-use crate::study::curve_agreement::curve_agreement;
+use crate::study::curve_agreement::{curve_agreement, CurveAgreement};
 use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -63,19 +63,9 @@ pub struct MeasuredReport {
     pub file: String,
     /// The value column compared (its header name, or `column N`).
     pub column: String,
-    /// Traced peak / measured peak in raw units: meaningful only when the measured values are
-    /// fractions of the incident energy too (arbitrary units give an arbitrary ratio).
-    pub peak_ratio: f64,
-    /// Angle of the traced peak minus that of the measured one, degrees.
-    pub peak_offset_deg: f64,
-    /// R² of y = x between the peak-normalised curves at the measured angles.
-    pub r2: Option<f64>,
-    /// rms difference of the peak-normalised curves.
-    pub rms_difference: f64,
-    /// FWHM traced / FWHM measured.
-    pub width_ratio: Option<f64>,
-    /// Measured points inside the traced angles (those compared).
-    pub points_used: usize,
+    /// The comparison: peak ratio and offset, R², rms difference, width ratio, points used.
+    #[serde(flatten)]
+    pub agreement: CurveAgreement,
     /// Measured points in the curve.
     pub points: usize,
 }
@@ -153,12 +143,7 @@ impl MeasuredArgs {
         Ok(Some(MeasuredReport {
             file: path.display().to_string(),
             column: curve.name.clone(),
-            peak_ratio: agreement.peak_ratio,
-            peak_offset_deg: agreement.peak_offset_deg,
-            r2: agreement.r2,
-            rms_difference: agreement.rms_difference,
-            width_ratio: agreement.width_ratio,
-            points_used: agreement.points_used,
+            agreement,
             points: curve.points.len(),
         }))
     }
@@ -167,22 +152,23 @@ impl MeasuredArgs {
 impl MeasuredReport {
     /// The lines of `gonio trace`'s table.
     pub fn print(&self) {
+        let agreement = &self.agreement;
         let or_dash = |v: Option<f64>, digits: usize| {
             v.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
         };
         println!(
             "  measured {} ({}): {} of {} points compared",
-            self.file, self.column, self.points_used, self.points
+            self.file, self.column, agreement.points_used, self.points
         );
         println!(
             "    after peak normalisation: R² (y = x) {}  rms difference {:.4}  width ratio {}",
-            or_dash(self.r2, 4),
-            self.rms_difference,
-            or_dash(self.width_ratio, 3)
+            or_dash(agreement.r2, 4),
+            agreement.rms_difference,
+            or_dash(agreement.width_ratio, 3)
         );
         println!(
             "    peak ratio {:.4e} (raw units: meaningful only if the measured values are energy fractions)  peak offset {:+.2} deg",
-            self.peak_ratio, self.peak_offset_deg
+            agreement.peak_ratio, agreement.peak_offset_deg
         );
     }
 }
