@@ -15,6 +15,17 @@ pub const MAX_APP_RAYS: usize = 2_000_000;
 /// Label of the lamp polar-angle slider (the tests find it by this name).
 pub const LAMP_POLAR_LABEL: &str = "Lamp polar angle θ";
 
+/// Adds `slider` with its tooltip over the whole widget, its label text included: the label is not
+/// selectable text there, so hovering it hovers the slider's row.
+pub fn slider_with_tooltip(ui: &mut Ui, slider: egui::Slider<'_>, tooltip: &str) -> egui::Response {
+    ui.scope(|ui| {
+        ui.style_mut().interaction.selectable_labels = false;
+        ui.add(slider)
+    })
+    .inner
+    .on_hover_text(tooltip)
+}
+
 fn slider(
     ui: &mut Ui,
     value: &mut f64,
@@ -23,8 +34,11 @@ fn slider(
     suffix: &str,
     tooltip: &str,
 ) {
-    ui.add(egui::Slider::new(value, range).text(label).suffix(suffix))
-        .on_hover_text(tooltip);
+    slider_with_tooltip(
+        ui,
+        egui::Slider::new(value, range).text(label).suffix(suffix),
+        tooltip,
+    );
 }
 
 fn logarithmic(
@@ -35,13 +49,14 @@ fn logarithmic(
     suffix: &str,
     tooltip: &str,
 ) {
-    ui.add(
+    slider_with_tooltip(
+        ui,
         egui::Slider::new(value, range)
             .logarithmic(true)
             .text(label)
             .suffix(suffix),
-    )
-    .on_hover_text(tooltip);
+        tooltip,
+    );
 }
 
 /// Draws the controls; edits `scene` in place (the app notices the change and retraces). Returns
@@ -212,13 +227,12 @@ pub fn controls_ui(ui: &mut Ui, scene: &mut Scene) -> Option<String> {
     ui.separator();
     ui.label(egui::RichText::new("Tracing").strong());
     let mut rays = scene.rays as f64;
-    ui.add(
+    slider_with_tooltip(
+        ui,
         egui::Slider::new(&mut rays, 1000.0..=MAX_APP_RAYS as f64)
             .logarithmic(true)
             .clamping(egui::SliderClamping::Never)
             .text("Rays"),
-    )
-    .on_hover_text(
         "Number of lamp rays (the reference study, Vernhes et al. 2008: 50 000). Monte Carlo noise \
          on gloss falls as 1/√N. The app traces at most 2 000 000 rays per surface (a larger \
          typed value is cut to it, and the app says so, so that a change still retraces in \
@@ -323,6 +337,7 @@ fn choice<T: PartialEq + Copy>(
         .find(|(v, _)| v == value)
         .map(|(_, name)| *name)
         .unwrap_or("?");
+    // The label is part of the drop-down's widget, so its tooltip covers the label text too.
     egui::ComboBox::from_label(label)
         .selected_text(selected)
         .show_ui(ui, |ui| {

@@ -192,6 +192,8 @@ pub(crate) struct Runtime {
 pub(crate) struct FrameCache {
     /// Where the indicatrix plot was drawn last frame (points).
     pub(crate) plot_rect: Option<egui::Rect>,
+    /// The plot's y-axis label last frame and its length on screen (points).
+    pub(crate) plot_y_label: (String, f32),
     /// The lamp handle's centre and radius on screen last frame (points), for hit-testing.
     pub(crate) lamp_handle: Option<(egui::Pos2, f32)>,
     /// Whether the current drag moves the lamp (it started on the lamp handle).
@@ -524,6 +526,12 @@ impl GonioApp {
     /// Where the indicatrix plot was drawn last frame (points).
     pub fn plot_rect(&self) -> Option<egui::Rect> {
         self.frame_cache.plot_rect
+    }
+
+    /// The plot's y-axis label last frame and its length on screen (points).
+    pub fn plot_y_label(&self) -> (&str, f32) {
+        let (text, length) = &self.frame_cache.plot_y_label;
+        (text, *length)
     }
 
     /// The display options.
@@ -897,8 +905,7 @@ impl GonioApp {
                                 now,
                             );
                         }
-                        self.notifications
-                            .info(format!("loaded {}", target.label()), now);
+                        self.notifications.loaded(&target.label(), now);
                         target.status = SlotStatus::Ready(surface);
                     }
                     Err(error) => {

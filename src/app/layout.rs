@@ -238,9 +238,10 @@ impl GonioApp {
                     }
                 });
             });
-        egui::CentralPanel::default().show(ui, |ui| {
+        let central = egui::CentralPanel::default().show(ui, |ui| {
             let height = (ui.available_height() * 0.42).max(200.0);
-            self.view3d_ui(ui, height);
+            // The toasts go over the 3D view's lower right: never over a number or a control.
+            let toasts_over = self.view3d_ui(ui, height);
             ui.separator();
             let solo = self.solo;
             let shown = |s: &super::gonio_app::SurfaceSlot| match solo {
@@ -256,16 +257,18 @@ impl GonioApp {
                 &shown,
             );
             self.frame_cache.plot_rect = output.plot_rect;
+            self.frame_cache.plot_y_label = output.y_label;
             if let Some(index) = output.set_reference {
                 self.set_reference(index);
             }
             if output.export_png {
                 self.ask_export_plot_png();
             }
+            toasts_over
         });
         self.study_windows_ui(&ctx);
         self.path_prompt_ui(&ctx);
-        self.notifications.show(&ctx);
+        self.notifications.show(&ctx, Some(central.inner));
         self.pump();
         if self.is_busy() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));

@@ -48,7 +48,13 @@ pub struct PlotsOutput {
     pub set_reference: Option<usize>,
     /// The user asked to export the plot as PNG.
     pub export_png: bool,
+    /// The y-axis label drawn and its length on screen (points): the longest wording that fits
+    /// along the plot's height, so it never runs into the toolbar above.
+    pub y_label: (String, f32),
 }
+
+/// Room the plot's x axis (tick labels and its label) takes below the frame, points.
+const PLOT_X_AXIS_HEIGHT: f32 = 44.0;
 
 /// Heading of the table of where the lamp's energy went.
 pub const ENERGY_HEADING: &str = "energy accounting";
@@ -187,6 +193,33 @@ pub fn plots_ui(
         (true, true, _) => format!("{quantity}: decades above 1e-7, along the normal"),
         (true, false, _) => format!("{quantity} along the normal"),
     };
+    // Shorter wordings for a short plot: the first that fits along the axis, else the shortest.
+    let shorter = if log {
+        [format!("log10 {quantity}"), "log10 I".to_string()]
+    } else {
+        [quantity.to_string(), "I(t)".to_string()]
+    };
+    let axis_length = plot_height - PLOT_X_AXIS_HEIGHT;
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let measured: Vec<(String, f32)> = std::iter::once(y_label)
+        .chain(shorter)
+        .map(|text| {
+            let length = ui
+                .painter()
+                .layout_no_wrap(text.clone(), font.clone(), Color32::WHITE)
+                .size()
+                .x;
+            (text, length)
+        })
+        .collect();
+    let fitting = measured
+        .iter()
+        .find(|(_, length)| *length <= axis_length)
+        .or(measured.last())
+        .cloned()
+        .unwrap_or_default();
+    output.y_label = fitting.clone();
+    let y_label = fitting.0;
     let x_label = if polar {
         "I(t) across: specular side to the right"
     } else {
@@ -396,43 +429,59 @@ fn peak_table_ui(ui: &mut Ui, peaks: &PeakInputs, surfaces: &[SurfaceSlot]) {
     }
 }
 
+/// A ray count in three significant digits ("950", "444 k", "2.00 M"), short enough for the
+/// readouts' progress column.
+pub fn ray_count(rays: u64) -> String {
+    let r = rays as f64;
+    let scaled = |value: f64, unit: &str| {
+        if value >= 100.0 {
+            format!("{value:.0} {unit}")
+        } else if value >= 10.0 {
+            format!("{value:.1} {unit}")
+        } else {
+            format!("{value:.2} {unit}")
+        }
+    };
+    if rays < 1_000 {
+        rays.to_string()
+    } else if r < 999_500.0 {
+        scaled(r / 1e3, "k")
+    } else {
+        scaled(r / 1e6, "M")
+    }
+}
+
+/// The readouts' progress: a small bar and, beside it (never cut by the bar), the rays so far.
 fn progress_ui(ui: &mut Ui, result: &TraceResult, show_timings: bool) {
     let fraction = result.rays as f32 / result.requested_rays.max(1) as f32;
     let speed = if show_timings {
-        format!(", {:.0} k rays/s", result.rays_per_second / 1e3)
+        format!(", {} rays/s", ray_count(result.rays_per_second as u64))
     } else {
         String::new()
     };
     let text = if result.complete {
-        format!("{} rays{speed}", result.rays)
+        format!("{} rays{speed}", ray_count(result.rays))
     } else {
         format!(
-            "tracing {} / {} rays{speed}",
-            result.rays, result.requested_rays
+            "{} / {} rays{speed}",
+            ray_count(result.rays),
+            ray_count(result.requested_rays)
         )
     };
-    ui.add(
-        egui::ProgressBar::new(fraction)
-            .text(text)
-            .desired_width(200.0),
-    );
+    ui.horizontal(|ui| {
+        ui.add(egui::ProgressBar::new(fraction).desired_width(48.0))
+            .on_hover_text(format!(
+                "{} of {} rays traced",
+                result.rays, result.requested_rays
+            ));
+        ui.label(text);
+    });
 }
 
 fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timings: bool) {
     egui::ScrollArea::both()
         .id_salt("readouts")
         .show(ui, |ui| {
-            for slot in visible {
-                let (Some(result), Some(surface)) = (&slot.result, slot.loaded()) else {
-                    continue;
-                };
-                for text in trace_warnings(result, &scene.lamp(), &surface.map) {
-                    ui.horizontal_wrapped(|ui| {
-                        ui.colored_label(colour(slot.entry.colour), slot.label());
-                        ui.colored_label(Color32::from_rgb(230, 160, 60), text);
-                    });
-                }
-            }
             egui::Grid::new("readouts-grid")
                 .striped(true)
                 .num_columns(5)
@@ -499,10 +548,49 @@ fn readouts_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot], show_timing
                         ui.end_row();
                     }
                 });
+            warnings_ui(ui, scene, visible);
             super::dispersion::dispersion_ui(ui, visible);
             model_ui(ui, scene, visible);
             energy_ui(ui, visible);
         });
+}
+
+/// The traces' warnings under the readouts table (which they never push away): each text once,
+/// after the surfaces it is about, so several surfaces with the same problem read one line.
+fn warnings_ui(ui: &mut Ui, scene: &Scene, visible: &[&SurfaceSlot]) {
+    for (text, slots) in grouped_warnings(scene, visible) {
+        ui.horizontal_wrapped(|ui| {
+            for (k, slot) in slots.iter().enumerate() {
+                let separator = if k + 1 < slots.len() { "," } else { ":" };
+                ui.colored_label(
+                    colour(slot.entry.colour),
+                    format!("{}{separator}", slot.label()),
+                );
+            }
+            ui.colored_label(Color32::from_rgb(230, 160, 60), text);
+        });
+    }
+}
+
+/// Each warning text of the `visible` surfaces' traces once, in the order first met, with the
+/// surfaces whose trace gave it.
+fn grouped_warnings<'a>(
+    scene: &Scene,
+    visible: &[&'a SurfaceSlot],
+) -> Vec<(String, Vec<&'a SurfaceSlot>)> {
+    let mut groups: Vec<(String, Vec<&'a SurfaceSlot>)> = Vec::new();
+    for &slot in visible {
+        let (Some(result), Some(surface)) = (&slot.result, slot.loaded()) else {
+            continue;
+        };
+        for text in trace_warnings(result, &scene.lamp(), &surface.map) {
+            match groups.iter_mut().find(|(known, _)| *known == text) {
+                Some((_, slots)) => slots.push(slot),
+                None => groups.push((text, vec![slot])),
+            }
+        }
+    }
+    groups
 }
 
 /// The gloss from the scene's model (Auto, facet, Fresnel) per surface: which model answered, its
@@ -629,6 +717,18 @@ fn bounce_text(result: &TraceResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ray_counts_read_in_three_digits() {
+        assert_eq!(ray_count(0), "0");
+        assert_eq!(ray_count(950), "950");
+        assert_eq!(ray_count(1_000), "1.00 k");
+        assert_eq!(ray_count(50_000), "50.0 k");
+        assert_eq!(ray_count(444_444), "444 k");
+        assert_eq!(ray_count(999_999), "1.00 M");
+        assert_eq!(ray_count(2_000_000), "2.00 M");
+        assert_eq!(ray_count(12_345_678), "12.3 M");
+    }
 
     #[test]
     fn log_transform_floors_zeros() {

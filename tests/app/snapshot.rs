@@ -4,6 +4,7 @@
 //! (with a message) elsewhere. Update the reference with `UPDATE_SNAPSHOTS=1 cargo test --test app
 //! snapshot`.
 
+use egui_kittest::kittest::Queryable;
 use egui_kittest::wgpu::WgpuTestRenderer;
 use egui_kittest::{Harness, SnapshotOptions};
 use gonio::app::GonioApp;
@@ -35,16 +36,22 @@ fn wgpu_harness() -> Option<Harness<'static, GonioApp>> {
     )
 }
 
-#[test]
-fn main_view_snapshot() {
-    let Some(mut harness) = wgpu_harness() else {
-        return;
-    };
+/// [`wgpu_harness`] once its first trace has finished and been drawn.
+fn idle_wgpu_harness() -> Option<Harness<'static, GonioApp>> {
+    let mut harness = wgpu_harness()?;
     harness.step();
     assert!(harness
         .state_mut()
         .wait_until_idle(Duration::from_secs(120)));
     harness.run_steps(4);
+    Some(harness)
+}
+
+#[test]
+fn main_view_snapshot() {
+    let Some(mut harness) = idle_wgpu_harness() else {
+        return;
+    };
     assert!(
         harness.state().has_3d_view(),
         "the 3D view got a wgpu render state"
@@ -223,4 +230,23 @@ fn main_view_snapshot_at_a_laptops_1366_by_768() {
 #[test]
 fn main_view_snapshot_at_a_desktops_1920_by_1080() {
     main_view_snapshot_at("app_main_view_1920x1080", [1920.0, 1080.0]);
+}
+
+/// The exit hemisphere draws the dome's outline besides its lit cells, so a smooth grade, whose
+/// light leaves through a few cells around the specular direction, still reads as a dome.
+#[test]
+fn the_exit_hemisphere_draws_the_domes_outline() {
+    let Some(mut harness) = idle_wgpu_harness() else {
+        return;
+    };
+    let (lines_without, triangles_without) = harness.state().overlay_vertex_counts();
+    assert!(lines_without > 0 && triangles_without == 0);
+    harness
+        .get_by_label(gonio::app::view3d::HEMISPHERE_LABEL)
+        .click();
+    harness.run_steps(3);
+    let (lines_with, triangles_with) = harness.state().overlay_vertex_counts();
+    assert!(triangles_with > 0, "the lit cells are drawn");
+    // The outline: three parallels of 72 segments and four meridians of 24, two vertices each.
+    assert_eq!(lines_with - lines_without, 2 * (3 * 72 + 4 * 24));
 }

@@ -7,9 +7,9 @@ use super::camera::{
 };
 use super::gpu::{uniform_bytes, ViewCallback};
 use super::overlay::{
-    colour_map, drawn_disk_radius, hemisphere_triangles, overlay_lines, overlay_points,
-    overlay_set_up, path_lines, window_lines, OverlayCache, OverlayKey, OverlayVertices,
-    MAX_DISPLAY_DISTANCE,
+    colour_map, dome_outline_lines, drawn_disk_radius, hemisphere_triangles, overlay_lines,
+    overlay_points, overlay_set_up, path_lines, window_lines, OverlayCache, OverlayKey,
+    OverlayVertices, MAX_DISPLAY_DISTANCE,
 };
 use crate::app::gonio_app::{GonioApp, SlotStatus};
 use crate::app::mesh::MeshData;
@@ -206,6 +206,9 @@ impl GonioApp {
             if let Some(paths) = &key.paths {
                 lines.extend(path_lines(paths, &key.mesh, key.exaggeration));
             }
+            if key.hemisphere.is_some() {
+                lines.extend(dome_outline_lines());
+            }
             let triangles = key
                 .hemisphere
                 .and_then(|(id, _, _)| surfaces.iter().find(|s| s.id == id))
@@ -223,6 +226,14 @@ impl GonioApp {
         })
     }
 
+    /// How many line and triangle vertices the 3D view's overlay holds now (none before it is drawn).
+    pub fn overlay_vertex_counts(&self) -> (u32, u32) {
+        self.frame_cache
+            .overlay_cache
+            .as_ref()
+            .map_or((0, 0), |cache| (cache.lines.count, cache.triangles.count))
+    }
+
     /// How many times the 3D view's overlay vertices were built (they are cached between changes).
     pub fn overlay_builds(&self) -> u64 {
         self.counters.overlay_builds
@@ -235,7 +246,8 @@ impl GonioApp {
     }
 
     /// The 3D view of the selected surface, `height` points tall.
-    pub(crate) fn view3d_ui(&mut self, ui: &mut egui::Ui, height: f32) {
+    /// Returns where it was drawn.
+    pub(crate) fn view3d_ui(&mut self, ui: &mut egui::Ui, height: f32) -> egui::Rect {
         let size = egui::vec2(ui.available_width(), height);
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
@@ -261,7 +273,7 @@ impl GonioApp {
                 egui::Color32::GRAY,
             );
             self.frame_cache.lamp_handle = None;
-            return;
+            return rect;
         };
         self.view3d_interaction(ui, rect, &response, &mesh);
         let exaggeration = mesh.auto_exaggeration * self.view.z_exaggeration;
@@ -382,16 +394,18 @@ impl GonioApp {
             self.view.z_exaggeration,
             mesh.auto_exaggeration
         );
-        painter.text(
-            rect.left_bottom() + egui::vec2(8.0, -6.0),
-            egui::Align2::LEFT_BOTTOM,
+        // Wrapped to the view's width (two lines in a narrow window), never cut at its edge.
+        let hint = painter.layout(
             hint,
             font.clone(),
             text_colour,
+            (rect.width() - 16.0).max(50.0),
         );
+        let hint_top = rect.bottom() - 6.0 - hint.size().y;
+        painter.galley(egui::pos2(rect.left() + 8.0, hint_top), hint, text_colour);
         if self.view.show_ray_paths {
             // Colour key of the ray paths, one line above the hints.
-            let mut at = rect.left_bottom() + egui::vec2(8.0, -22.0);
+            let mut at = egui::pos2(rect.left() + 8.0, hint_top - 2.0);
             let key = [
                 ("ray paths:", [0.86, 0.86, 0.86, 1.0]),
                 ("1 bounce", [1.0, 0.6, 0.15, 1.0]),
@@ -416,12 +430,13 @@ impl GonioApp {
         );
         let mut overlay = ui.new_child(egui::UiBuilder::new().max_rect(toolbar_rect));
         overlay.horizontal(|ui| {
-            ui.add(
+            crate::app::controls::slider_with_tooltip(
+                ui,
                 egui::Slider::new(&mut z, 0.1..=10.0)
                     .logarithmic(true)
                     .text("z exaggeration"),
-            )
-            .on_hover_text("Heights drawn this many times the automatic scale (the full height range as a quarter of the map width). Paper is flat: its roughness is tiny compared with the field.");
+                "Heights drawn this many times the automatic scale (the full height range as a quarter of the map width). Paper is flat: its roughness is tiny compared with the field.",
+            );
             if ui
                 .button(FRAME_ALL_LABEL)
                 .on_hover_text("Turn nothing, but move the eye so that the map, the lamp and the receptor are all in view (the disks are drawn at a readable size, the spot on the map to scale).")
@@ -437,5 +452,6 @@ impl GonioApp {
                 .on_hover_text("The hemisphere of exit directions: a dome over the map whose equal-solid-angle cells are coloured by the energy leaving through them (log scale, 4 decades). A smooth surface gives one bright spot at the specular direction; roughness spreads it into a lobe, mostly in the plane of incidence, and multiple scattering adds a faint background.");
         });
         self.view.z_exaggeration = z;
+        rect
     }
 }

@@ -281,6 +281,40 @@ pub fn dome_colour(t: f64) -> [f32; 3] {
     ]
 }
 
+/// The dome's outline, drawn whenever the exit hemisphere is shown: its rim on the mean plane, the
+/// parallels at 30 and 60 degrees from the normal and four meridians, so the dome reads as a dome
+/// even when a smooth surface lights a single bin (its specular spot).
+pub(super) fn dome_outline_lines() -> Vec<LineVertex> {
+    let mut lines = Vec::new();
+    let colour = [0.75, 0.75, 0.8, 0.35];
+    for polar_deg in [90.0f64, 60.0, 30.0] {
+        let (sin, cos) = polar_deg.to_radians().sin_cos();
+        let ring = circle(
+            DVec3::new(0.0, 0.0, cos * DOME_RADIUS),
+            DVec3::X,
+            DVec3::Y,
+            sin * DOME_RADIUS,
+            sin * DOME_RADIUS,
+            72,
+        );
+        push_loop(&mut lines, &ring, colour);
+    }
+    for quarter in 0..4 {
+        let azimuth = quarter as f64 * std::f64::consts::FRAC_PI_2;
+        let (sin_az, cos_az) = azimuth.sin_cos();
+        let arc: Vec<DVec3> = (0..=24)
+            .map(|k| {
+                let polar = k as f64 / 24.0 * std::f64::consts::FRAC_PI_2;
+                DVec3::new(polar.sin() * cos_az, polar.sin() * sin_az, polar.cos()) * DOME_RADIUS
+            })
+            .collect();
+        for pair in arc.windows(2) {
+            push_segment(&mut lines, pair[0], pair[1], colour);
+        }
+    }
+    lines
+}
+
 /// The hemisphere map as translucent quads on a dome of radius [`DOME_RADIUS`]: one per
 /// equal-solid-angle bin that received light, coloured by log energy over [`DOME_DECADES`] decades
 /// below the brightest bin.
@@ -416,6 +450,24 @@ mod tests {
             lines[2].colour,
             "lost rays are drawn apart"
         );
+    }
+
+    #[test]
+    fn dome_outline_lies_on_the_dome_and_reaches_its_rim_and_top() {
+        let lines = dome_outline_lines();
+        assert_eq!(lines.len() % 2, 0, "segments come in pairs");
+        let points = overlay_points(&lines);
+        for p in &points {
+            assert!((p.length() - DOME_RADIUS as f32).abs() < 1e-5, "{p:?}");
+            assert!(p.z >= -1e-6, "{p:?} below the mean plane");
+        }
+        let top = points.iter().map(|p| p.z).fold(f32::MIN, f32::max);
+        let rim = points.iter().filter(|p| p.z.abs() < 1e-6).count();
+        assert!(
+            (top - DOME_RADIUS as f32).abs() < 1e-5,
+            "the meridians meet at the top"
+        );
+        assert!(rim >= 72, "the rim is drawn on the mean plane");
     }
 
     #[test]
