@@ -48,7 +48,7 @@ pub fn run(args: &AccuracyArgs) -> anyhow::Result<()> {
     let map = trace_args
         .input
         .load(file)?
-        .apply_levelling(trace_args.level.into())?;
+        .into_levelled(trace_args.level.into())?;
     let config = config_from_args(trace_args, map.width(), map.height())?;
     let options = AccuracyOptions {
         reference_rays: args.reference_rays,

@@ -138,7 +138,7 @@ pub fn run(args: &BrdfArgs) -> anyhow::Result<()> {
     let map = args
         .input
         .load(&args.file)?
-        .apply_levelling(args.level.into())?;
+        .into_levelled(args.level.into())?;
     let configs = configs(args, map.width(), map.height())?;
     let bar = progress_bar((configs.len() * args.traces) as u64, "BRDF");
     let table = with_threads(args.threads, || {

@@ -108,7 +108,7 @@ impl<F: FnMut(usize) -> anyhow::Result<HeightMap>> MapStore<F> {
 
 /// Loads and levels one map for tracing.
 fn load(args: &GlossArgs, file: &Path) -> anyhow::Result<HeightMap> {
-    Ok(args.input.load(file)?.apply_levelling(args.level.into())?)
+    Ok(args.input.load(file)?.into_levelled(args.level.into())?)
 }
 
 pub fn run(args: &GlossArgs) -> anyhow::Result<()> {

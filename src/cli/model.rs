@@ -63,7 +63,7 @@ pub fn run(args: &ModelArgs) -> anyhow::Result<()> {
     let map = args
         .input
         .load(&args.file)?
-        .apply_levelling(args.level.into())?;
+        .into_levelled(args.level.into())?;
     let r = roughness(&map)?;
     let theta = args.theta.to_radians();
     anyhow::ensure!(

@@ -70,7 +70,7 @@ pub fn run(args: &StabilityArgs) -> anyhow::Result<()> {
     };
     options.validate()?;
     let map = match &args.file {
-        Some(path) => Some(args.input.load(path)?.apply_levelling(args.level.into())?),
+        Some(path) => Some(args.input.load(path)?.into_levelled(args.level.into())?),
         None => None,
     };
     let input = match (&map, &args.file) {

@@ -523,7 +523,7 @@ pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
         }
     };
     let sha256 = file_sha256(file)?;
-    let map = input_options(&run).load(file)?.apply_levelling(run.level)?;
+    let map = input_options(&run).load(file)?.into_levelled(run.level)?;
     let mut report = trace_report(
         Some(file.display().to_string()),
         Some(sha256.clone()),
@@ -579,7 +579,7 @@ fn run_scene(args: &TraceCommandArgs, path: &Path) -> anyhow::Result<()> {
             let map = source
                 .load_map()
                 .map_err(anyhow::Error::msg)?
-                .apply_levelling(run.level)?;
+                .into_levelled(run.level)?;
             trace_report(Some(label.clone()), sha256, &map, &run, true)
         })();
         match traced {

@@ -71,8 +71,7 @@ impl MapSource {
                 seed,
             } => paper(*grade, objective, *nx, *ny, *seed).map_err(|e| failed(&e))?,
         };
-        map.apply_levelling(Levelling::Plane)
-            .map_err(|e| failed(&e))
+        map.into_levelled(Levelling::Plane).map_err(|e| failed(&e))
     }
 }
 

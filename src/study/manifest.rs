@@ -1,6 +1,6 @@
 //! How a grade study is described: a JSON manifest, or a folder laid out as `DIR/GRADE/OBJECTIVE/*`,
 //! and the goniometer's measured values (a table, or measured curves). Each gives a
-//! [`StudyPlan`]; the README's "gonio study" section documents the format with an example.
+//! [`StudyPlan`]; docs/cli.md's `gonio study` section documents the format with an example.
 //!
 //! ```json
 //! {

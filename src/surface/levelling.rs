@@ -88,40 +88,72 @@ impl HeightMap {
 
     /// A copy with the least-squares plane removed (mean height of the result is 0).
     pub fn levelled(&self) -> Result<HeightMap, SurfaceError> {
-        let plane = self.fit_plane()?;
         let mut out = self.clone();
+        out.level_in_place()?;
+        Ok(out)
+    }
+
+    /// Subtracts the least-squares plane from the heights in place (as [`HeightMap::levelled`],
+    /// without the copy).
+    pub fn level_in_place(&mut self) -> Result<(), SurfaceError> {
+        let plane = self.fit_plane()?;
         let nx = self.nx();
+        let x: Vec<f64> = (0..nx).map(|i| self.x_of(i)).collect();
         for j in 0..self.ny() {
             let y = self.y_of(j);
-            for i in 0..nx {
-                let h = &mut out.heights_mut()[j * nx + i];
-                *h -= plane.at(self.x_of(i), y);
+            let row = &mut self.heights_mut()[j * nx..(j + 1) * nx];
+            for (h, &x) in row.iter_mut().zip(&x) {
+                *h -= plane.at(x, y);
             }
         }
-        Ok(out)
+        Ok(())
+    }
+
+    /// The map levelled as asked, in place of the map itself (as [`HeightMap::apply_levelling`],
+    /// without the copy).
+    pub fn into_levelled(mut self, levelling: Levelling) -> Result<HeightMap, SurfaceError> {
+        match levelling {
+            Levelling::Plane => self.level_in_place()?,
+            Levelling::None if self.valid_count() == 0 => {
+                return Err(SurfaceError::TooFewValidPoints {
+                    valid: 0,
+                    operation: "analysis",
+                })
+            }
+            Levelling::None => {}
+        }
+        Ok(self)
     }
 
     /// A copy levelled as asked. `Levelling::None` still rejects a map with no valid point.
     pub fn apply_levelling(&self, levelling: Levelling) -> Result<HeightMap, SurfaceError> {
-        match levelling {
-            Levelling::Plane => self.levelled(),
-            Levelling::None => {
-                if self.valid_count() == 0 {
-                    Err(SurfaceError::TooFewValidPoints {
-                        valid: 0,
-                        operation: "analysis",
-                    })
-                } else {
-                    Ok(self.clone())
-                }
-            }
-        }
+        self.clone().into_levelled(levelling)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn levelling_in_place_equals_the_levelled_copy_bit_for_bit() {
+        let mut map = HeightMap::from_fn(31, 17, 1e-6, 2e-6, |x, y| {
+            3e-6 + 0.2 * x - 0.05 * y + 1e-7 * (x * 7e5).sin()
+        })
+        .unwrap();
+        map.heights_mut()[40] = f64::NAN;
+        let copy = map.apply_levelling(Levelling::Plane).unwrap();
+        let in_place = map.clone().into_levelled(Levelling::Plane).unwrap();
+        let bits = |m: &HeightMap| m.heights().iter().map(|h| h.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&copy), bits(&in_place));
+        assert_eq!(
+            bits(&map.apply_levelling(Levelling::None).unwrap()),
+            bits(&map.clone().into_levelled(Levelling::None).unwrap())
+        );
+        let empty = HeightMap::from_fn(3, 3, 1e-6, 1e-6, |_, _| f64::NAN).unwrap();
+        assert!(empty.clone().into_levelled(Levelling::None).is_err());
+        assert!(empty.into_levelled(Levelling::Plane).is_err());
+    }
 
     #[test]
     fn removes_an_exact_plane_with_holes() {

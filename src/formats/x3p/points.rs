@@ -88,6 +88,27 @@ pub(super) fn decode_binary(
             header.layers
         ));
     }
+    let incremental = |axis: &Axis| axis.kind == AxisKind::Incremental;
+    if let ([axis], true) = (
+        axes.as_slice(),
+        incremental(&header.x) && incremental(&header.y),
+    ) {
+        if let (Some(data_type), "CZ") = (axis.stored(), axis.name) {
+            // The usual layout, heights only: one pass over the records (the same values as below).
+            let convert =
+                |bytes: &[u8]| raw_value(data_type, bytes).map_or(f64::NAN, |raw| axis.metres(raw));
+            let z = data
+                .chunks_exact(record)
+                .take(header.points)
+                .map(convert)
+                .collect();
+            return Ok(Columns {
+                x: None,
+                y: None,
+                z,
+            });
+        }
+    }
     let mut columns = Columns::new(header);
     for (index, point) in data.chunks_exact(record).take(header.points).enumerate() {
         let mut start = 0;
