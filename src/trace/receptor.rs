@@ -101,11 +101,9 @@ impl Receptor {
         {
             return bad("viewing angles must lie in [-90, 90] deg, min <= max".into());
         }
+        // With the range at most 180 deg, this bounds the indicatrix to 180 001 viewing angles.
         if !(self.view_step.is_finite() && self.view_step >= 0.001f64.to_radians()) {
             return bad("viewing-angle step must be at least 0.001 deg".into());
-        }
-        if (self.view_max - self.view_min) / self.view_step > 1e6 {
-            return bad("too many viewing angles (more than a million)".into());
         }
         if let Some(disk) = &self.disk {
             if !(disk.radius.is_finite() && disk.radius > 0.0) {
@@ -353,6 +351,52 @@ impl ReceptorGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each field refused alone (the others valid), at and just past its bounds.
+    #[test]
+    fn validation_refuses_each_bad_field_alone_and_accepts_its_bounds() {
+        let valid = Receptor {
+            disk: Some(DiskReceptor {
+                radius: 25e-6,
+                distance: 1e-3,
+                position: None,
+            }),
+            ..Receptor::default()
+        };
+        assert!(valid.validate().is_ok());
+        let with = |change: &dyn Fn(&mut Receptor)| {
+            let mut receptor = valid.clone();
+            change(&mut receptor);
+            receptor.validate()
+        };
+        let disk = |change: &dyn Fn(&mut DiskReceptor)| with(&|r| change(r.disk.as_mut().unwrap()));
+        let right = 90f64.to_radians();
+        // Viewing angles: each bound alone, a NaN on either side, min above max.
+        assert!(with(&|r| (r.view_min, r.view_max) = (-right, right)).is_ok());
+        assert!(with(&|r| r.view_min = f64::NAN).is_err());
+        assert!(with(&|r| r.view_max = f64::NAN).is_err());
+        assert!(with(&|r| r.view_min = f64::NEG_INFINITY).is_err());
+        assert!(with(&|r| r.view_max = f64::INFINITY).is_err());
+        assert!(with(&|r| r.view_min = -right * 1.001).is_err());
+        assert!(with(&|r| r.view_max = right * 1.001).is_err());
+        assert!(with(&|r| (r.view_min, r.view_max) = (0.2, 0.1)).is_err());
+        assert!(with(&|r| (r.view_min, r.view_max) = (0.1, 0.1)).is_ok());
+        // The finest step, 0.001 deg, over the whole range: 180 001 angles.
+        let finest = 0.001f64.to_radians();
+        assert!(with(&|r| (r.view_min, r.view_max, r.view_step) = (-right, right, finest)).is_ok());
+        assert!(with(&|r| r.view_step = finest * 0.999).is_err());
+        assert!(with(&|r| r.view_step = f64::NAN).is_err());
+        // The disk: a positive finite radius, a distance beyond it.
+        assert!(disk(&|d| d.radius = f64::NAN).is_err());
+        assert!(disk(&|d| d.radius = f64::INFINITY).is_err());
+        assert!(disk(&|d| d.radius = 0.0).is_err());
+        assert!(disk(&|d| d.distance = f64::NAN).is_err());
+        assert!(disk(&|d| d.distance = d.radius).is_err());
+        assert!(disk(&|d| d.distance = d.radius * 1.001).is_ok());
+        assert!(disk(&|d| d.position = Some(right)).is_err());
+        assert!(disk(&|d| d.position = Some(right * 0.999)).is_ok());
+        assert!(disk(&|d| d.position = Some(f64::NAN)).is_err());
+    }
 
     #[test]
     fn view_directions_follow_the_conventions() {

@@ -25,6 +25,19 @@ fn groove_trace(
     polarisation: Polarisation,
     material: Material,
 ) -> TraceResult {
+    // Rp(45)^2 = 7e-5 is below the default threshold (1e-4): without roulette every path
+    // carries its exact energy.
+    groove_trace_with_roulette(map, theta_deg, phi_deg, polarisation, material, 0.0)
+}
+
+fn groove_trace_with_roulette(
+    map: &gonio::surface::HeightMap,
+    theta_deg: f64,
+    phi_deg: f64,
+    polarisation: Polarisation,
+    material: Material,
+    roulette_threshold: f64,
+) -> TraceResult {
     let field = Heightfield::new(map, EdgeMode::Clip).unwrap();
     let config = TraceConfig {
         lamp: Lamp {
@@ -43,12 +56,41 @@ fn groove_trace(
         material,
         polarisation,
         edges: EdgeMode::Clip,
-        // Rp(45)^2 = 7e-5 is below the default threshold (1e-4): without roulette every path
-        // carries its exact energy.
-        roulette_threshold: 0.0,
+        roulette_threshold,
         ..TraceConfig::default()
     };
     trace(&field, &config).unwrap()
+}
+
+/// Russian roulette stays unbiased for polarised light. With a threshold of 0.5, every ray on the
+/// 45-deg grooves is played after its first reflection (its weight is Rs(45) = 0.09): it survives
+/// with probability Rs / 0.5 and goes on with weight 0.5, and its field must be scaled with it,
+/// or its second reflection would give it back its unboosted energy (a fifth of the closed form).
+/// The survivors are a binomial sample of the rays: the reflectance is Rs(45)^2 within five of its
+/// standard errors.
+#[test]
+fn russian_roulette_keeps_polarised_light_unbiased() {
+    let n = 1.5;
+    let material = Material::dielectric(n).unwrap();
+    let map = v_grooves(45.0, 8);
+    // s light along the grooves stays s at both walls (p light's Rp(45)^2 = 7e-5 would drown in
+    // the rays near the ridges that leave after one bounce).
+    let (rs, _) = rs_rp(45.0, n);
+    let (phi, polarisation, r) = (0.0, Polarisation::S, rs);
+    let threshold = 0.5;
+    let result = groove_trace_with_roulette(&map, 0.0, phi, polarisation, material, threshold);
+    let survive = r / threshold;
+    let rays = result.rays as f64;
+    // The reflectance is (survivors / rays) x 0.5 x r; its relative error is the binomial one,
+    // besides the rays near the ridges (under 0.5 %, at most 0.2 each).
+    let relative_error = ((1.0 - survive) / (survive * rays)).sqrt();
+    let expected = r * r;
+    assert!(result.roulette_killed > 0, "the roulette was played");
+    assert!(
+        (result.reflectance - expected).abs() < 5.0 * relative_error * expected + 0.005 * 0.2,
+        "{polarisation:?}: {} vs {expected} (relative error {relative_error})",
+        result.reflectance
+    );
 }
 
 /// The energy each ray that left after exactly `bounces` reflections carries: every such path on
