@@ -16,17 +16,21 @@ fn utf8_if_valid(latin1: &str) -> String {
         .unwrap_or_else(|| latin1.to_owned())
 }
 
-/// The text chunks before the image data (where Gwyddion writes its keys) as (keyword, text):
-/// tEXt, then zTXt, then iTXt, each in file order, through the png crate. Compressed texts are
-/// inflated up to [`MAX_TEXT_BYTES`]; one that fails is skipped. A file the png crate cannot read
-/// up to its image data gives none (the image decoder reports the damage).
+/// The text chunks of the file, before and after the image data (Gwyddion writes its keys before;
+/// the specification allows both), as (keyword, text): tEXt, then zTXt, then iTXt, each in file
+/// order, through the png crate. Compressed texts are inflated up to [`MAX_TEXT_BYTES`]; one that
+/// fails is skipped. A file the png crate cannot read up to its image data gives none, and one cut
+/// or damaged after it gives the chunks before the damage (the image decoder reports it).
 pub(crate) fn text_chunks(bytes: &[u8]) -> Vec<(String, String)> {
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     // The image decoder checks the data; the keys are read as they are.
     decoder.ignore_checksums(true);
-    let Ok(reader) = decoder.read_info() else {
+    let Ok(mut reader) = decoder.read_info() else {
         return Vec::new();
     };
+    // Skips the image data (not decoded here) and reads the chunks up to IEND into the info; an
+    // error leaves the chunks read before it.
+    let _ = reader.finish();
     let info = reader.info();
     let mut out: Vec<(String, String)> = info
         .uncompressed_latin1_text
@@ -71,14 +75,24 @@ mod tests {
 
     /// A 2 x 1 grey PNG with the text chunks `add` puts before its image data.
     fn png_with(add: impl FnOnce(&mut png::Encoder<'_, &mut Vec<u8>>)) -> Vec<u8> {
+        png_with_text_after(add, |_| {})
+    }
+
+    /// A 2 x 1 grey PNG with the text chunks `before` puts before its image data and those `after`
+    /// writes after it.
+    fn png_with_text_after(
+        before: impl FnOnce(&mut png::Encoder<'_, &mut Vec<u8>>),
+        after: impl FnOnce(&mut png::Writer<&mut Vec<u8>>),
+    ) -> Vec<u8> {
         let mut out = Vec::new();
         {
             let mut encoder = png::Encoder::new(&mut out, 2, 1);
             encoder.set_color(png::ColorType::Grayscale);
             encoder.set_depth(png::BitDepth::Eight);
-            add(&mut encoder);
+            before(&mut encoder);
             let mut writer = encoder.write_header().unwrap();
             writer.write_image_data(&[0, 255]).unwrap();
+            after(&mut writer);
         }
         out
     }
@@ -110,8 +124,45 @@ mod tests {
         // Latin-1 (a lone B5) stays Latin-1.
         assert_eq!(utf8_if_valid("\u{c2}\u{b5}m"), "µm");
         assert_eq!(utf8_if_valid("\u{b5}m"), "µm");
-        // Not a PNG, or cut before its image data: no text, no panic.
+        // Not a PNG, or cut before its image data: no text, no panic. Cut inside the image data:
+        // the keys before it.
+        assert_eq!(text_chunks(&png[..png.len() - 20]).len(), 3);
         assert!(text_chunks(b"not a png").is_empty());
         assert!(text_chunks(&png[..40]).is_empty());
+    }
+
+    #[test]
+    fn reads_text_chunks_after_the_image_data_too() {
+        let png = png_with_text_after(
+            |encoder| {
+                encoder
+                    .add_text_chunk("Gwy::XReal".into(), "1e-05".into())
+                    .unwrap();
+            },
+            |writer| {
+                writer
+                    .write_text_chunk(&png::text_metadata::TEXtChunk::new("Gwy::YReal", "2e-05"))
+                    .unwrap();
+                writer
+                    .write_text_chunk(&png::text_metadata::ITXtChunk::new("Gwy::ZUnit", "µm"))
+                    .unwrap();
+            },
+        );
+        let idat = png.windows(4).position(|w| w == b"IDAT").unwrap();
+        let after = png.windows(10).position(|w| w == b"Gwy::YReal");
+        assert!(
+            after.is_some_and(|at| at > idat),
+            "the key is written after IDAT"
+        );
+        let mut chunks = text_chunks(&png);
+        chunks.sort();
+        assert_eq!(
+            chunks,
+            vec![
+                ("Gwy::XReal".to_string(), "1e-05".to_string()),
+                ("Gwy::YReal".to_string(), "2e-05".to_string()),
+                ("Gwy::ZUnit".to_string(), "µm".to_string()),
+            ]
+        );
     }
 }
