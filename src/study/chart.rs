@@ -98,6 +98,71 @@ fn method_colour(method: &str) -> RGBColor {
     }
 }
 
+/// Radius of a point's marker, pixels.
+const MARKER_RADIUS: i32 = 6;
+
+/// Where each label goes, as the offset of its top-left corner from its point (pixels): the first
+/// of the places beside the point (right above, right below, left above, left below, then the same
+/// farther up and down) whose box lies inside `area` and overlaps neither a label placed before it
+/// nor any marker. A label with no free place takes the first place inside the area.
+fn place_labels(
+    anchors: &[(i32, i32)],
+    sizes: &[(u32, u32)],
+    markers: &[(i32, i32)],
+    area: (std::ops::Range<i32>, std::ops::Range<i32>),
+) -> Vec<(i32, i32)> {
+    let gap = MARKER_RADIUS + 3;
+    let mut placed: Vec<[i32; 4]> = Vec::new();
+    let overlaps =
+        |a: &[i32; 4], b: &[i32; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+    anchors
+        .iter()
+        .zip(sizes)
+        .map(|(&(x, y), &(w, h))| {
+            let (w, h) = (w as i32, h as i32);
+            let candidates = (0..4).flat_map(|step| {
+                let lift = step * (h + 2);
+                [
+                    (gap, -h - gap + 4 - lift),
+                    (gap, gap - 4 + lift),
+                    (-w - gap, -h - gap + 4 - lift),
+                    (-w - gap, gap - 4 + lift),
+                ]
+            });
+            let inside = |&(dx, dy): &(i32, i32)| {
+                x + dx >= area.0.start
+                    && x + dx + w <= area.0.end
+                    && y + dy >= area.1.start
+                    && y + dy + h <= area.1.end
+            };
+            let rect = |(dx, dy): (i32, i32)| [x + dx, y + dy, x + dx + w, y + dy + h];
+            let free = |offset: &(i32, i32)| {
+                let r = rect(*offset);
+                placed.iter().all(|p| !overlaps(&r, p))
+                    && markers.iter().all(|&(mx, my)| {
+                        !overlaps(
+                            &r,
+                            &[
+                                mx - MARKER_RADIUS,
+                                my - MARKER_RADIUS,
+                                mx + MARKER_RADIUS,
+                                my + MARKER_RADIUS,
+                            ],
+                        )
+                    })
+            };
+            let offset = candidates
+                .clone()
+                .filter(inside)
+                .find(free)
+                .or_else(|| candidates.clone().find(inside))
+                .unwrap_or((gap, -h - gap + 4));
+            placed.push(rect(offset));
+            offset
+        })
+        .collect()
+}
+
 /// `speed-accuracy.png`: the relative gloss error of every point against its time per answer,
 /// log-log, one marker colour per method; the Pareto front as a line; the N^-1/2 guide through
 /// the tracer's points; the reference's own standard error as a floor.
@@ -223,20 +288,40 @@ pub fn speed_accuracy_chart(report: &AccuracyReport, path: &Path) -> Result<(), 
                 .map_err(|e| e.to_string())?
                 .label(method)
                 .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
-            // Settings beside the points that stand apart; the others cluster and say nothing
-            // their colour does not.
-            if matches!(
-                method,
-                "decimated" | "lamp_sampling" | "facet_model" | "fresnel" | "auto"
-            ) {
-                chart
-                    .draw_series(points.iter().filter(|p| p.0 == method).map(|p| {
-                        EmptyElement::at((p.2, p.3))
-                            + Text::new(p.1.to_string(), (9, -14), (font, 13).into_font())
-                    }))
-                    .map_err(|e| e.to_string())?;
-            }
         }
+        // Settings beside the points that stand apart; the others cluster and say nothing their
+        // colour does not. Each label takes the first place beside its point that stays inside
+        // the plot and clear of the other labels and markers.
+        let labelled: Vec<&(&str, &str, f64, f64, bool)> = points
+            .iter()
+            .filter(|p| {
+                matches!(
+                    p.0,
+                    "decimated" | "lamp_sampling" | "facet_model" | "fresnel" | "auto"
+                )
+            })
+            .collect();
+        let label_font: TextStyle = (font, 13).into();
+        let area = chart.plotting_area();
+        let boxes: Vec<(u32, u32)> = labelled
+            .iter()
+            .map(|p| area.estimate_text_size(p.1, &label_font).unwrap_or((0, 0)))
+            .collect();
+        let anchors: Vec<(i32, i32)> = labelled
+            .iter()
+            .map(|p| chart.backend_coord(&(p.2, p.3)))
+            .collect();
+        let markers: Vec<(i32, i32)> = points
+            .iter()
+            .map(|p| chart.backend_coord(&(p.2, p.3)))
+            .collect();
+        let offsets = place_labels(&anchors, &boxes, &markers, area.get_pixel_range());
+        chart
+            .draw_series(labelled.iter().zip(offsets).map(|(p, offset)| {
+                EmptyElement::at((p.2, p.3))
+                    + Text::new(p.1.to_string(), offset, label_font.clone())
+            }))
+            .map_err(|e| e.to_string())?;
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
@@ -257,4 +342,53 @@ pub fn speed_accuracy_csv(report: &AccuracyReport) -> Result<Vec<u8>, csv::Error
         writer.serialize(point)?;
     }
     writer.into_inner().map_err(|e| e.into_error().into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rect(anchor: (i32, i32), size: (u32, u32), offset: (i32, i32)) -> [i32; 4] {
+        let (x, y) = (anchor.0 + offset.0, anchor.1 + offset.1);
+        [x, y, x + size.0 as i32, y + size.1 as i32]
+    }
+
+    #[test]
+    fn labels_stay_inside_the_plot_and_apart() {
+        let area = (0..400, 0..300);
+        // Two points almost on top of each other, one at the right edge, one at the top right.
+        let anchors = [(100, 150), (103, 151), (395, 200), (390, 3)];
+        let sizes = [(80, 14), (80, 14), (120, 14), (60, 14)];
+        let offsets = place_labels(&anchors, &sizes, &anchors, area.clone());
+        let boxes: Vec<[i32; 4]> = (0..4)
+            .map(|i| rect(anchors[i], sizes[i], offsets[i]))
+            .collect();
+        for (i, b) in boxes.iter().enumerate() {
+            assert!(
+                b[0] >= 0 && b[2] <= 400 && b[1] >= 0 && b[3] <= 300,
+                "label {i} at {b:?} leaves the plot"
+            );
+            for (j, c) in boxes.iter().enumerate().skip(i + 1) {
+                let apart = b[2] <= c[0] || c[2] <= b[0] || b[3] <= c[1] || c[3] <= b[1];
+                assert!(apart, "labels {i} {b:?} and {j} {c:?} overlap");
+            }
+            for (k, m) in anchors.iter().enumerate() {
+                let r = MARKER_RADIUS;
+                let clear =
+                    b[2] <= m.0 - r || m.0 + r <= b[0] || b[3] <= m.1 - r || m.1 + r <= b[1];
+                assert!(clear, "label {i} {b:?} covers marker {k}");
+            }
+        }
+        // Where there is room, a label sits to the right of its point and above it.
+        assert_eq!(offsets[0], (MARKER_RADIUS + 3, -14 - MARKER_RADIUS - 3 + 4));
+        // At the right edge it goes to the left.
+        assert!(offsets[2].0 < 0);
+    }
+
+    #[test]
+    fn a_label_larger_than_the_room_beside_its_point_takes_the_default_place() {
+        let offsets = place_labels(&[(25, 20)], &[(40, 30)], &[(25, 20)], (0..50, 0..40));
+        let gap = MARKER_RADIUS + 3;
+        assert_eq!(offsets, vec![(gap, -30 - gap + 4)]);
+    }
 }
