@@ -63,9 +63,13 @@ pub struct MeasuredReport {
     pub file: String,
     /// The value column compared (its header name, or `column N`).
     pub column: String,
-    /// The comparison: peak ratio and offset, R², rms difference, width ratio, points used.
+    /// The comparison: peak ratio and offset, R², rms difference, width ratio, points used
+    /// (absent when the curves could not be compared).
     #[serde(flatten)]
-    pub agreement: CurveAgreement,
+    pub agreement: Option<CurveAgreement>,
+    /// Why the curves could not be compared (absent when they were).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_compared: Option<String>,
     /// Measured points in the curve.
     pub points: usize,
 }
@@ -96,27 +100,23 @@ impl MeasuredArgs {
         }
     }
 
-    /// The agreement of the traced `indicatrix` ([t_deg, value] pairs) at lamp angle
-    /// `theta_deg` with the measured curve, when one is given: its first value column unless
-    /// one is chosen, and with an incidence column the curve at `theta_deg`.
-    pub fn compare(
-        &self,
-        indicatrix: &[[f64; 2]],
-        theta_deg: f64,
-    ) -> anyhow::Result<Option<MeasuredReport>> {
+    /// Reads the measured curve, when one is given, before anything is traced: its first value
+    /// column unless one is chosen, and with an incidence column the curve at lamp angle
+    /// `theta_deg`. A file that cannot be read, or has no curve at `theta_deg`, is an error.
+    pub fn load(&self, theta_deg: f64) -> anyhow::Result<Option<MeasuredCurveInput>> {
         let Some(path) = &self.measured else {
             return Ok(None);
         };
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read the measured curve {}", path.display()))?;
-        let curves = read_measured_curves(&text, &self.options(theta_deg))
+        let mut curves = read_measured_curves(&text, &self.options(theta_deg))
             .with_context(|| format!("cannot read the measured curve {}", path.display()))?;
-        let curve = if self.measured_incidence_column.is_some() {
-            let found = curves.iter().find(|c| {
+        let index = if self.measured_incidence_column.is_some() {
+            let found = curves.iter().position(|c| {
                 c.incidence_deg
                     .is_some_and(|i| (i - theta_deg).abs() < 1e-6)
             });
-            let Some(curve) = found else {
+            let Some(index) = found else {
                 let mut incidences: Vec<String> = curves
                     .iter()
                     .filter_map(|c| c.incidence_deg.map(|i| format!("{i}")))
@@ -129,30 +129,58 @@ impl MeasuredArgs {
                     incidences.join(", ")
                 );
             };
-            curve
+            index
         } else {
-            &curves[0]
+            0
         };
-        let agreement = curve_agreement(indicatrix, &curve.points).with_context(|| {
-            format!(
-                "cannot compare with the measured curve {} ({})",
-                path.display(),
-                curve.name
-            )
-        })?;
-        Ok(Some(MeasuredReport {
+        let curve = curves.swap_remove(index);
+        Ok(Some(MeasuredCurveInput {
             file: path.display().to_string(),
-            column: curve.name.clone(),
-            agreement,
-            points: curve.points.len(),
+            column: curve.name,
+            points: curve.points,
         }))
+    }
+}
+
+/// A measured curve read for `gonio trace`, waiting for the traced indicatrix.
+#[derive(Debug, Clone)]
+pub struct MeasuredCurveInput {
+    file: String,
+    column: String,
+    points: Vec<[f64; 2]>,
+}
+
+impl MeasuredCurveInput {
+    /// Its agreement with the traced `indicatrix` ([t_deg, value] pairs). When the two cannot
+    /// be compared (a simulated curve with no positive peak, no measured angle inside the
+    /// simulated ones) the report says why instead, and the trace is kept.
+    pub fn compare(self, indicatrix: &[[f64; 2]]) -> MeasuredReport {
+        let (agreement, not_compared) = match curve_agreement(indicatrix, &self.points) {
+            Ok(agreement) => (Some(agreement), None),
+            Err(error) => (None, Some(error.to_string())),
+        };
+        MeasuredReport {
+            file: self.file,
+            column: self.column,
+            agreement,
+            not_compared,
+            points: self.points.len(),
+        }
     }
 }
 
 impl MeasuredReport {
     /// The lines of `gonio trace`'s table.
     pub fn print(&self) {
-        let agreement = &self.agreement;
+        let Some(agreement) = &self.agreement else {
+            println!(
+                "  measured {} ({}): not compared: {}",
+                self.file,
+                self.column,
+                self.not_compared.as_deref().unwrap_or("no agreement")
+            );
+            return;
+        };
         let or_dash = |v: Option<f64>, digits: usize| {
             v.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
         };

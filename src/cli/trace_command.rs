@@ -522,6 +522,7 @@ pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
             overridden(base, &command_line, &args.run, &args.given)
         }
     };
+    let measured = args.run.measured.load(run.theta_deg)?;
     let sha256 = file_sha256(file)?;
     let map = input_options(&run).load(file)?.into_levelled(run.level)?;
     let mut report = trace_report(
@@ -537,10 +538,16 @@ pub fn run(args: &TraceCommandArgs) -> anyhow::Result<()> {
              are not the ones that run traced"
         ));
     }
-    report.measured = args
-        .run
+    report.measured = measured.map(|curve| curve.compare(&report.indicatrix));
+    if let Some(reason) = report
         .measured
-        .compare(&report.indicatrix, report.theta_deg)?;
+        .as_ref()
+        .and_then(|m| m.not_compared.as_ref())
+    {
+        report
+            .warnings
+            .push(format!("the measured curve was not compared: {reason}"));
+    }
     if args.run.json {
         return print_json(&report);
     }

@@ -120,3 +120,48 @@ fn measured_errors_are_clear() {
     assert_ne!(code, 0);
     assert!(err.contains("not --scene"), "{err}");
 }
+
+#[test]
+fn a_curve_that_cannot_be_compared_keeps_the_trace_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = map(dir.path());
+    let curve = dir.path().join("c.csv");
+    std::fs::write(&curve, "angle,signal\n50,1\n60,3\n70,1\n").unwrap();
+    let curve_s = curve.display().to_string();
+    // A surface of the surrounding medium's index (n = 1) reflects nothing: the traced curve
+    // has no peak to normalise by.
+    let mut args = vec!["trace", map.as_str(), "--json", "--n", "1"];
+    args.extend(["--measured", &curve_s]);
+    args.extend(TRACE);
+    let (code, out, err) = gonio(&args);
+    assert_eq!(code, 0, "{err}");
+    let report = json(&out);
+    let m = &report["measured"];
+    assert_eq!(m["points"], 3, "{m}");
+    assert!(
+        m["not_compared"]
+            .as_str()
+            .unwrap()
+            .contains("no positive peak"),
+        "{m}"
+    );
+    assert!(
+        m.get("r2").is_none() && m.get("peak_ratio").is_none(),
+        "{m}"
+    );
+    let warned = report["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("not compared"));
+    assert!(warned, "{report}");
+    // The table says it in words.
+    let mut args = vec!["trace", map.as_str(), "--n", "1", "--measured", &curve_s];
+    args.extend(TRACE);
+    let (code, out, err) = gonio(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("not compared: the simulated curve has no positive peak"),
+        "{out}"
+    );
+}
