@@ -201,6 +201,7 @@ impl StudyView {
             }
         });
         tables_ui(ui, &report);
+        curves_ui(ui, &report);
         agreement_plot(ui, &report);
         request
     }
@@ -280,6 +281,49 @@ fn tables_ui(ui: &mut egui::Ui, report: &StudyReport) {
                             ),
                             None => "not measured at this objective".into(),
                         });
+                }
+                ui.end_row();
+            }
+        });
+}
+
+/// With measured curves: per grade and objective, the R² of the mean traced indicatrix against the
+/// grade's measured curve (both normalised to their peak); the other figures on hover.
+fn curves_ui(ui: &mut egui::Ui, report: &StudyReport) {
+    if report.measured_curves.is_empty() {
+        return;
+    }
+    ui.heading("Measured curves: R² of the traced indicatrix (y = x, peak-normalised)");
+    egui::Grid::new("study-curve-r2")
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("grade");
+            for m in &report.magnifications {
+                ui.strong(&m.label);
+            }
+            ui.end_row();
+            for (grade, _) in &report.measured_curves {
+                ui.label(grade);
+                for m in &report.magnifications {
+                    let cell = m.grade(grade);
+                    let agreement = cell.and_then(|c| c.measured_curve_agreement);
+                    let hover = match (agreement, cell) {
+                        (Some(a), _) => format!(
+                            "{} measured points compared; rms difference {:.3}; width ratio {}; \
+                             peak offset {:+.2}°",
+                            a.points_used,
+                            a.rms_difference,
+                            number(a.width_ratio, 2),
+                            a.peak_offset_deg
+                        ),
+                        (None, Some(c)) => c
+                            .measured_curve_not_compared
+                            .clone()
+                            .unwrap_or_else(|| "not compared".into()),
+                        (None, None) => "not traced at this objective".into(),
+                    };
+                    ui.label(number(agreement.and_then(|a| a.r2), 3))
+                        .on_hover_text(hover);
                 }
                 ui.end_row();
             }

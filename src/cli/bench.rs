@@ -241,6 +241,7 @@ fn time_studies(
                 })
                 .collect(),
             measured: None,
+            measured_curve: None,
         })
         .collect();
     let paper_scale = StudyPlan {

@@ -268,5 +268,25 @@ fn print_report(report: &StudyReport) {
                 format_length(c.lamp_radius_m)
             );
         }
+        let compared: Vec<String> = m
+            .grades
+            .iter()
+            .filter_map(|(grade, c)| {
+                let a = c.measured_curve_agreement?;
+                Some(format!(
+                    "{grade} R² {} (peak offset {:+.1}°)",
+                    optional(a.r2, 3),
+                    a.peak_offset_deg
+                ))
+            })
+            .collect();
+        if !compared.is_empty() {
+            println!("  measured curves: {}", compared.join(", "));
+        }
+        for (grade, c) in &m.grades {
+            if let Some(reason) = &c.measured_curve_not_compared {
+                println!("  measured curve of {grade} not compared: {reason}");
+            }
+        }
     }
 }

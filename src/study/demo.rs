@@ -68,6 +68,7 @@ pub fn demo_plan(maps: usize, rows: usize, options: GlossStudyOptions) -> StudyP
                 })
                 .collect(),
             measured: Some(measured_relative_gloss(grade)),
+            measured_curve: None,
         })
         .collect();
     StudyPlan {

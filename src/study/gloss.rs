@@ -94,6 +94,10 @@ pub struct MapGloss {
     pub model_used: ModelUsed,
     /// Rays traced (0 for an analytic model).
     pub rays: u64,
+    /// The indicatrix, [t_deg, value] at each viewing angle (kept for the group's mean curve,
+    /// not written per map).
+    #[serde(skip)]
+    pub indicatrix: Vec<[f64; 2]>,
 }
 
 /// One objective (or spacing) of a gloss study.
@@ -124,6 +128,9 @@ pub struct GlossRow {
     /// peak_mean over the reference group's peak_mean at the same objective: the paper's Table 2
     /// ray-tracing column (None without a reference, or when it has no such objective).
     pub relative_peak: Option<f64>,
+    /// The mean of the maps' indicatrices, [t_deg, value] at each viewing angle: the curve a
+    /// goniometer's is compared with (the paper's Fig. 3).
+    pub indicatrix_mean: Vec<[f64; 2]>,
     pub maps: Vec<MapGloss>,
 }
 
@@ -329,6 +336,12 @@ pub fn trace_map(
         lost_side: answer.trace.as_ref().map_or(0.0, |t| t.lost_side),
         model_used: answer.model_used,
         rays: answer.rays,
+        indicatrix: answer
+            .view_angles_deg
+            .iter()
+            .zip(&answer.indicatrix)
+            .map(|(&t, &v)| [t, v])
+            .collect(),
     })
 }
 
@@ -369,8 +382,30 @@ pub fn summarise_group(
         peak_dispersion: ratio(peak_std, peak_mean),
         lost_side_mean,
         relative_peak: None,
+        indicatrix_mean: mean_indicatrix(&traced),
         maps: traced,
     }
+}
+
+/// The mean of the maps' indicatrices at each viewing angle (every map of a group is traced with
+/// the same receptor, so the angles are the same).
+fn mean_indicatrix(traced: &[MapGloss]) -> Vec<[f64; 2]> {
+    let Some(first) = traced.first() else {
+        return Vec::new();
+    };
+    let count = traced.len() as f64;
+    first
+        .indicatrix
+        .iter()
+        .enumerate()
+        .map(|(k, &[t, _])| {
+            let sum: f64 = traced
+                .iter()
+                .map(|m| m.indicatrix.get(k).map_or(0.0, |p| p[1]))
+                .sum();
+            [t, sum / count]
+        })
+        .collect()
 }
 
 /// Mean, spread and dispersion of the gloss of several maps of one grade and objective.

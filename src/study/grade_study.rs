@@ -11,6 +11,7 @@
 //! reading one map overlaps with tracing another.
 
 use super::agreement::{mean_confidence_interval, r_squared_identity, ranking_matches, spearman};
+use super::curve_agreement::{curve_agreement, CurveAgreement};
 use super::gloss::{group_lamp, ratio, summarise_group, trace_map, GlossRow, GlossStudyOptions};
 use super::magnification::Magnification;
 use super::multiscale::{MapInfo, StudyError};
@@ -93,6 +94,9 @@ pub struct GradePlan {
     /// The goniometer's maximum indicatrix normalised to the reference grade's (Table 2's first
     /// column), when measured.
     pub measured: Option<f64>,
+    /// The goniometer's indicatrix of this grade, [t_deg, value], when measured as a curve: each
+    /// objective's mean traced curve is compared with it (the paper's Fig. 3).
+    pub measured_curve: Option<Vec<[f64; 2]>>,
 }
 
 /// Everything a study traces.
@@ -238,6 +242,14 @@ pub struct GradeCell {
     pub monte_carlo_share: f64,
     /// Mean share of the lamp's energy lost through the side of the maps.
     pub lost_side_mean: f64,
+    /// The mean of the maps' indicatrices, [t_deg, value] at each viewing angle.
+    pub indicatrix_mean: Vec<[f64; 2]>,
+    /// The mean indicatrix against the grade's measured curve, both normalised to their peak
+    /// (null without a measured curve, or when the two cannot be compared).
+    pub measured_curve_agreement: Option<CurveAgreement>,
+    /// Why the measured curve could not be compared (absent when it was, or without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured_curve_not_compared: Option<String>,
     /// Per map, as `gonio gloss` reports it.
     pub maps: Vec<super::gloss::MapGloss>,
 }
@@ -293,6 +305,13 @@ pub struct StudyReport {
     /// The measured normalised maximum per grade (Table 2's goniometer column), null where absent.
     #[serde(serialize_with = "serialize_ordered")]
     pub measured: Vec<(String, Option<f64>)>,
+    /// The measured curves, [t_deg, value] in the instrument's unit, per grade that has one
+    /// (absent when none has).
+    #[serde(
+        serialize_with = "serialize_ordered",
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub measured_curves: Vec<(String, Vec<[f64; 2]>)>,
     pub magnifications: Vec<MagnificationResult>,
     pub skipped: Vec<SkippedMap>,
     pub maps_traced: usize,
@@ -381,7 +400,7 @@ pub fn run_study(
             let Some((k, row)) = cell_of(g) else { continue };
             grades.push((
                 grade.name.clone(),
-                grade_cell(row, files[g][k].clone(), reference_peak, grade.measured),
+                grade_cell(row, files[g][k].clone(), reference_peak, grade),
             ));
         }
         let pairs: Vec<(f64, f64)> = grades
@@ -413,6 +432,11 @@ pub fn run_study(
             .grades
             .iter()
             .map(|g| (g.name.clone(), g.measured))
+            .collect(),
+        measured_curves: plan
+            .grades
+            .iter()
+            .filter_map(|g| Some((g.name.clone(), g.measured_curve.clone()?)))
             .collect(),
         magnifications,
         maps_traced: done.load(Ordering::Relaxed) - skipped.len(),
@@ -507,9 +531,18 @@ fn grade_cell(
     row: &GlossRow,
     files: Vec<String>,
     reference_peak: f64,
-    measured: Option<f64>,
+    grade: &GradePlan,
 ) -> GradeCell {
     let interval = |values: Vec<f64>| mean_confidence_interval(&values).map(|(a, b)| [a, b]);
+    let compared = grade
+        .measured_curve
+        .as_ref()
+        .map(|curve| curve_agreement(&row.indicatrix_mean, curve));
+    let (measured_curve_agreement, measured_curve_not_compared) = match compared {
+        Some(Ok(agreement)) => (Some(agreement), None),
+        Some(Err(error)) => (None, Some(error.to_string())),
+        None => (None, None),
+    };
     let share = ratio(row.monte_carlo_dispersion, row.gloss_dispersion);
     GradeCell {
         count: row.count,
@@ -524,7 +557,7 @@ fn grade_cell(
         max_indicatrix_std: row.peak_std,
         max_indicatrix_mean_ci95: interval(row.maps.iter().map(|m| m.peak).collect()),
         max_indicatrix_normalised: ratio(row.peak_mean, reference_peak),
-        measured_max_indicatrix_normalised: measured,
+        measured_max_indicatrix_normalised: grade.measured,
         dispersion: row.gloss_dispersion,
         monte_carlo_dispersion: row.monte_carlo_dispersion,
         // One map has no spread to share out.
@@ -537,6 +570,9 @@ fn grade_cell(
             1.0
         },
         lost_side_mean: row.lost_side_mean,
+        indicatrix_mean: row.indicatrix_mean.clone(),
+        measured_curve_agreement,
+        measured_curve_not_compared,
         maps: row.maps.clone(),
     }
 }

@@ -18,8 +18,8 @@
 //! Paths and patterns are relative to the manifest's folder. Measured maxima are normalised to the
 //! reference grade's measured maximum when it has one, and are taken as already normalised (the
 //! reference reading 1, as Table 2 prints it) when it has none. Measured curves (`"curve":
-//! "c.csv"`, angle and value columns) give their maximum; curves need the reference grade's curve
-//! to be normalised.
+//! "c.csv"`, angle and value columns) give their maximum, normalised by the reference grade's
+//! curve's maximum, and each objective's mean traced curve is compared with them point by point.
 
 use super::gloss::{GlossStudyOptions, LampRadius};
 use super::grade_study::{CellPlan, GradePlan, MapSource, StudyPlan};
@@ -246,6 +246,7 @@ pub fn plan_from_manifest(path: &Path) -> Result<StudyPlan, StudyError> {
             name: grade.name.clone(),
             cells,
             measured: None,
+            measured_curve: None,
         });
     }
     let mut plan = StudyPlan {
@@ -264,7 +265,26 @@ pub fn plan_from_manifest(path: &Path) -> Result<StudyPlan, StudyError> {
         ));
     }
     if !curves.is_empty() {
-        values = curve_maxima(&curves)?;
+        if !curves
+            .iter()
+            .any(|(grade, _)| *grade == manifest.reference_grade)
+        {
+            return Err(failed(format!(
+                "the grades' measured curves are in the instrument's unit: the reference grade \
+                 {:?} needs a curve too, to normalise them by",
+                manifest.reference_grade
+            )));
+        }
+        let read = read_curves(&curves)?;
+        values = read
+            .iter()
+            .map(|(grade, curve)| (grade.clone(), curve.max_value()))
+            .collect();
+        for (name, curve) in read {
+            if let Some(grade) = plan.grades.iter_mut().find(|g| g.name == name) {
+                grade.measured_curve = Some(curve.points);
+            }
+        }
     }
     if !values.is_empty() {
         set_measured(&mut plan, &values).map_err(failed)?;
@@ -380,6 +400,7 @@ pub fn plan_from_folder(
             name,
             cells,
             measured: None,
+            measured_curve: None,
         });
     }
     if grades.is_empty() {
@@ -486,8 +507,10 @@ pub fn read_measured_table(path: &Path) -> Result<Vec<(String, f64)>, StudyError
     Ok(values)
 }
 
-/// The maximum of each grade's measured curve.
-fn curve_maxima(curves: &[(String, PathBuf)]) -> Result<Vec<(String, f64)>, StudyError> {
+/// Each grade's measured curve.
+fn read_curves(
+    curves: &[(String, PathBuf)],
+) -> Result<Vec<(String, crate::formats::MeasuredCurve)>, StudyError> {
     curves
         .iter()
         .map(|(grade, path)| {
@@ -497,7 +520,7 @@ fn curve_maxima(curves: &[(String, PathBuf)]) -> Result<Vec<(String, f64)>, Stud
                     message: format!("measured curve of grade {grade:?}: {e}"),
                 }
             })?;
-            Ok((grade.clone(), curve.max_value()))
+            Ok((grade.clone(), curve))
         })
         .collect()
 }

@@ -23,8 +23,10 @@ fn colour(k: usize) -> RGBColor {
 }
 
 /// Tables 2 and 3 in the paper's layout, one CSV: a `table` column ("table_2": maximum of the
-/// indicatrix normalised to the reference grade; "table_3": dispersion of the gloss), the grade,
-/// the goniometer's value (Table 2 only; empty where not measured) and one column per objective.
+/// indicatrix normalised to the reference grade; "table_3": dispersion of the gloss; with measured
+/// curves also "curve_r2": R² of y = x of the mean traced indicatrix against the measured curve,
+/// both normalised to their peak), the grade, the goniometer's value (Table 2 only; empty where
+/// not measured) and one column per objective.
 pub fn study_tables_csv(report: &StudyReport) -> Result<Vec<u8>, csv::Error> {
     let mut writer = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["table".to_string(), "grade".into(), "goniometer".into()];
@@ -40,7 +42,15 @@ pub fn study_tables_csv(report: &StudyReport) -> Result<Vec<u8>, csv::Error> {
             (|c: &super::grade_study::GradeCell| c.max_indicatrix_normalised) as fn(&_) -> f64,
         ),
         ("table_3", |c| c.dispersion),
+        ("curve_r2", |c| {
+            c.measured_curve_agreement
+                .and_then(|a| a.r2)
+                .unwrap_or(f64::NAN)
+        }),
     ] {
+        if table == "curve_r2" && !has_measured_curves(report) {
+            continue;
+        }
         for (grade, measured) in &report.measured {
             let mut row = vec![table.to_string(), grade.clone()];
             row.push(if table == "table_2" {
@@ -57,9 +67,18 @@ pub fn study_tables_csv(report: &StudyReport) -> Result<Vec<u8>, csv::Error> {
     writer.into_inner().map_err(|e| e.into_error().into())
 }
 
+/// Whether any grade was compared with a measured curve.
+fn has_measured_curves(report: &StudyReport) -> bool {
+    report
+        .magnifications
+        .iter()
+        .flat_map(|m| &m.grades)
+        .any(|(_, c)| c.measured_curve_agreement.is_some())
+}
+
 /// The charts of a study as (file name, PNG bytes), rendered before anything is written:
 /// `study-simulated-vs-measured.png` (only when something was measured),
-/// `study-maxima.png` and `study-dispersion.png`.
+/// `study-curves.png` (only with measured curves), `study-maxima.png` and `study-dispersion.png`.
 pub fn study_charts(report: &StudyReport) -> Result<Vec<(&'static str, Vec<u8>)>, ChartError> {
     let mut charts = Vec::new();
     if report.measured.iter().any(|(_, m)| m.is_some()) {
@@ -67,6 +86,9 @@ pub fn study_charts(report: &StudyReport) -> Result<Vec<(&'static str, Vec<u8>)>
             "study-simulated-vs-measured.png",
             simulated_against_measured(report)?,
         ));
+    }
+    if has_measured_curves(report) {
+        charts.push(("study-curves.png", curves(report)?));
     }
     charts.push((
         "study-maxima.png",
@@ -197,6 +219,126 @@ fn simulated_against_measured(report: &StudyReport) -> Result<Vec<u8>, ChartErro
             .position(SeriesLabelPosition::UpperLeft)
             .draw()
             .map_err(|e| e.to_string())?;
+        Ok(())
+    })
+}
+
+/// `values` scaled so that their highest is 1 (unchanged when it is not positive).
+fn peak_normalised(values: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    let peak = values
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let scale = if peak > 0.0 { 1.0 / peak } else { 1.0 };
+    values
+        .iter()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .map(|p| (p[0], p[1] * scale))
+        .collect()
+}
+
+/// The paper's Fig. 3: per objective, each grade's mean traced indicatrix (solid) and its measured
+/// curve (dashed), both normalised to their peak, against the viewing angle; R² in the legend.
+fn curves(report: &StudyReport) -> Result<Vec<u8>, ChartError> {
+    let measured_curves = &report.measured_curves;
+    let shown: Vec<_> = report
+        .magnifications
+        .iter()
+        .filter(|m| {
+            m.grades
+                .iter()
+                .any(|(_, c)| c.measured_curve_agreement.is_some())
+        })
+        .collect();
+    // The angles the measured curves cover, with a margin.
+    let (lo, hi) = measured_curves
+        .iter()
+        .flat_map(|(_, c)| c.iter().map(|p| p[0]))
+        .filter(|t| t.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+            (a.min(t), b.max(t))
+        });
+    if shown.is_empty() || lo >= hi {
+        return Err(ChartError::Empty("no measured curve compared".into()));
+    }
+    let margin = 0.05 * (hi - lo);
+    let x_range = (lo - margin)..(hi + margin);
+    let font = font();
+    render_png(|root| {
+        let title = format!(
+            "Traced (solid) and measured (dashed) indicatrices, each normalised to its peak{}",
+            synthetic_note(report)
+        );
+        let root = root
+            .margin(10, 0, 0, 0)
+            .titled(&title, (font, 20))
+            .map_err(|e| e.to_string())?;
+        let columns = shown.len().min(3);
+        let rows = shown.len().div_ceil(columns);
+        let panels = root.split_evenly((rows, columns));
+        for (magnification, panel) in shown.iter().zip(panels.iter()) {
+            let mut chart = ChartBuilder::on(panel)
+                .caption(&magnification.label, (font, 16))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d(x_range.clone(), 0.0..1.1)
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc("viewing angle t, deg")
+                .label_style((font, 12))
+                .axis_desc_style((font, 13))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (k, grade) in report.grades.iter().enumerate() {
+                let Some(cell) = magnification.grade(grade) else {
+                    continue;
+                };
+                let Some(agreement) = cell.measured_curve_agreement else {
+                    continue;
+                };
+                let colour = colour(k);
+                let traced: Vec<(f64, f64)> = peak_normalised(&cell.indicatrix_mean)
+                    .into_iter()
+                    .filter(|p| x_range.contains(&p.0))
+                    .collect();
+                let r2 = agreement
+                    .r2
+                    .map(|r| format!(" R² {r:.2}"))
+                    .unwrap_or_default();
+                chart
+                    .draw_series(LineSeries::new(
+                        traced,
+                        ShapeStyle::from(&colour).stroke_width(2),
+                    ))
+                    .map_err(|e| e.to_string())?
+                    .label(format!("{grade}{r2}"))
+                    .legend(move |(x, y)| {
+                        PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(2))
+                    });
+                if let Some((_, measured)) = measured_curves.iter().find(|(g, _)| g == grade) {
+                    let mut measured = peak_normalised(measured);
+                    measured.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            measured,
+                            6,
+                            4,
+                            ShapeStyle::from(&colour).stroke_width(1),
+                        ))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((font, 12))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
         Ok(())
     })
 }

@@ -99,6 +99,54 @@ fn a_grade_study_runs_in_the_background_and_shows_the_papers_tables() {
     assert!(error.contains("no grade folder"), "{error}");
 }
 
+/// Measured curves in a manifest: the window adds a table of each grade's curve R² per objective.
+#[test]
+fn a_study_with_measured_curves_shows_their_agreement() {
+    let dir = tempfile::tempdir().unwrap();
+    write_folder_study(dir.path());
+    for (grade, width) in [("JET+", 2.0), ("Q-", 12.0)] {
+        let mut text = String::from("angle_deg,signal\n");
+        for t in 50..90 {
+            let x = (f64::from(t) - 75.0) / width;
+            text.push_str(&format!("{t},{}\n", 800.0 * (-0.5 * x * x).exp()));
+        }
+        std::fs::write(dir.path().join(format!("{grade}.csv")), text).unwrap();
+    }
+    let manifest = dir.path().join("study.json");
+    std::fs::write(
+        &manifest,
+        r#"{ "reference_grade": "JET+", "geometry": { "rays": 4096 },
+             "grades": [
+               { "name": "JET+", "maps": { "x50": "JET+/x50/*.x3p" }, "measured": { "curve": "JET+.csv" } },
+               { "name": "Q-", "maps": { "x50": "Q-/x50/*.x3p" }, "measured": { "curve": "Q-.csv" } } ] }"#,
+    )
+    .unwrap();
+    let mut harness = harness();
+    open_studies_item(&mut harness, "Grade study…");
+    harness.state_mut().study_view_mut().path_text = manifest.display().to_string();
+    harness.run_steps(2);
+    harness.get_by_label("Run").click();
+    harness.run_steps(1);
+    wait_for(&mut harness, |app| !app.study_view_mut().is_running());
+    let report = harness
+        .state_mut()
+        .study_view_mut()
+        .report
+        .clone()
+        .expect("a report");
+    assert_eq!(report.measured_curves.len(), 2);
+    harness.get_by_label("Measured curves: R² of the traced indicatrix (y = x, peak-normalised)");
+    let q_minus = report.magnifications[0].grade("Q-").unwrap();
+    let r2 = q_minus.measured_curve_agreement.unwrap().r2.unwrap();
+    assert!(
+        !harness
+            .query_all_by_label(&format!("{r2:.3}"))
+            .collect::<Vec<_>>()
+            .is_empty(),
+        "the table shows Q-'s curve R² {r2:.3}"
+    );
+}
+
 #[test]
 fn the_representative_study_is_cancelled_when_the_geometry_changes_and_then_completes() {
     let mut harness = harness();

@@ -184,6 +184,100 @@ fn a_manifest_study_traces_each_cell_as_the_gloss_study_does() {
     assert_eq!(rows[0].lamp_radius_m, cell.lamp_radius_m);
 }
 
+/// Measured curves in a manifest: each objective's mean traced indicatrix is compared with the
+/// grade's curve (the paper's Fig. 3). A grade's own traced curve in another unit agrees exactly;
+/// the same curve read 3 degrees off agrees less and says by how much; the maxima are normalised
+/// by the reference's curve.
+#[test]
+fn measured_curves_are_compared_with_each_objectives_mean_traced_curve() {
+    let dir = tempfile::tempdir().unwrap();
+    write_study(dir.path());
+    let manifest = |measured: [&str; 2]| {
+        format!(
+            r#"{{
+              "reference_grade": "smooth",
+              "geometry": {{ "rays": 4096, "theta_deg": 60 }},
+              "grades": [
+                {{ "name": "smooth", "maps": {{ "x50": "smooth/x50/*.x3p" }}{} }},
+                {{ "name": "rough", "maps": {{ "x50": "rough/x50/*.x3p" }}{} }}
+              ]
+            }}"#,
+            measured[0], measured[1]
+        )
+    };
+    let path = dir.path().join("study.json");
+    std::fs::write(&path, manifest(["", ""])).unwrap();
+    let traced = run(&plan_from_manifest(&path).unwrap()).unwrap();
+    let m = &traced.magnifications[0];
+    let (smooth, rough) = (m.grade("smooth").unwrap(), m.grade("rough").unwrap());
+    assert!(smooth.measured_curve_agreement.is_none());
+    // The mean curve is the mean of the maps' curves: its peak is at most the maps' mean peak.
+    let peak = |c: &[[f64; 2]]| c.iter().map(|p| p[1]).fold(0.0, f64::max);
+    assert!(peak(&smooth.indicatrix_mean) <= smooth.max_indicatrix_mean * (1.0 + 1e-12));
+    assert!(peak(&smooth.indicatrix_mean) > 0.5 * smooth.max_indicatrix_mean);
+    // The goniometer's curves: the traced mean in millivolts, the rough one read 3 degrees late.
+    let write_curve = |name: &str, curve: &[[f64; 2]], shift: f64| {
+        let mut text = String::from("angle_deg,signal_mV\n");
+        for p in curve.iter().filter(|p| (p[0] + shift).abs() <= 90.0) {
+            text.push_str(&format!("{},{:e}\n", p[0] + shift, p[1] * 1000.0));
+        }
+        std::fs::write(dir.path().join(name), text).unwrap();
+    };
+    write_curve("smooth.csv", &smooth.indicatrix_mean, 0.0);
+    write_curve("rough.csv", &rough.indicatrix_mean, 3.0);
+    std::fs::write(
+        &path,
+        manifest([
+            r#", "measured": { "curve": "smooth.csv" }"#,
+            r#", "measured": { "curve": "rough.csv" }"#,
+        ]),
+    )
+    .unwrap();
+    let report = run(&plan_from_manifest(&path).unwrap()).unwrap();
+    assert_eq!(report.measured_curves.len(), 2);
+    let m = &report.magnifications[0];
+    let (smooth_again, rough_again) = (m.grade("smooth").unwrap(), m.grade("rough").unwrap());
+    assert_eq!(smooth_again.indicatrix_mean, smooth.indicatrix_mean);
+    let own = smooth_again.measured_curve_agreement.unwrap();
+    assert!((own.r2.unwrap() - 1.0).abs() < 1e-9, "{own:?}");
+    assert!(
+        own.rms_difference < 1e-9 && own.peak_offset_deg.abs() < 1e-9,
+        "{own:?}"
+    );
+    assert!((own.peak_ratio - 1e-3).abs() < 1e-12, "{own:?}");
+    let late = rough_again.measured_curve_agreement.unwrap();
+    assert!((late.peak_offset_deg + 3.0).abs() < 1e-9, "{late:?}");
+    assert!(late.r2.unwrap() < own.r2.unwrap(), "{late:?}");
+    // Table 2's measured column: each curve's maximum over the reference curve's.
+    let expected = peak(&rough.indicatrix_mean) / peak(&smooth.indicatrix_mean);
+    let measured = rough_again.measured_max_indicatrix_normalised.unwrap();
+    assert!(
+        (measured - expected).abs() < 1e-9 * expected,
+        "{measured} {expected}"
+    );
+    // The CSV has a row of curve R² per grade; the charts include the curves.
+    let csv =
+        String::from_utf8(gonio::study::study_chart::study_tables_csv(&report).unwrap()).unwrap();
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("curve_r2,smooth,"))
+        .unwrap();
+    assert!(row.ends_with(",1.000000"), "{row}");
+    let charts = gonio::study::study_chart::study_charts(&report).unwrap();
+    assert!(charts
+        .iter()
+        .any(|(name, png)| *name == "study-curves.png" && png.len() > 1000));
+    // Without the reference's curve the others cannot be normalised.
+    let message = manifest_error(
+        dir.path(),
+        &manifest(["", r#", "measured": { "curve": "rough.csv" }"#]),
+    );
+    assert!(
+        message.contains("reference grade \"smooth\" needs a curve"),
+        "{message}"
+    );
+}
+
 fn manifest_error(dir: &Path, text: &str) -> String {
     let manifest = dir.join("bad.json");
     std::fs::write(&manifest, text).unwrap();
