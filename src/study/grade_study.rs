@@ -18,6 +18,7 @@ use super::multiscale::{MapInfo, StudyError};
 use crate::formats::ReadOptions;
 use crate::surface::synthesis::{paper, PaperGrade};
 use crate::surface::{HeightMap, Levelling};
+use crate::trace::TraceConfig;
 use rayon::prelude::*;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
@@ -59,6 +60,15 @@ impl MapSource {
         }
     }
 
+    /// About how many bytes the source holds: the file's size (0 when it cannot be read: the
+    /// load reports that), or the synthetic map's heights.
+    fn bytes_hint(&self) -> u64 {
+        match self {
+            MapSource::File(path) => std::fs::metadata(path).map_or(0, |m| m.len()),
+            MapSource::Synthetic { nx, ny, .. } => (nx * ny * 8) as u64,
+        }
+    }
+
     /// The map, levelled by its least-squares mean plane (as the paper's parameters are).
     pub fn load(&self, read: &ReadOptions) -> Result<HeightMap, StudyError> {
         let failed = |e: &dyn std::fmt::Display| StudyError::Input(format!("{}: {e}", self.name()));
@@ -74,6 +84,30 @@ impl MapSource {
         };
         map.into_levelled(Levelling::Plane).map_err(|e| failed(&e))
     }
+}
+
+/// Most bytes of map files (or synthetic heights) a cell reads before it traces them: a cell's
+/// maps are read in batches within it, so a study of many large maps does not hold them all in
+/// memory at once. The paper's cells (20 maps of 1280 x 1024) fit in one batch.
+const BATCH_BYTES: u64 = 512 << 20;
+
+/// The cell's maps as consecutive batches of at most `budget` bytes and at least `threads` maps
+/// (fewer only at the end), so that every batch keeps every thread busy.
+fn batches(maps: &[MapSource], threads: usize, budget: u64) -> Vec<std::ops::Range<usize>> {
+    let mut batches = Vec::new();
+    let (mut start, mut bytes) = (0, 0u64);
+    for (k, source) in maps.iter().enumerate() {
+        let size = source.bytes_hint();
+        if k - start >= threads.max(1) && bytes.saturating_add(size) > budget {
+            batches.push(start..k);
+            (start, bytes) = (k, 0);
+        }
+        bytes = bytes.saturating_add(size);
+    }
+    if start < maps.len() {
+        batches.push(start..maps.len());
+    }
+    batches
 }
 
 /// One grade at one objective: the maps to trace.
@@ -364,8 +398,15 @@ pub fn run_study(
         let mut rows = Vec::with_capacity(grade.cells.len());
         let mut names = Vec::with_capacity(grade.cells.len());
         for cell in &grade.cells {
-            let (row, traced_names) =
-                trace_cell(plan, grade, cell, read, &on_map, &cancelled, &skipped)?;
+            let (row, traced_names) = trace_cell(
+                plan,
+                grade,
+                cell,
+                (read, BATCH_BYTES),
+                &on_map,
+                &cancelled,
+                &skipped,
+            )?;
             rows.push(row);
             names.push(traced_names);
         }
@@ -444,13 +485,14 @@ pub fn run_study(
     })
 }
 
-/// Traces one cell: every map read in parallel, the lamp from the first readable one, then every
-/// map traced in parallel. None when every map was skipped; the names of the maps traced.
+/// Traces one cell, a batch of maps of at most `budget` bytes at a time ([`batches`]): each batch
+/// read in parallel, then traced in parallel, the lamp from the first readable map. None when every map was skipped; the names of
+/// the maps traced.
 fn trace_cell(
     plan: &StudyPlan,
     grade: &GradePlan,
     cell: &CellPlan,
-    read: &ReadOptions,
+    (read, budget): (&ReadOptions, u64),
     on_map: &(dyn Fn() + Sync),
     cancelled: &AtomicBool,
     skipped: &Mutex<Vec<SkippedMap>>,
@@ -468,46 +510,61 @@ fn trace_cell(
         });
         Ok(())
     };
-    // Every map of the cell is read in parallel (for a study of files, reading is most of the
-    // work); the first that reads sets the cell's lamp; then all are traced in parallel.
-    let loaded: Vec<Option<HeightMap>> = cell
-        .maps
-        .par_iter()
-        .map(|source| {
-            if cancelled.load(Ordering::Relaxed) {
-                return Err(StudyError::Cancelled);
-            }
-            match source.load(read) {
-                Ok(map) => Ok(Some(map)),
-                Err(error) => {
-                    skip(source, error)?;
-                    on_map();
-                    Ok(None)
+    // Each batch is read in parallel (for a study of files, reading is most of the work), then
+    // traced in parallel; the first map that reads sets the cell's lamp.
+    let mut lamp_and_config: Option<(MapInfo, (f64, String), TraceConfig)> = None;
+    let mut traced: Vec<Option<super::gloss::MapGloss>> = Vec::with_capacity(cell.maps.len());
+    for batch in batches(&cell.maps, rayon::current_num_threads(), budget) {
+        let offset = batch.start;
+        let loaded: Vec<Option<HeightMap>> = cell.maps[batch]
+            .par_iter()
+            .map(|source| {
+                if cancelled.load(Ordering::Relaxed) {
+                    return Err(StudyError::Cancelled);
                 }
+                match source.load(read) {
+                    Ok(map) => Ok(Some(map)),
+                    Err(error) => {
+                        skip(source, error)?;
+                        on_map();
+                        Ok(None)
+                    }
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        if lamp_and_config.is_none() {
+            if let Some(first) = loaded.iter().flatten().next() {
+                let info = MapInfo::of(first);
+                let lamp = group_lamp(&plan.options, cell.magnification, info.dx, info.field_m());
+                let mut config = plan.options.config.clone();
+                config.lamp.radius = lamp.0;
+                lamp_and_config = Some((info, lamp, config));
             }
-        })
-        .collect::<Result<_, _>>()?;
-    let Some(first) = loaded.iter().flatten().next() else {
+        }
+        let Some((_, _, config)) = &lamp_and_config else {
+            // Nothing read yet: every map of the batch was skipped.
+            traced.extend(loaded.iter().map(|_| None));
+            continue;
+        };
+        let batch_traced: Vec<Option<super::gloss::MapGloss>> = loaded
+            .into_par_iter()
+            .enumerate()
+            .map(|(k, map)| {
+                if cancelled.load(Ordering::Relaxed) {
+                    return Err(StudyError::Cancelled);
+                }
+                let Some(map) = map else { return Ok(None) };
+                let outcome = trace_map(&map, offset + k, config, &plan.options.model);
+                drop(map);
+                on_map();
+                outcome.map(Some)
+            })
+            .collect::<Result<_, _>>()?;
+        traced.extend(batch_traced);
+    }
+    let Some((info, lamp, config)) = lamp_and_config else {
         return Ok((None, Vec::new()));
     };
-    let info = MapInfo::of(first);
-    let lamp = group_lamp(&plan.options, cell.magnification, info.dx, info.field_m());
-    let mut config = plan.options.config.clone();
-    config.lamp.radius = lamp.0;
-    let traced: Vec<Option<super::gloss::MapGloss>> = loaded
-        .into_par_iter()
-        .enumerate()
-        .map(|(index, map)| {
-            if cancelled.load(Ordering::Relaxed) {
-                return Err(StudyError::Cancelled);
-            }
-            let Some(map) = map else { return Ok(None) };
-            let outcome = trace_map(&map, index, &config, &plan.options.model);
-            drop(map);
-            on_map();
-            outcome.map(Some)
-        })
-        .collect::<Result<_, _>>()?;
     let mut maps = Vec::with_capacity(traced.len());
     let mut names = Vec::with_capacity(traced.len());
     for (source, map) in cell.maps.iter().zip(traced) {
@@ -574,5 +631,105 @@ fn grade_cell(
         measured_curve_agreement,
         measured_curve_not_compared,
         maps: row.maps.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn synthetic(nx: usize, ny: usize) -> MapSource {
+        MapSource::Synthetic {
+            grade: PaperGrade::JetPlus,
+            objective: crate::study::MAGNIFICATIONS[3],
+            nx,
+            ny,
+            seed: 1,
+        }
+    }
+
+    #[test]
+    fn batches_hold_at_most_the_byte_budget_and_at_least_one_map_per_thread() {
+        // The paper's cell: 20 maps of 1280 x 1024 (10 MB of heights each) in one batch.
+        let paper = vec![synthetic(1280, 1024); 20];
+        assert_eq!(batches(&paper, 2, BATCH_BYTES), vec![0..20]);
+        // Maps of 4096 x 4096 (128 MiB each): four per batch, the rest at the end.
+        let large = vec![synthetic(4096, 4096); 10];
+        assert_eq!(batches(&large, 2, BATCH_BYTES), vec![0..4, 4..8, 8..10]);
+        // Larger than the budget alone: still a map per thread in every batch.
+        let huge = vec![synthetic(16384, 16384); 5];
+        assert_eq!(batches(&huge, 2, BATCH_BYTES), vec![0..2, 2..4, 4..5]);
+        assert_eq!(
+            batches(&[], 2, BATCH_BYTES),
+            Vec::<std::ops::Range<usize>>::new()
+        );
+        // A file that cannot be read counts for nothing here (its load reports it).
+        let missing = vec![MapSource::File("/no/such/map.x3p".into()); 3];
+        assert_eq!(batches(&missing, 2, BATCH_BYTES), vec![0..3]);
+    }
+
+    /// A cell read in many small batches gives what it gives in one, also when its first map (the
+    /// one that would set the lamp) cannot be read.
+    #[test]
+    fn a_cell_in_small_batches_gives_what_one_batch_gives() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut maps = vec![MapSource::File(dir.path().join("missing.x3p"))];
+        for k in 0..5u64 {
+            let map =
+                crate::surface::synthesis::gaussian(&crate::surface::synthesis::GaussianSpec {
+                    nx: 48,
+                    ny: 48,
+                    dx: 0.5e-6,
+                    sq_m: 0.05e-6,
+                    lc_x_m: 2e-6,
+                    lc_y_m: 2e-6,
+                    seed: k,
+                })
+                .unwrap();
+            let path = dir.path().join(format!("{k}.x3p"));
+            crate::formats::write_x3p(&map, &path).unwrap();
+            maps.push(MapSource::File(path));
+        }
+        let cell = CellPlan {
+            label: "x50".into(),
+            magnification: Some(50.0),
+            maps,
+        };
+        let grade = GradePlan {
+            name: "g".into(),
+            cells: vec![cell.clone()],
+            measured: None,
+            measured_curve: None,
+        };
+        let mut options = GlossStudyOptions::default();
+        options.config.rays = 2048;
+        let plan = StudyPlan {
+            grades: vec![grade.clone()],
+            reference_grade: "g".into(),
+            options,
+            measured_source: None,
+            synthetic: false,
+            skip_unreadable: true,
+        };
+        let run = |budget: u64| {
+            let skipped = Mutex::new(Vec::new());
+            let (row, names) = trace_cell(
+                &plan,
+                &grade,
+                &cell,
+                (&ReadOptions::default(), budget),
+                &|| {},
+                &AtomicBool::new(false),
+                &skipped,
+            )
+            .unwrap();
+            (row.unwrap(), names, skipped.into_inner().unwrap().len())
+        };
+        let (whole, whole_names, whole_skipped) = run(BATCH_BYTES);
+        let (small, small_names, small_skipped) = run(1);
+        assert_eq!((whole_skipped, small_skipped), (1, 1));
+        assert_eq!(whole_names.len(), 5);
+        assert_eq!(small_names, whole_names);
+        assert_eq!(small, whole);
     }
 }

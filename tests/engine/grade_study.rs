@@ -341,9 +341,12 @@ fn bad_manifests_name_the_entry() {
 fn an_unreadable_map_stops_the_study_or_is_skipped_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     write_study(dir.path());
-    let broken = dir.path().join("rough/x50/1.x3p");
-    let bytes = std::fs::read(&broken).unwrap();
-    std::fs::write(&broken, &bytes[..bytes.len() / 2]).unwrap();
+    let truncate = |name: &str| {
+        let broken = dir.path().join(name);
+        let bytes = std::fs::read(&broken).unwrap();
+        std::fs::write(&broken, &bytes[..bytes.len() / 2]).unwrap();
+    };
+    truncate("rough/x50/1.x3p");
     let plan = plan_from_folder(dir.path(), Some("smooth"), options()).unwrap();
     let error = run(&plan).unwrap_err().to_string();
     assert!(error.contains("rough/x50/1.x3p"), "{error}");
@@ -352,8 +355,45 @@ fn an_unreadable_map_stops_the_study_or_is_skipped_with_a_warning() {
     let report = run(&lenient).unwrap();
     assert_eq!(report.skipped.len(), 1);
     assert!(report.skipped[0].file.ends_with("rough/x50/1.x3p"));
-    assert_eq!(report.magnifications[0].grade("rough").unwrap().count, 2);
+    let rough = report.magnifications[0].grade("rough").unwrap();
+    assert_eq!(rough.count, 2);
+    assert!(rough.files[0].ends_with("0.x3p") && rough.files[1].ends_with("2.x3p"));
     assert_eq!(report.maps_traced, 17);
+    // A cell's first map (which would set its lamp) and its last one unreadable too: the lamp
+    // comes from the first that reads, and the cell is what its one good map gives alone.
+    truncate("medium/fine/0.x3p");
+    truncate("medium/fine/2.x3p");
+    let report = run(&lenient).unwrap();
+    assert_eq!(report.skipped.len(), 3);
+    assert_eq!(report.maps_traced, 15);
+    let fine = &report.magnifications[1];
+    let medium = fine.grade("medium").unwrap();
+    assert_eq!(medium.count, 1);
+    assert!(
+        medium.files[0].ends_with("medium/fine/1.x3p"),
+        "{:?}",
+        medium.files
+    );
+    let alone = gonio::study::grade_study::StudyPlan {
+        grades: lenient
+            .grades
+            .iter()
+            .map(|g| {
+                let mut g = g.clone();
+                for cell in &mut g.cells {
+                    if g.name == "medium" && cell.label == "fine" {
+                        cell.maps.retain(|m| m.name().ends_with("1.x3p"));
+                    }
+                }
+                g
+            })
+            .collect(),
+        ..lenient.clone()
+    };
+    let alone = run(&alone).unwrap();
+    let medium_alone = alone.magnifications[1].grade("medium").unwrap();
+    assert_eq!(medium.gloss_mean, medium_alone.gloss_mean);
+    assert_eq!(medium.lamp_radius_m, medium_alone.lamp_radius_m);
 }
 
 /// The demonstration carries the paper's published goniometer column as its measured values, under
