@@ -129,6 +129,14 @@ impl TraceResult {
         let sin2_a = config.receptor.aperture.sin().powi(2);
         let diffuse = tally.diffuse / n;
         let lambert = |t: f64| diffuse * t.cos().max(0.0) * sin2_a;
+        // The disk receptor sees it through the cone its rim makes at c: sin^2 = r^2 / (r^2 + d^2)
+        // (the bulk term is emitted from c; docs/physics.md, "The Lambertian bulk term").
+        let disk_lambert = |cos_t: f64| {
+            geometry.disk.map_or(0.0, |d| {
+                let r2 = d.radius * d.radius;
+                diffuse * cos_t.max(0.0) * r2 / (r2 + d.distance * d.distance)
+            })
+        };
         // The tally's cone arrays end in padding slots (see ReceptorGeometry::cone_start).
         let views = geometry.view_angles.len();
         let (all, single): (Vec<f64>, Vec<f64>) =
@@ -206,7 +214,13 @@ impl TraceResult {
                 .collect(),
             indicatrix,
             single_scatter_indicatrix: scale(&single),
-            disk_indicatrix: disk.then(|| scale(&tally.disk_indicatrix)),
+            disk_indicatrix: disk.then(|| {
+                let mut values = scale(&tally.disk_indicatrix);
+                for (value, &t) in values.iter_mut().zip(&geometry.view_angles) {
+                    *value += disk_lambert(t.cos());
+                }
+                values
+            }),
             gloss: tally.gloss / n + lambert(geometry.theta),
             gloss_standard_error: if tally.rays > 1 {
                 let mean = tally.gloss / n;
@@ -214,7 +228,7 @@ impl TraceResult {
             } else {
                 f64::NAN
             },
-            receptor: disk.then(|| tally.disk_signal / n),
+            receptor: disk.then(|| tally.disk_signal / n + disk_lambert(geometry.disk_view.z)),
             hemisphere,
             lobe,
             theta_deg: config.lamp.theta.to_degrees(),

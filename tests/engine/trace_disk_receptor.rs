@@ -182,3 +182,101 @@ fn the_disk_indicatrix_is_the_beam_crossing_each_disk() {
         assert_eq!(between, if receptor_radius > 9.5e-6 { 2 } else { 0 });
     }
 }
+
+/// The bulk's Lambertian term reaches the disk too. On a flat map of the surrounding medium's
+/// index (n = 1, so nothing is reflected and everything enters the bulk) with albedo A, the disk
+/// receives A times the share of a cosine emitter that its disk catches. That share is integrated
+/// here by Monte Carlo, independently of the tracer's closed form: emission points uniform over
+/// the lamp's spot, cosine-weighted directions, each line tested against the disk.
+#[test]
+fn the_disk_receives_the_bulk_term_a_cosine_emitter_sends_it() {
+    use rand::{Rng, SeedableRng};
+    let albedo = 0.6;
+    let (theta, phi) = (60f64.to_radians(), 0.0f64);
+    let (disk_radius, disk_distance) = (100e-6, DISTANCE);
+    let field = flat(EdgeMode::Clip);
+    let index_matched = Material::dielectric(1.0).unwrap();
+    let config = TraceConfig {
+        lamp: Lamp {
+            theta,
+            phi,
+            radius: LAMP_RADIUS,
+            distance: DISTANCE,
+            ..Lamp::default()
+        },
+        receptor: Receptor {
+            disk: Some(DiskReceptor {
+                radius: disk_radius,
+                distance: disk_distance,
+                position: None,
+            }),
+            hemisphere: None,
+            ..Receptor::default()
+        },
+        rays: RAYS,
+        material: index_matched,
+        diffuse_albedo: albedo,
+        edges: EdgeMode::Clip,
+        ..TraceConfig::default()
+    };
+    let traced = trace(&field, &config).unwrap();
+    assert!(
+        (traced.diffuse - albedo).abs() < 1e-12,
+        "{}",
+        traced.diffuse
+    );
+    // Monte Carlo: the lamp's axis L, its disk's points projected along L onto the map.
+    let lamp_axis = glam::DVec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    );
+    let across = glam::DVec3::Z.cross(lamp_axis).normalize();
+    let up = lamp_axis.cross(across);
+    let specular = glam::DVec3::new(-lamp_axis.x, -lamp_axis.y, lamp_axis.z);
+    let centre = specular * disk_distance;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let samples = 400_000;
+    let mut hits = 0usize;
+    for _ in 0..samples {
+        let (r, a) = (
+            LAMP_RADIUS * rng.random::<f64>().sqrt(),
+            std::f64::consts::TAU * rng.random::<f64>(),
+        );
+        let q = across * (r * a.cos()) + up * (r * a.sin());
+        let p = q - lamp_axis * (q.z / lamp_axis.z);
+        let (u, w) = (
+            rng.random::<f64>(),
+            std::f64::consts::TAU * rng.random::<f64>(),
+        );
+        let e = glam::DVec3::new(u.sqrt() * w.cos(), u.sqrt() * w.sin(), (1.0 - u).sqrt());
+        let along = e.dot(specular);
+        if along <= 0.0 {
+            continue;
+        }
+        let s = (centre - p).dot(specular) / along;
+        if s > 0.0 && (p + e * s - centre).length_squared() < disk_radius * disk_radius {
+            hits += 1;
+        }
+    }
+    let share = hits as f64 / samples as f64;
+    let sigma = (share * (1.0 - share) / samples as f64).sqrt();
+    let received = traced.receptor.unwrap();
+    assert!(
+        (received - albedo * share).abs() < 4.0 * albedo * sigma,
+        "disk {received} against A x {share} ± {sigma} (Monte Carlo)"
+    );
+    // And at normal viewing, the disk indicatrix holds A sin^2 of its rim's half-angle.
+    let k = traced
+        .view_angles_deg
+        .iter()
+        .position(|&t| t == 0.0)
+        .unwrap();
+    let rim = disk_radius.powi(2) / (disk_radius.powi(2) + disk_distance.powi(2));
+    let normal = traced.disk_indicatrix.as_ref().unwrap()[k];
+    assert!(
+        (normal - albedo * rim).abs() < 1e-12 * albedo,
+        "{normal} against {}",
+        albedo * rim
+    );
+}
