@@ -502,20 +502,18 @@ impl Analytic<'_> {
         if alpha <= 1e-12 {
             return self.fresnel(reason, bound);
         }
-        let indicatrix = facet_indicatrix(
+        // The gloss is the indicatrix at theta, which need not be one of the viewing angles: one
+        // evaluation over the viewing angles and theta.
+        let mut angles = self.view_angles_deg.to_vec();
+        angles.push(config.lamp.theta.to_degrees());
+        let mut indicatrix = facet_indicatrix(
             config.lamp.theta,
             alpha,
             &config.material,
             config.receptor.aperture,
-            self.view_angles_deg,
+            &angles,
         );
-        let gloss = facet_indicatrix(
-            config.lamp.theta,
-            alpha,
-            &config.material,
-            config.receptor.aperture,
-            &[config.lamp.theta.to_degrees()],
-        )[0];
+        let gloss = indicatrix.pop().unwrap_or(f64::NAN);
         let mut answer = self.answer(ModelUsed::Facet, reason, bound, gloss);
         answer.indicatrix = indicatrix;
         answer
