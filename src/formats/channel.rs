@@ -149,14 +149,16 @@ pub(crate) fn select(
     };
     let chosen = &channels[position];
     if !chosen.topography {
+        let unit = chosen.unit.as_deref().unwrap_or("values without a unit");
+        let holds = if super::text_header::length_unit_factor(unit).is_some() {
+            // Metres of an instrument's signal (an AFM's amplitude or deflection).
+            format!("a signal in {unit}, not the surface's heights")
+        } else {
+            format!("{unit}, not heights")
+        };
         return Err(FormatError::not_areal(
             format,
-            format!(
-                "channel {} '{}' holds {}, not heights",
-                chosen.index,
-                chosen.name,
-                chosen.unit.as_deref().unwrap_or("values without a unit")
-            ),
+            format!("channel {} '{}' holds {holds}", chosen.index, chosen.name),
         ));
     }
     Ok(position)

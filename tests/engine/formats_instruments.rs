@@ -269,6 +269,29 @@ fn multi_channel_files_list_and_select_channels() {
         }
         other => panic!("{other:?}"),
     }
+    // The Asylum IBW: heights, then the cantilever's amplitude (metres, but not the surface's),
+    // phase and potential. Only the height channels are heights; asked for, the amplitude is
+    // refused with a reason.
+    let bytes = std::fs::read(path("spot_1-1000nm.ibw")).unwrap();
+    let channels = list_channels(&bytes, None, &ReadOptions::default()).unwrap();
+    let heights: Vec<&str> = channels
+        .iter()
+        .filter(|c| c.topography)
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(heights, ["HeightTrace", "HeightRetrace"], "{channels:?}");
+    let options = ReadOptions {
+        channel: ChannelChoice::Name("AmplitudeTrace".into()),
+        ..Default::default()
+    };
+    match read_bytes(&bytes, None, &options) {
+        Err(e @ FormatError::NotAnArealMap { .. }) => assert!(
+            e.to_string()
+                .contains("'AmplitudeTrace' holds a signal in m, not the surface's heights"),
+            "{e}"
+        ),
+        other => panic!("{other:?}"),
+    }
     // di-1 holds two height channels: the second is read by index or not at all by name clash.
     let bytes = std::fs::read(path("di-1.di")).unwrap();
     let channels = list_channels(&bytes, None, &ReadOptions::default()).unwrap();
