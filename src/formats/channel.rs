@@ -47,7 +47,8 @@ pub struct ChannelInfo {
     pub name: String,
     /// Unit of the channel's values as the file gives it (e.g. "m", "nm", "V", "deg").
     pub unit: Option<String>,
-    /// Whether the values are heights (a length unit): only those can be read as a height map.
+    /// Whether the values are heights (a length unit, and not a name of an instrument's signal:
+    /// [`holds_heights`]): only those can be read as a height map.
     pub topography: bool,
 }
 
@@ -89,6 +90,20 @@ pub(crate) fn is_topography_name(name: &str) -> bool {
         || TOPOGRAPHY_NAMES.contains(&squashed(name).as_str())
 }
 
+/// Whether a channel name says it is an instrument's signal rather than the surface: an AFM's
+/// amplitude or deflection, or a feedback error ("Amplitude Error", "Peak Force Error"), which
+/// files often store in metres too.
+fn is_signal_name(name: &str) -> bool {
+    let name = squashed(name);
+    name.contains("amplitude") || name.contains("deflection") || name.ends_with("error")
+}
+
+/// Whether a channel the reader found in a length unit (`topography`) holds the surface's
+/// heights: a topography name always does; an instrument's signal in metres does not.
+pub(crate) fn holds_heights(channel: &ChannelInfo) -> bool {
+    channel.topography && (is_topography_name(&channel.name) || !is_signal_name(&channel.name))
+}
+
 /// The index (into `channels`) that `choice` selects, or a typed error naming the channels there are.
 pub(crate) fn select(
     format: &'static str,
@@ -115,7 +130,7 @@ pub(crate) fn select(
         ChannelChoice::Default => channels
             .iter()
             .position(|c| c.topography && is_topography_name(&c.name))
-            .or_else(|| channels.iter().position(|c| c.topography))
+            .or_else(|| channels.iter().position(holds_heights))
             .ok_or_else(|| {
                 FormatError::not_areal(
                     format,
@@ -148,10 +163,9 @@ pub(crate) fn select(
             .ok_or_else(|| no_such(choice.to_string()))?,
     };
     let chosen = &channels[position];
-    if !chosen.topography {
+    if !holds_heights(chosen) {
         let unit = chosen.unit.as_deref().unwrap_or("values without a unit");
-        let holds = if super::text_header::length_unit_factor(unit).is_some() {
-            // Metres of an instrument's signal (an AFM's amplitude or deflection).
+        let holds = if chosen.topography {
             format!("a signal in {unit}, not the surface's heights")
         } else {
             format!("{unit}, not heights")
@@ -209,16 +223,56 @@ mod tests {
             select("T", &channels, &"z-axis".parse().unwrap()).unwrap(),
             2
         );
-        assert_eq!(select("T", &channels, &"0".parse().unwrap()).unwrap(), 0);
-        assert!(matches!(
-            select("T", &channels, &"1".parse().unwrap()),
-            Err(FormatError::NotAnArealMap { .. })
-        ));
+        // The deflection is in metres, but it is the cantilever's, not the surface's.
+        match select("T", &channels, &"0".parse().unwrap()) {
+            Err(e @ FormatError::NotAnArealMap { .. }) => assert!(
+                e.to_string()
+                    .contains("holds a signal in m, not the surface's heights"),
+                "{e}"
+            ),
+            other => panic!("{other:?}"),
+        }
+        match select("T", &channels, &"1".parse().unwrap()) {
+            Err(e @ FormatError::NotAnArealMap { .. }) => {
+                assert!(e.to_string().contains("holds V, not heights"), "{e}")
+            }
+            other => panic!("{other:?}"),
+        }
         assert!(matches!(
             select("T", &channels, &"Friction".parse().unwrap()),
             Err(FormatError::NoSuchChannel { .. })
         ));
         assert!(check_single("T", &ChannelChoice::Index(1)).is_err());
         assert!(check_single("T", &ChannelChoice::Index(0)).is_ok());
+    }
+
+    #[test]
+    fn signals_in_metres_are_not_heights() {
+        for (name, heights) in [
+            ("Height", true),
+            ("HeightTrace", true),
+            ("Z-Axis", true),
+            ("Height Sensor", true),
+            ("Topography", true),
+            ("AmplitudeTrace", false),
+            ("Amplitude Error", false),
+            ("Deflection", false),
+            ("DeflectionRetrace", false),
+            ("Peak Force Error", false),
+            ("Scan forward (Amplitude)", false),
+        ] {
+            assert_eq!(holds_heights(&channel(0, name, true)), heights, "{name}");
+            // Without a length unit nothing is a height.
+            assert!(!holds_heights(&channel(0, name, false)), "{name}");
+        }
+        // A file with only signals in metres has no default channel.
+        let channels = [
+            channel(0, "Amplitude Error", true),
+            channel(1, "Phase", false),
+        ];
+        assert!(matches!(
+            select("T", &channels, &ChannelChoice::Default),
+            Err(FormatError::NotAnArealMap { .. })
+        ));
     }
 }

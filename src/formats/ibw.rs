@@ -22,8 +22,7 @@
 //!
 //! Asylum writes one data unit for all channels; as in SurfaceTopography a channel's unit comes
 //! from a `<name>Unit` note entry, else from its name (Height, ZSensor, Deflection, Amplitude: m;
-//! Phase: deg; others V). Channels whose unit is a length hold heights, except Amplitude and
-//! Deflection: metres of the cantilever's signal, not of the surface.
+//! Phase: deg; others V). Channels whose unit is a length hold heights.
 
 use super::channel::{select, ChannelInfo};
 use super::text_header::length_unit_factor;
@@ -260,8 +259,8 @@ fn wave(bytes: &[u8]) -> Result<Wave<'_>, FormatError> {
     })
 }
 
-/// An Asylum channel's name without its `Trace`/`Retrace` suffix and `Mod<N>` tag.
-fn asylum_base(name: &str) -> String {
+/// Unit of an Asylum channel from its name (see the module doc).
+fn asylum_unit(name: &str, note: &[(String, String)]) -> String {
     let mut base = name.to_string();
     if let Some(k) = base.rfind("Mod") {
         if base[k + 3..].chars().all(|c| c.is_ascii_digit()) {
@@ -274,23 +273,6 @@ fn asylum_base(name: &str) -> String {
             break;
         }
     }
-    base
-}
-
-/// Whether an Asylum channel of this name holds the surface's heights: its unit is a length and
-/// it is not the cantilever's amplitude or deflection, which are metres too but a feedback signal,
-/// not the topography.
-fn asylum_topography(name: &str, unit: &str) -> bool {
-    let base = asylum_base(name);
-    let base = base.strip_prefix("Nap").unwrap_or(&base);
-    length_unit_factor(unit).is_some()
-        && !base.starts_with("Amplitude")
-        && !base.starts_with("Deflection")
-}
-
-/// Unit of an Asylum channel from its name (see the module doc).
-fn asylum_unit(name: &str, note: &[(String, String)]) -> String {
-    let base = asylum_base(name);
     if let Some((_, unit)) = note.iter().find(|(k, _)| *k == format!("{base}Unit")) {
         return unit.clone();
     }
@@ -342,20 +324,15 @@ fn infos(wave: &Wave<'_>) -> Result<Vec<ChannelInfo>, FormatError> {
                         format!("layer {index}")
                     }
                 });
-            let named = asylum && index < wave.labels.len();
-            let unit = if named {
+            let unit = if asylum && index < wave.labels.len() {
                 asylum_unit(&name, &wave.note)
             } else {
                 wave.data_unit.clone()
             };
             ChannelInfo {
                 index,
-                topography: if named {
-                    asylum_topography(&name, &unit)
-                } else {
-                    length_unit_factor(&unit).is_some()
-                },
                 name,
+                topography: length_unit_factor(&unit).is_some(),
                 unit: Some(unit),
             }
         })

@@ -354,8 +354,22 @@ pub fn list_channels(
     format_channels(format, bytes, options)
 }
 
-/// The channels of a file in a known format.
+/// The channels of a file in a known format; `topography` says whether a channel can be read as
+/// heights (channel::holds_heights).
 pub fn format_channels(
+    format: Format,
+    bytes: &[u8],
+    options: &ReadOptions,
+) -> Result<Vec<ChannelInfo>, FormatError> {
+    let mut channels = format_channels_as_read(format, bytes, options)?;
+    for channel in &mut channels {
+        channel.topography = channel::holds_heights(channel);
+    }
+    Ok(channels)
+}
+
+/// The channels as the format's reader lists them (`topography`: a length unit).
+fn format_channels_as_read(
     format: Format,
     bytes: &[u8],
     options: &ReadOptions,
