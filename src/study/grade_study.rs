@@ -7,8 +7,10 @@
 //! A study is described by a [`StudyPlan`] (from a manifest or a folder, [`super::manifest`], or the
 //! synthetic demonstration, [`super::demo`]); [`run_study`] traces it. Each cell (one grade at one
 //! objective) is traced as [`super::gloss::trace_group`] traces a group of `gonio gloss`, with the
-//! lamp chosen from the cell's first map; the maps of a cell are read and traced in parallel, so
-//! reading one map overlaps with tracing another.
+//! lamp chosen from the cell's first readable map; the maps of a cell are read in parallel, then
+//! traced in parallel, a batch at a time, so that a study of many large maps does not hold them
+//! all in memory. A grade's measured curve is compared with each objective's mean traced
+//! indicatrix ([`super::curve_agreement`], the paper's Fig. 3).
 
 use super::agreement::{mean_confidence_interval, r_squared_identity, ranking_matches, spearman};
 use super::curve_agreement::{curve_agreement, CurveAgreement};
