@@ -183,7 +183,8 @@ impl HemisphereMap {
     }
     /// Bin index of a unit exit direction (upper hemisphere).
     pub fn bin_of(bins: &HemisphereBins, direction: DVec3) -> usize {
-        let u = (1.0 - direction.z).clamp(0.0, 1.0 - 1e-15);
+        // A horizontal exit (u = 1) falls in the last band.
+        let u = (1.0 - direction.z).max(0.0);
         let band = ((u * bins.polar_bins as f64) as usize).min(bins.polar_bins - 1);
         let mut az = super::fast_math::atan2(direction.y, direction.x);
         if az < 0.0 {
@@ -536,5 +537,14 @@ mod tests {
             (map.bin_solid_angle() * (bins.polar_bins * bins.azimuth_bins) as f64 - 2.0 * PI).abs()
                 < 1e-12
         );
+        // The zenith is in the first band, a horizontal exit (or one a rounding below the
+        // horizon) in the last, at its azimuth's sector.
+        assert_eq!(HemisphereMap::bin_of(&bins, DVec3::Z), 0);
+        let last_band = (bins.polar_bins - 1) * bins.azimuth_bins;
+        for z in [0.0, -1e-17] {
+            let direction = DVec3::new(0.0, 1.0, z);
+            let sector = bins.azimuth_bins / 4;
+            assert_eq!(HemisphereMap::bin_of(&bins, direction), last_band + sector);
+        }
     }
 }
