@@ -47,8 +47,8 @@ pub struct ChannelInfo {
     pub name: String,
     /// Unit of the channel's values as the file gives it (e.g. "m", "nm", "V", "deg").
     pub unit: Option<String>,
-    /// Whether the values are heights (a length unit, and not a name of an instrument's signal:
-    /// [`holds_heights`]): only those can be read as a height map.
+    /// Whether the values are heights (a length unit, and not the name of an instrument's signal
+    /// such as an AFM's amplitude or deflection): only those can be read as a height map.
     pub topography: bool,
 }
 
