@@ -214,6 +214,18 @@ fn number(value: Option<f64>, digits: usize) -> String {
     }
 }
 
+/// A table's header: "grade", the `extra` columns, then one column per objective.
+fn header_row(ui: &mut egui::Ui, report: &StudyReport, extra: &[&str]) {
+    ui.strong("grade");
+    for column in extra {
+        ui.strong(*column);
+    }
+    for m in &report.magnifications {
+        ui.strong(&m.label);
+    }
+    ui.end_row();
+}
+
 /// Tables 2 and 3 as the paper lays them out (a row per grade, a column per objective), and the
 /// agreement per objective.
 fn tables_ui(ui: &mut egui::Ui, report: &StudyReport) {
@@ -221,12 +233,7 @@ fn tables_ui(ui: &mut egui::Ui, report: &StudyReport) {
     egui::Grid::new("study-table-2")
         .striped(true)
         .show(ui, |ui| {
-            ui.strong("grade");
-            ui.strong("goniometer");
-            for m in &report.magnifications {
-                ui.strong(&m.label);
-            }
-            ui.end_row();
+            header_row(ui, report, &["goniometer"]);
             for (grade, measured) in &report.measured {
                 ui.label(grade);
                 ui.label(number(*measured, 2));
@@ -259,11 +266,7 @@ fn tables_ui(ui: &mut egui::Ui, report: &StudyReport) {
     egui::Grid::new("study-table-3")
         .striped(true)
         .show(ui, |ui| {
-            ui.strong("grade");
-            for m in &report.magnifications {
-                ui.strong(&m.label);
-            }
-            ui.end_row();
+            header_row(ui, report, &[]);
             for grade in &report.grades {
                 ui.label(grade);
                 for m in &report.magnifications {
@@ -297,11 +300,7 @@ fn curves_ui(ui: &mut egui::Ui, report: &StudyReport) {
     egui::Grid::new("study-curve-r2")
         .striped(true)
         .show(ui, |ui| {
-            ui.strong("grade");
-            for m in &report.magnifications {
-                ui.strong(&m.label);
-            }
-            ui.end_row();
+            header_row(ui, report, &[]);
             for (grade, _) in &report.measured_curves {
                 ui.label(grade);
                 for m in &report.magnifications {

@@ -56,14 +56,13 @@ fn wait_for(harness: &mut Harness<'static, GonioApp>, done: impl Fn(&mut GonioAp
     harness.run_steps(3);
 }
 
-#[test]
-fn a_grade_study_runs_in_the_background_and_shows_the_papers_tables() {
-    let dir = tempfile::tempdir().unwrap();
-    write_folder_study(dir.path());
-    let mut harness = harness();
-    open_studies_item(&mut harness, "Grade study…");
-    harness.get_by_label("Run the demo");
-    harness.state_mut().study_view_mut().path_text = dir.path().display().to_string();
+/// Runs the study at `path` from the Grade study window: it starts in the background (running,
+/// or already done), and its report is returned once it is done.
+fn run_in_window(
+    harness: &mut Harness<'static, GonioApp>,
+    path: &Path,
+) -> std::sync::Arc<gonio::study::grade_study::StudyReport> {
+    harness.state_mut().study_view_mut().path_text = path.display().to_string();
     harness.run_steps(2);
     harness.get_by_label("Run").click();
     harness.run_steps(1);
@@ -71,13 +70,23 @@ fn a_grade_study_runs_in_the_background_and_shows_the_papers_tables() {
         harness.state_mut().study_view_mut().is_running()
             || harness.state_mut().study_view_mut().report.is_some()
     );
-    wait_for(&mut harness, |app| !app.study_view_mut().is_running());
-    let report = harness
+    wait_for(harness, |app| !app.study_view_mut().is_running());
+    harness
         .state_mut()
         .study_view_mut()
         .report
         .clone()
-        .expect("a report");
+        .expect("a report")
+}
+
+#[test]
+fn a_grade_study_runs_in_the_background_and_shows_the_papers_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    write_folder_study(dir.path());
+    let mut harness = harness();
+    open_studies_item(&mut harness, "Grade study…");
+    harness.get_by_label("Run the demo");
+    let report = run_in_window(&mut harness, dir.path());
     let x50 = &report.magnifications[0];
     assert_eq!(x50.ranking_matches, Some(true));
     harness.get_by_label("Table 2: maximum of the indicatrix, normalised");
@@ -123,17 +132,7 @@ fn a_study_with_measured_curves_shows_their_agreement() {
     .unwrap();
     let mut harness = harness();
     open_studies_item(&mut harness, "Grade study…");
-    harness.state_mut().study_view_mut().path_text = manifest.display().to_string();
-    harness.run_steps(2);
-    harness.get_by_label("Run").click();
-    harness.run_steps(1);
-    wait_for(&mut harness, |app| !app.study_view_mut().is_running());
-    let report = harness
-        .state_mut()
-        .study_view_mut()
-        .report
-        .clone()
-        .expect("a report");
+    let report = run_in_window(&mut harness, &manifest);
     assert_eq!(report.measured_curves.len(), 2);
     harness.get_by_label("Measured curves: R² of the traced indicatrix (y = x, peak-normalised)");
     let q_minus = report.magnifications[0].grade("Q-").unwrap();
