@@ -98,6 +98,23 @@ fn method_colour(method: &str) -> RGBColor {
     }
 }
 
+/// The legend of `chart`'s labelled series, the same on every chart: a white box with a black
+/// border, the bundled font at `size` pixels, at `position`.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    size: u32,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((font(), size))
+        .position(position)
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
 /// Radius of a point's marker, pixels.
 const MARKER_RADIUS: i32 = 6;
 
@@ -322,15 +339,8 @@ pub fn speed_accuracy_chart(report: &AccuracyReport, path: &Path) -> Result<(), 
                     + Text::new(p.1.to_string(), offset, label_font.clone())
             }))
             .map_err(|e| e.to_string())?;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((font, 15))
-            // Nothing is both fast and accurate: the lower left stays free for the legend.
-            .position(SeriesLabelPosition::LowerLeft)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        // Nothing is both fast and accurate: the lower left stays free for the legend.
+        draw_legend(&mut chart, 15, SeriesLabelPosition::LowerLeft)?;
         Ok(())
     })
 }

@@ -2,7 +2,7 @@
 //! with [`super::chart`]'s bundled font): simulated against measured normalised maxima with the
 //! line y = x, the normalised maxima per objective, and the dispersion per grade and objective.
 
-use super::chart::{font, render_png, ChartError};
+use super::chart::{draw_legend, font, render_png, ChartError};
 use super::grade_study::StudyReport;
 use plotters::prelude::*;
 
@@ -211,14 +211,7 @@ fn simulated_against_measured(report: &StudyReport) -> Result<Vec<u8>, ChartErro
                 }))
                 .map_err(|e| e.to_string())?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((font, 15))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        draw_legend(&mut chart, 15, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     })
 }
@@ -330,14 +323,7 @@ fn curves(report: &StudyReport) -> Result<Vec<u8>, ChartError> {
                         .map_err(|e| e.to_string())?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((font, 12))
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperLeft)?;
         }
         Ok(())
     })
@@ -448,14 +434,7 @@ fn per_objective(
                             .map_err(|e| e.to_string())?;
                     }
                 }
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font((font, 15))
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(|e| e.to_string())?;
+                draw_legend(&mut chart, 15, SeriesLabelPosition::UpperRight)?;
             }};
         }
         if log {
@@ -639,14 +618,7 @@ pub fn representative_chart(
                 }
             }
         }
-        bottom
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((font, 14))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        draw_legend(&mut bottom, 14, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
