@@ -85,10 +85,25 @@ pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, For
                     ),
                 )
             })?;
-            let data = archive.read(index)?;
-            checksum::verify(points, points_md5.as_deref(), &data, &mut warnings);
-            let mut columns = points::decode_binary(&header, &data, &mut warnings)?;
-            drop(data);
+            let size_hint = archive.declared_size(index);
+            let mut columns = match points::HeightsStream::new(&header, size_hint) {
+                // Heights only (the usual layout): inflated, checked and decoded piece by piece.
+                Some(mut heights) => {
+                    let declared = points_md5.as_deref();
+                    let mut digest = checksum::StreamedDigest::new(points, declared, &mut warnings);
+                    archive.stream(index, &mut |piece| {
+                        digest.update(piece);
+                        heights.push(piece);
+                    })?;
+                    digest.finish(&mut warnings);
+                    heights.finish(&header, &mut warnings)?
+                }
+                None => {
+                    let data = archive.read(index)?;
+                    checksum::verify(points, points_md5.as_deref(), &data, &mut warnings);
+                    points::decode_binary(&header, &data, &mut warnings)?
+                }
+            };
             if let Some(valid) = valid {
                 match archive.find(&main.folder, valid) {
                     Some(index) => {

@@ -255,12 +255,8 @@ fn facts_of(
     let (nx, ny) = (map.nx(), map.ny());
     let (dx, dy) = (map.dx(), map.dy());
     let heights = map.heights();
-    // Two passes over the valid heights, each summing in order (no copy of the map).
-    let valid = || heights.iter().copied().filter(|h| h.is_finite());
-    let (count, sum) = valid().fold((0usize, 0.0f64), |(n, sum), h| (n + 1, sum + h));
-    let count = count.max(1) as f64;
-    let mean = sum / count;
-    let sq_m = (valid().map(|h| (h - mean).powi(2)).sum::<f64>() / count).sqrt();
+    let summary = map.summary();
+    let sq_m = summary.variance().unwrap_or(0.0).sqrt();
     let fits = lamp.spot_fits(map.width(), map.height());
     // A disk of radius r at distance d reaches below the mean plane when r > d cot(theta).
     let above_plane = lamp.radius * theta.cos() < lamp.distance * theta.sin();

@@ -1,3 +1,4 @@
+use super::valid_sums::{summarise, ValidSummary};
 use super::SurfaceError;
 
 /// Largest spacing and largest |height| a map may have, metres. A kilometre is far beyond any
@@ -41,8 +42,21 @@ pub struct HeightMap {
     dx: f64,
     dy: f64,
     heights: Vec<f64>,
+    /// The summary of the valid heights, once computed; reset whenever the heights may change.
+    summary: SummaryCache,
     /// Provenance of the map.
     pub metadata: Metadata,
+}
+
+/// A cache of what the heights determine: two maps with equal heights have equal summaries, so the
+/// cache takes no part in comparisons.
+#[derive(Debug, Clone, Default)]
+struct SummaryCache(std::sync::OnceLock<ValidSummary>);
+
+impl PartialEq for SummaryCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl HeightMap {
@@ -73,16 +87,24 @@ impl HeightMap {
         {
             return Err(SurfaceError::InvalidSpacing { dx, dy });
         }
-        for (k, h) in heights.iter_mut().enumerate() {
-            if !h.is_finite() {
-                *h = f64::NAN;
-            } else if h.abs() > MAX_LENGTH_M {
-                return Err(SurfaceError::ImplausibleHeight {
-                    height: *h,
-                    i: k % nx,
-                    j: k / nx,
-                });
-            }
+        // One pass for the summary, which says whether anything else needs to be done.
+        let summary = summarise(&heights);
+        if summary.min < -MAX_LENGTH_M || summary.max > MAX_LENGTH_M {
+            let k = heights
+                .iter()
+                .position(|h| h.is_finite() && h.abs() > MAX_LENGTH_M)
+                .unwrap_or(0);
+            return Err(SurfaceError::ImplausibleHeight {
+                height: heights[k],
+                i: k % nx,
+                j: k / nx,
+            });
+        }
+        if summary.count < heights.len() {
+            heights
+                .iter_mut()
+                .filter(|h| !h.is_finite())
+                .for_each(|h| *h = f64::NAN);
         }
         Ok(Self {
             nx,
@@ -90,6 +112,7 @@ impl HeightMap {
             dx,
             dy,
             heights,
+            summary: SummaryCache(summary.into()),
             metadata: Metadata::default(),
         })
     }
@@ -158,7 +181,18 @@ impl HeightMap {
     }
     /// Mutable heights; callers must keep masked points NaN (non-finite values are never valid).
     pub fn heights_mut(&mut self) -> &mut [f64] {
+        self.summary = SummaryCache::default();
         &mut self.heights
+    }
+    /// Count, mean, extremes and variance of the valid heights (computed once, kept until the
+    /// heights change).
+    pub(crate) fn summary(&self) -> ValidSummary {
+        *self.summary.0.get_or_init(|| summarise(&self.heights))
+    }
+    /// Records the summary of the heights as they are now, computed by the pass that changed them
+    /// (levelling), so that no later pass has to.
+    pub(super) fn record_summary(&mut self, summary: ValidSummary) {
+        self.summary = SummaryCache(summary.into());
     }
     /// Height at column `i`, row `j` (NaN when masked). Panics when out of range, like slice indexing.
     pub fn get(&self, i: usize, j: usize) -> f64 {
@@ -174,7 +208,7 @@ impl HeightMap {
     }
     /// Number of valid (measured) points.
     pub fn valid_count(&self) -> usize {
-        self.heights.iter().filter(|h| h.is_finite()).count()
+        self.summary().count
     }
     /// Fraction of points that are valid, 0..=1.
     pub fn valid_fraction(&self) -> f64 {
@@ -182,7 +216,7 @@ impl HeightMap {
     }
     /// Whether any point is masked.
     pub fn has_masked_points(&self) -> bool {
-        self.heights.iter().any(|h| !h.is_finite())
+        self.summary().count < self.heights.len()
     }
     /// Row `j` as a slice.
     pub fn row(&self, j: usize) -> &[f64] {
@@ -190,28 +224,17 @@ impl HeightMap {
     }
     /// Smallest and largest valid heights, or None when nothing is valid.
     pub fn height_range(&self) -> Option<(f64, f64)> {
-        let mut range: Option<(f64, f64)> = None;
-        for &h in self.heights.iter().filter(|h| h.is_finite()) {
-            range = Some(match range {
-                None => (h, h),
-                Some((lo, hi)) => (lo.min(h), hi.max(h)),
-            });
-        }
-        range
+        let summary = self.summary();
+        (summary.count > 0).then_some((summary.min, summary.max))
     }
     /// Mean of the valid heights, or None when nothing is valid.
     pub fn mean_height(&self) -> Option<f64> {
-        let (sum, count) = self
-            .heights
-            .iter()
-            .filter(|h| h.is_finite())
-            .fold((0.0, 0usize), |(s, c), &h| (s + h, c + 1));
-        (count > 0).then(|| sum / count as f64)
+        self.summary().mean()
     }
     /// A copy with every height multiplied by `factor` (unit conversion, z exaggeration).
     pub fn scaled_heights(&self, factor: f64) -> Self {
         let mut out = self.clone();
-        out.heights.iter_mut().for_each(|h| *h *= factor);
+        out.heights_mut().iter_mut().for_each(|h| *h *= factor);
         out
     }
 }
@@ -219,6 +242,25 @@ impl HeightMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_summary_follows_edits_of_the_heights() {
+        let mut map = HeightMap::new(2, 2, 1e-6, 1e-6, vec![1.0, 2.0, 3.0, 4.0]).unwrap();
+        assert_eq!(map.mean_height(), Some(2.5));
+        map.heights_mut()[3] = f64::NAN;
+        assert_eq!(map.mean_height(), Some(2.0));
+        assert_eq!(
+            (map.valid_count(), map.height_range()),
+            (3, Some((1.0, 3.0)))
+        );
+        assert!(map.has_masked_points());
+        let scaled = map.scaled_heights(2.0);
+        assert_eq!(scaled.mean_height(), Some(4.0));
+        let full = HeightMap::new(1, 2, 1e-6, 1e-6, vec![1.0, 2.0]).unwrap();
+        let (summarised, fresh) = (full.scaled_heights(2.0), full.scaled_heights(2.0));
+        assert_eq!(summarised.mean_height(), Some(3.0));
+        assert_eq!(summarised, fresh, "the cache is no part of equality");
+    }
 
     #[test]
     fn infinite_heights_become_masked() {

@@ -1,3 +1,4 @@
+use super::valid_sums::{lanes_total, Summariser, LANES};
 use super::{HeightMap, SurfaceError};
 
 /// How a map is levelled before analysis or tracing.
@@ -29,40 +30,50 @@ impl Plane {
 impl HeightMap {
     /// Least-squares plane through the valid points.
     pub fn fit_plane(&self) -> Result<Plane, SurfaceError> {
-        // Normal equations of z = a + b x + c y, accumulated about the centroid for conditioning.
-        let (mut n, mut sx, mut sy, mut sz) = (0.0f64, 0.0, 0.0, 0.0);
-        for j in 0..self.ny() {
-            let y = self.y_of(j);
-            for (i, &z) in self.row(j).iter().enumerate() {
-                if z.is_finite() {
-                    n += 1.0;
-                    sx += self.x_of(i);
-                    sy += y;
-                    sz += z;
-                }
+        // Normal equations of z = a + b x + c y, accumulated about the centroid for conditioning:
+        // a first pass for the centroid, a second for the moments about it, each row's sums kept
+        // in lanes (see `valid_sums`).
+        let xs: Vec<f64> = (0..self.nx()).map(|i| self.x_of(i)).collect();
+        let summary = self.summary();
+        let (n, mean_x, mean_y, mean_z) = if summary.count == self.heights().len() {
+            // Every point valid: the centroid of the grid, and the mean height known already.
+            let mean = |values: &mut dyn Iterator<Item = f64>, count: usize| {
+                values.sum::<f64>() / count as f64
+            };
+            (
+                summary.count as f64,
+                mean(&mut xs.iter().copied(), xs.len()),
+                mean(&mut (0..self.ny()).map(|j| self.y_of(j)), self.ny()),
+                summary.mean().unwrap_or(0.0),
+            )
+        } else {
+            let (mut n, mut sx, mut sy, mut sz) = (0.0f64, 0.0, 0.0, 0.0);
+            for j in 0..self.ny() {
+                let [count, sum_x, _, _, sum_z] = row_sums(self.row(j), &xs, 0.0);
+                n += count;
+                sx += sum_x;
+                sy += count * self.y_of(j);
+                sz += sum_z;
             }
-        }
+            (n, sx / n, sy / n, sz / n)
+        };
         if n < 3.0 {
             return Err(SurfaceError::TooFewValidPoints {
                 valid: n as usize,
                 operation: "plane levelling",
             });
         }
-        let (mx, my, mz) = (sx / n, sy / n, sz / n);
+        let (mx, my, mz) = (mean_x, mean_y, mean_z);
+        let xs: Vec<f64> = xs.iter().map(|x| x - mx).collect();
         let (mut sxx, mut syy, mut sxy, mut sxz, mut syz) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
         for j in 0..self.ny() {
             let y = self.y_of(j) - my;
-            for (i, &z) in self.row(j).iter().enumerate() {
-                if z.is_finite() {
-                    let x = self.x_of(i) - mx;
-                    let z = z - mz;
-                    sxx += x * x;
-                    syy += y * y;
-                    sxy += x * y;
-                    sxz += x * z;
-                    syz += y * z;
-                }
-            }
+            let [count, sum_x, sum_xx, sum_xz, sum_z] = row_sums(self.row(j), &xs, mz);
+            sxx += sum_xx;
+            syy += count * y * y;
+            sxy += sum_x * y;
+            sxz += sum_xz;
+            syz += sum_z * y;
         }
         let det = sxx * syy - sxy * sxy;
         let scale = (sxx * syy).max(f64::MIN_POSITIVE);
@@ -99,13 +110,16 @@ impl HeightMap {
         let plane = self.fit_plane()?;
         let nx = self.nx();
         let x: Vec<f64> = (0..nx).map(|i| self.x_of(i)).collect();
-        for j in 0..self.ny() {
-            let y = self.y_of(j);
-            let row = &mut self.heights_mut()[j * nx..(j + 1) * nx];
+        let y: Vec<f64> = (0..self.ny()).map(|j| self.y_of(j)).collect();
+        // The residuals' mean is zero up to rounding: summed about zero, in the same pass.
+        let mut summariser = Summariser::new(0.0);
+        for (row, &y) in self.heights_mut().chunks_exact_mut(nx).zip(&y) {
             for (h, &x) in row.iter_mut().zip(&x) {
                 *h -= plane.at(x, y);
             }
+            summariser.add(row);
         }
+        self.record_summary(summariser.finish());
         Ok(())
     }
 
@@ -129,6 +143,34 @@ impl HeightMap {
     pub fn apply_levelling(&self, levelling: Levelling) -> Result<HeightMap, SurfaceError> {
         self.clone().into_levelled(levelling)
     }
+}
+
+/// Over the valid points of one row, with x = `xs` and z = height - `mz`: the count and the
+/// sums of x, x^2, x z and z.
+fn row_sums(row: &[f64], xs: &[f64], mz: f64) -> [f64; 5] {
+    let mut sums = [[0.0f64; LANES]; 5];
+    let mut add = |lane: usize, height: f64, x: f64| {
+        let valid = height.is_finite();
+        let weight = if valid { 1.0 } else { 0.0 };
+        let z = if valid { height - mz } else { 0.0 };
+        let x = x * weight;
+        sums[0][lane] += weight;
+        sums[1][lane] += x;
+        sums[2][lane] += x * x;
+        sums[3][lane] += x * z;
+        sums[4][lane] += z;
+    };
+    let (heights, positions) = (row.chunks_exact(LANES), xs.chunks_exact(LANES));
+    let rest = heights.remainder().iter().zip(positions.remainder());
+    for (h, x) in heights.zip(positions) {
+        for lane in 0..LANES {
+            add(lane, h[lane], x[lane]);
+        }
+    }
+    for (lane, (&h, &x)) in rest.enumerate() {
+        add(lane, h, x);
+    }
+    sums.map(lanes_total)
 }
 
 #[cfg(test)]
@@ -170,6 +212,23 @@ mod tests {
         for h in levelled.heights().iter().filter(|h| h.is_finite()) {
             assert!(h.abs() < 1e-15);
         }
+    }
+
+    #[test]
+    fn the_summary_levelling_records_is_that_of_the_levelled_heights() {
+        let mut map = HeightMap::from_fn(37, 23, 1e-6, 1e-6, |x, y| {
+            2e-3 + 0.1 * x + 0.03 * y + 4e-8 * (x * 3e5).sin() * (y * 2e5).cos()
+        })
+        .unwrap();
+        map.heights_mut()[77] = f64::NAN;
+        let levelled = map.into_levelled(Levelling::Plane).unwrap();
+        let recorded = levelled.summary();
+        let fresh = crate::surface::valid_sums::summarise(levelled.heights());
+        assert_eq!(recorded.count, fresh.count);
+        assert_eq!((recorded.min, recorded.max), (fresh.min, fresh.max));
+        assert!(recorded.mean().unwrap().abs() < 1e-18);
+        let (a, b) = (recorded.variance().unwrap(), fresh.variance().unwrap());
+        assert!((a - b).abs() <= 1e-12 * b, "{a} {b}");
     }
 
     #[test]

@@ -11,6 +11,7 @@ mod levelling;
 mod resample;
 pub mod synthesis;
 mod units;
+pub(crate) mod valid_sums;
 mod window;
 
 pub use error::SurfaceError;

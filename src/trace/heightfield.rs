@@ -99,10 +99,11 @@ impl Heightfield {
                 "{px} x {py} points: at least 2 x 2 are needed"
             )));
         }
-        let mean_height = map
-            .mean_height()
-            .ok_or_else(|| HeightfieldError::NoSurface("no valid point".into()))?;
         let heights = map.heights();
+        let summary = map.summary();
+        let mean_height = summary
+            .mean()
+            .ok_or_else(|| HeightfieldError::NoSurface("no valid point".into()))?;
         let (cells_x, cells_y, z_stride, z) = match edges {
             EdgeMode::Clip => (
                 px - 1,
@@ -124,12 +125,10 @@ impl Heightfield {
                 (px, py, px + 1, z)
             }
         };
-        let mut z_min = f64::INFINITY;
-        let mut z_max = f64::NEG_INFINITY;
-        for &h in heights.iter().filter(|h| h.is_finite()) {
-            z_min = z_min.min(h - mean_height);
-            z_max = z_max.max(h - mean_height);
-        }
+        // Subtracting a constant keeps the order of the heights (rounding is monotonic), so the
+        // extremes relative to the mean are the extremes minus the mean, exactly.
+        let (z_min, z_max) = (summary.min - mean_height, summary.max - mean_height);
+        let holes_possible = summary.count < heights.len();
         // The levels' places in the pyramid.
         let mut levels = Vec::new();
         let (mut width, mut height, mut offset) = (cells_x, cells_y, 0);
@@ -155,6 +154,10 @@ impl Heightfield {
             .map(|(cj, row)| {
                 let below = &z[cj * z_stride..(cj + 1) * z_stride];
                 let above = &z[(cj + 1) * z_stride..(cj + 2) * z_stride];
+                if !holes_possible {
+                    level0_row_without_holes(&mut row[..cells_x], below, above);
+                    return (0, cells_x);
+                }
                 let (mut holes, mut valid) = (0, 0);
                 for (ci, cell) in row[..cells_x].iter_mut().enumerate() {
                     let corners = [below[ci], below[ci + 1], above[ci], above[ci + 1]];
@@ -329,6 +332,16 @@ impl Heightfield {
         } else {
             (sum / count as f64).sqrt()
         }
+    }
+}
+
+/// Level 0 of one row of cells of a map without masked points: the highest of each cell's four
+/// corners. Branch-free, so that it vectorises; the rounding up to f32 follows.
+fn level0_row_without_holes(cells: &mut [f32], below: &[f64], above: &[f64]) {
+    let higher = |a: f64, b: f64| if a > b { a } else { b };
+    let pairs = below.windows(2).zip(above.windows(2));
+    for (cell, (b, a)) in cells.iter_mut().zip(pairs) {
+        *cell = round_up_f32(higher(higher(b[0], b[1]), higher(a[0], a[1])));
     }
 }
 

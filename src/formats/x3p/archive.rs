@@ -120,6 +120,30 @@ impl<'a> Archive<'a> {
     /// Decompresses member `index`, refusing members larger than the limit (whatever size the
     /// archive declares, at most `limit + 1` bytes are ever inflated).
     pub fn read(&mut self, index: usize) -> Result<Vec<u8>, FormatError> {
+        // The declared size may lie: it only sizes the first allocation, capped at 64 MiB.
+        let capacity = self.declared_size(index).min(64 << 20) as usize;
+        let mut bytes = Vec::with_capacity(capacity);
+        self.stream(index, &mut |piece| bytes.extend_from_slice(piece))?;
+        Ok(bytes)
+    }
+
+    /// The uncompressed size the archive declares for member `index` (0 when it cannot say). It
+    /// may lie: use it for allocation hints only.
+    pub fn declared_size(&mut self, index: usize) -> u64 {
+        self.zip
+            .by_index_raw(index)
+            .map_or(0, |member| member.size())
+    }
+
+    /// Decompresses member `index` piece by piece (at most [`PIECE_BYTES`] at a time), handing
+    /// each piece to `sink`, so that a large member need not be held whole: the pieces stay in
+    /// the CPU's cache while the checksum and the decoder read them. The same limit as
+    /// [`Archive::read`]. Returns the member's size.
+    pub fn stream(
+        &mut self,
+        index: usize,
+        sink: &mut dyn FnMut(&[u8]),
+    ) -> Result<u64, FormatError> {
         let limit = self.max_member_bytes;
         let name = self.name(index).to_string();
         let too_large = |size: u64| FormatError::DecompressionLimit {
@@ -140,25 +164,40 @@ impl<'a> Archive<'a> {
         if declared > limit {
             return Err(too_large(declared));
         }
-        // The declared size may lie: it only sizes the first allocation, capped at 64 MiB.
-        let capacity = declared.min(64 << 20) as usize;
-        let mut bytes = Vec::with_capacity(capacity);
-        (&mut member)
-            .take(limit.saturating_add(1))
-            .read_to_end(&mut bytes)
-            .map_err(|error| match error.kind() {
-                std::io::ErrorKind::UnexpectedEof => FormatError::truncated(
-                    FORMAT,
-                    format!("member {name} ends before its compressed data does"),
-                ),
-                _ => FormatError::corrupt(FORMAT, format!("member {name} is damaged: {error}")),
-            })?;
-        if bytes.len() as u64 > limit {
-            return Err(too_large(bytes.len() as u64));
+        let mut reader = (&mut member).take(limit.saturating_add(1));
+        let mut piece = vec![0u8; PIECE_BYTES];
+        let mut total = 0u64;
+        loop {
+            let length = match reader.read(&mut piece) {
+                Ok(0) => break,
+                Ok(length) => length,
+                Err(error) if error.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(error) if error.kind() == std::io::ErrorKind::UnexpectedEof => {
+                    return Err(FormatError::truncated(
+                        FORMAT,
+                        format!("member {name} ends before its compressed data does"),
+                    ))
+                }
+                Err(error) => {
+                    return Err(FormatError::corrupt(
+                        FORMAT,
+                        format!("member {name} is damaged: {error}"),
+                    ))
+                }
+            };
+            total += length as u64;
+            if total > limit {
+                return Err(too_large(total));
+            }
+            sink(&piece[..length]);
         }
-        Ok(bytes)
+        Ok(total)
     }
 }
+
+/// Bytes inflated at a time by [`Archive::stream`]: well inside a core's L2 cache, beside the
+/// inflater's 32 KiB window.
+pub(super) const PIECE_BYTES: usize = 64 << 10;
 
 #[cfg(test)]
 mod tests {

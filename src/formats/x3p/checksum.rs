@@ -5,10 +5,11 @@ use md5::{Digest, Md5};
 
 /// Lower-case hexadecimal MD5 digest of `bytes`.
 pub(crate) fn md5_hex(bytes: &[u8]) -> String {
-    Md5::digest(bytes)
-        .iter()
-        .map(|byte| format!("{byte:02x}"))
-        .collect()
+    hex(&Md5::digest(bytes))
+}
+
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|byte| format!("{byte:02x}")).collect()
 }
 
 /// The digest a `md5checksum.hex` file holds: its first word (`<hex> *main.xml` or just `<hex>`).
@@ -25,23 +26,60 @@ fn is_digest(text: &str) -> bool {
 /// Compares the declared digest of `what` with the one of `bytes`, pushing a warning on mismatch
 /// or when the declaration is not a digest. No declaration: nothing to check.
 pub(super) fn verify(what: &str, declared: Option<&str>, bytes: &[u8], warnings: &mut Vec<String>) {
-    let Some(declared) = declared.map(str::trim).filter(|d| !d.is_empty()) else {
-        return;
-    };
-    if !is_digest(declared) {
-        warnings.push(format!(
-            "the MD5 checksum declared for {what} ('{}') is not a 32-digit hexadecimal digest; not checked",
-            super::header::clip(declared)
-        ));
-        return;
+    let mut digest = StreamedDigest::new(what, declared, warnings);
+    digest.update(bytes);
+    digest.finish(warnings);
+}
+
+/// The check of [`verify`] on content that arrives in pieces: `new`, `update` with each piece in
+/// order, then `finish`. Nothing is hashed when there is nothing to compare with.
+pub(super) struct StreamedDigest<'a> {
+    what: &'a str,
+    /// The declared digest and the hash of the content so far, when there is a digest to check.
+    check: Option<(&'a str, Md5)>,
+}
+
+impl<'a> StreamedDigest<'a> {
+    /// Starts the check of `what` against `declared`; a declaration that is not a digest is
+    /// reported at once.
+    pub fn new(what: &'a str, declared: Option<&'a str>, warnings: &mut Vec<String>) -> Self {
+        let declared = declared.map(str::trim).filter(|d| !d.is_empty());
+        let check = match declared {
+            None => None,
+            Some(declared) if is_digest(declared) => Some((declared, Md5::new())),
+            Some(declared) => {
+                warnings.push(format!(
+                    "the MD5 checksum declared for {what} ('{}') is not a 32-digit hexadecimal \
+                     digest; not checked",
+                    super::header::clip(declared)
+                ));
+                None
+            }
+        };
+        Self { what, check }
     }
-    let actual = md5_hex(bytes);
-    if !declared.eq_ignore_ascii_case(&actual) {
-        warnings.push(format!(
-            "MD5 checksum mismatch for {what}: the file declares {}, the content has {actual} \
-             (the file may be damaged or edited)",
-            declared.to_ascii_lowercase()
-        ));
+
+    /// Hashes the next piece of the content.
+    pub fn update(&mut self, piece: &[u8]) {
+        if let Some((_, hash)) = &mut self.check {
+            hash.update(piece);
+        }
+    }
+
+    /// Compares the content's digest with the declared one, pushing a warning on mismatch.
+    pub fn finish(self, warnings: &mut Vec<String>) {
+        let Some((declared, hash)) = self.check else {
+            return;
+        };
+        let actual = hex(&hash.finalize());
+        if !declared.eq_ignore_ascii_case(&actual) {
+            warnings.push(format!(
+                "MD5 checksum mismatch for {}: the file declares {}, the content has {actual} \
+                 (the file may be damaged or edited)",
+                self.what,
+                declared.to_ascii_lowercase()
+            ));
+        }
     }
 }
 
@@ -91,5 +129,23 @@ mod tests {
         assert_eq!(warnings.len(), 2);
         verify("x", None, b"abc", &mut warnings);
         assert_eq!(warnings.len(), 2);
+    }
+
+    #[test]
+    fn a_digest_fed_in_pieces_is_the_digest_of_the_whole() {
+        let content: Vec<u8> = (0..200_000u32).map(|k| (k * 7 + k / 3) as u8).collect();
+        let declared = md5_hex(&content);
+        for piece in [1, 63, 64, 4096, 200_000] {
+            let mut warnings = Vec::new();
+            let mut digest = StreamedDigest::new("data", Some(&declared), &mut warnings);
+            content.chunks(piece).for_each(|p| digest.update(p));
+            digest.finish(&mut warnings);
+            assert!(warnings.is_empty(), "pieces of {piece}: {warnings:?}");
+        }
+        let mut warnings = Vec::new();
+        let mut digest = StreamedDigest::new("data", Some(&declared), &mut warnings);
+        digest.update(&content[1..]);
+        digest.finish(&mut warnings);
+        assert_eq!(warnings.len(), 1, "one byte short is a mismatch");
     }
 }

@@ -43,14 +43,10 @@ fn set(column: &mut Option<Vec<f64>>, index: usize, value: f64) {
     }
 }
 
-/// Decodes `data.bin`. Its length must be what the header declares for all layers.
-pub(super) fn decode_binary(
-    header: &Header,
-    data: &[u8],
-    warnings: &mut Vec<String>,
-) -> Result<Columns, FormatError> {
-    let axes = header.stored_axes();
-    let record: usize = axes
+/// Bytes per point record of `data.bin`: the sizes of the stored axes.
+fn record_size(header: &Header) -> Result<usize, FormatError> {
+    let record: usize = header
+        .stored_axes()
         .iter()
         .filter_map(|a| a.stored().map(DataType::size))
         .sum();
@@ -60,6 +56,17 @@ pub(super) fn decode_binary(
             "no axis stores values in the point data",
         ));
     }
+    Ok(record)
+}
+
+/// Checks that `data.bin`'s `actual` length is what the header declares for all layers: shorter is
+/// an error, longer a warning.
+fn check_length(
+    header: &Header,
+    actual: u64,
+    record: usize,
+    warnings: &mut Vec<String>,
+) -> Result<(), FormatError> {
     let expected = (header.points as u64)
         .checked_mul(header.layers)
         .and_then(|n| n.checked_mul(record as u64))
@@ -69,7 +76,6 @@ pub(super) fn decode_binary(
                 "the header declares more binary data than can be addressed",
             )
         })?;
-    let actual = data.len() as u64;
     if actual < expected {
         return Err(FormatError::truncated(
             FORMAT,
@@ -88,27 +94,143 @@ pub(super) fn decode_binary(
             header.layers
         ));
     }
+    Ok(())
+}
+
+/// The usual layout, heights only (x and y incremental, z stored): its axis and type.
+fn heights_only(header: &Header) -> Option<(Axis, DataType)> {
     let incremental = |axis: &Axis| axis.kind == AxisKind::Incremental;
-    if let ([axis], true) = (
-        axes.as_slice(),
-        incremental(&header.x) && incremental(&header.y),
-    ) {
-        if let (Some(data_type), "CZ") = (axis.stored(), axis.name) {
-            // The usual layout, heights only: one pass over the records (the same values as below).
-            let convert =
-                |bytes: &[u8]| raw_value(data_type, bytes).map_or(f64::NAN, |raw| axis.metres(raw));
-            let z = data
-                .chunks_exact(record)
-                .take(header.points)
-                .map(convert)
-                .collect();
-            return Ok(Columns {
-                x: None,
-                y: None,
-                z,
-            });
-        }
+    if !(incremental(&header.x) && incremental(&header.y) && header.z.name == "CZ") {
+        return None;
     }
+    Some((header.z, header.z.stored()?))
+}
+
+/// Appends the heights of whole `records` (each `data_type.size()` bytes) to `z`, up to `points`.
+fn push_heights(z: &mut Vec<f64>, points: usize, axis: &Axis, data_type: DataType, records: &[u8]) {
+    let room = points - z.len();
+    let records = records.chunks_exact(data_type.size()).take(room);
+    // One loop per type, so that the conversion is not chosen again for every point.
+    match data_type {
+        DataType::Float64 => z.extend(
+            records.map(|b| axis.metres(f64::from_le_bytes(b.try_into().expect("8 bytes")))),
+        ),
+        DataType::Float32 => z.extend(records.map(|b| {
+            axis.metres(f64::from(f32::from_le_bytes(
+                b.try_into().expect("4 bytes"),
+            )))
+        })),
+        DataType::Int32 => z.extend(records.map(|b| {
+            axis.metres(f64::from(i32::from_le_bytes(
+                b.try_into().expect("4 bytes"),
+            )))
+        })),
+        DataType::Int16 => z.extend(records.map(|b| {
+            axis.metres(f64::from(i16::from_le_bytes(
+                b.try_into().expect("2 bytes"),
+            )))
+        })),
+    }
+}
+
+/// `data.bin` of the heights-only layout decoded as its bytes arrive, piece by piece (so that the
+/// member is never held whole): the same values and checks as [`decode_binary`].
+pub(super) struct HeightsStream {
+    points: usize,
+    axis: Axis,
+    data_type: DataType,
+    /// The heights decoded so far.
+    z: Vec<f64>,
+    /// The start of a record cut by the end of the last piece: `partial[..partial_length]`.
+    partial: [u8; 8],
+    partial_length: usize,
+    /// Bytes received.
+    received: u64,
+}
+
+impl HeightsStream {
+    /// A decoder for `header`'s point data when they are laid out as heights only (`None`
+    /// otherwise). `size_hint`, the member's declared size, bounds the first allocation.
+    pub fn new(header: &Header, size_hint: u64) -> Option<Self> {
+        let (axis, data_type) = heights_only(header)?;
+        let hinted = usize::try_from(size_hint / data_type.size() as u64).unwrap_or(usize::MAX);
+        Some(Self {
+            points: header.points,
+            axis,
+            data_type,
+            z: Vec::with_capacity(header.points.min(hinted)),
+            partial: [0; 8],
+            partial_length: 0,
+            received: 0,
+        })
+    }
+
+    /// Decodes the next piece of the member.
+    pub fn push(&mut self, mut piece: &[u8]) {
+        self.received += piece.len() as u64;
+        let size = self.data_type.size();
+        if self.partial_length > 0 {
+            // Complete the record the last piece cut.
+            let missing = (size - self.partial_length).min(piece.len());
+            self.partial[self.partial_length..self.partial_length + missing]
+                .copy_from_slice(&piece[..missing]);
+            self.partial_length += missing;
+            piece = &piece[missing..];
+            if self.partial_length < size {
+                return;
+            }
+            let record = &self.partial[..size];
+            push_heights(&mut self.z, self.points, &self.axis, self.data_type, record);
+            self.partial_length = 0;
+        }
+        let whole = piece.len() / size * size;
+        push_heights(
+            &mut self.z,
+            self.points,
+            &self.axis,
+            self.data_type,
+            &piece[..whole],
+        );
+        let rest = &piece[whole..];
+        self.partial[..rest.len()].copy_from_slice(rest);
+        self.partial_length = rest.len();
+    }
+
+    /// The heights, once the whole member was pushed; its length checked as [`decode_binary`]
+    /// checks it.
+    pub fn finish(
+        self,
+        header: &Header,
+        warnings: &mut Vec<String>,
+    ) -> Result<Columns, FormatError> {
+        check_length(header, self.received, self.data_type.size(), warnings)?;
+        Ok(Columns {
+            x: None,
+            y: None,
+            z: self.z,
+        })
+    }
+}
+
+/// Decodes `data.bin`. Its length must be what the header declares for all layers.
+pub(super) fn decode_binary(
+    header: &Header,
+    data: &[u8],
+    warnings: &mut Vec<String>,
+) -> Result<Columns, FormatError> {
+    let record = record_size(header)?;
+    check_length(header, data.len() as u64, record, warnings)?;
+    if let Some((axis, data_type)) = heights_only(header) {
+        // The usual layout, heights only: one pass over the records (the same values as below).
+        let mut z = Vec::with_capacity(header.points.min(data.len() / record));
+        push_heights(&mut z, header.points, &axis, data_type, data);
+        return Ok(Columns {
+            x: None,
+            y: None,
+            z,
+        });
+    }
+    let axes = header.stored_axes();
     let mut columns = Columns::new(header);
     for (index, point) in data.chunks_exact(record).take(header.points).enumerate() {
         let mut start = 0;
@@ -321,6 +443,54 @@ mod tests {
             decode_binary(&h, &raw[..7], &mut warnings),
             Err(FormatError::Truncated { .. })
         ));
+    }
+
+    const LINK: &str = "<DataLink><PointDataLink>d.bin</PointDataLink></DataLink>";
+
+    #[test]
+    fn heights_streamed_in_any_pieces_equal_the_whole_member_decoded() {
+        // Every type, pieces cutting records at every offset, a spare layer and trailing bytes.
+        for (code, size) in [("I", 2), ("L", 4), ("F", 4), ("D", 8)] {
+            let axes = format!(
+                "{INCREMENTAL}<CZ><AxisType>A</AxisType><DataType>{code}</DataType>\
+                 <Increment>0.5</Increment><Offset>-1</Offset></CZ>"
+            );
+            let (_, h) = header(&axes, 3, 2, 2, LINK);
+            let raw: Vec<u8> = (0..2 * 6 * size + 3)
+                .map(|k| (k * 37 % 251) as u8)
+                .collect();
+            let mut whole_warnings = Vec::new();
+            let whole = decode_binary(&h, &raw, &mut whole_warnings).unwrap();
+            assert_eq!(whole.z.len(), 6);
+            assert_eq!(whole_warnings.len(), 1, "{code}: the 3 trailing bytes");
+            for piece in 1..=raw.len() {
+                let mut stream = HeightsStream::new(&h, raw.len() as u64).unwrap();
+                raw.chunks(piece).for_each(|p| stream.push(p));
+                let mut warnings = Vec::new();
+                let columns = stream.finish(&h, &mut warnings).unwrap();
+                let bits = |z: &[f64]| z.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&columns.z),
+                    bits(&whole.z),
+                    "{code}, pieces of {piece}"
+                );
+                assert_eq!(warnings, whole_warnings);
+            }
+            let mut short = HeightsStream::new(&h, 0).unwrap();
+            short.push(&raw[..2 * 6 * size - 1]);
+            assert!(matches!(
+                short.finish(&h, &mut Vec::new()),
+                Err(FormatError::Truncated { .. })
+            ));
+        }
+        let absolute_x = "<CX><AxisType>A</AxisType><DataType>F</DataType></CX>\
+            <CY><AxisType>I</AxisType><Increment>1</Increment></CY>\
+            <CZ><AxisType>A</AxisType><DataType>F</DataType></CZ>";
+        let (_, h) = header(absolute_x, 2, 2, 1, LINK);
+        assert!(
+            HeightsStream::new(&h, 16).is_none(),
+            "x stored too: not heights only"
+        );
     }
 
     #[test]
