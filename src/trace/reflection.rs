@@ -128,16 +128,16 @@ impl Field {
     }
 }
 
-/// Unit vector perpendicular to the plane of `direction` and `normal`; `fallback` picks one at normal
-/// incidence (where every axis is an s axis).
+/// Unit vector perpendicular to the plane of `direction` and `normal`. At normal incidence, where
+/// every axis across the ray is an s axis (and r_p = -r_s, so the choice changes nothing), it is
+/// `fallback`: a unit vector perpendicular to `normal`, and so to the ray within 1e-12.
 fn s_axis(direction: DVec3, normal: DVec3, fallback: DVec3) -> DVec3 {
     let c = direction.cross(normal);
     let len = c.length();
     if len > 1e-12 {
         c / len
     } else {
-        let f = fallback - direction * fallback.dot(direction);
-        f.normalize_or(direction.any_orthonormal_vector())
+        fallback
     }
 }
 
@@ -195,6 +195,29 @@ mod tests {
                     (real - across.cross(d)).length() < 1e-15,
                     "phi {phi} theta {theta}"
                 );
+            }
+        }
+    }
+
+    /// At normal incidence r_p = -r_s and p turns with the ray, so every field comes back as r_s
+    /// times itself, whichever axis is taken for s; just off the normal the same, to 1e-12.
+    #[test]
+    fn at_normal_incidence_every_field_returns_scaled_by_r_s() {
+        let amplitudes = fresnel_amplitudes(1.0, 1.5, 0.3);
+        assert!((amplitudes.0 + amplitudes.1).norm() < 1e-15);
+        for normal in [DVec3::Z, DVec3::new(0.3, -0.2, 1.0).normalize()] {
+            for tilt in [0.0, 1e-13] {
+                let off = normal.any_orthonormal_vector() * tilt;
+                let incoming = -(normal + off).normalize();
+                let outgoing = reflect(incoming, normal);
+                let (u, w) = incoming.any_orthonormal_pair();
+                for e in [u, w, (u + 2.0 * w).normalize()] {
+                    let field = Field::real(e).reflected(incoming, outgoing, normal, amplitudes);
+                    let expected = [e.x, e.y, e.z].map(|c| amplitudes.0 * c);
+                    for (got, want) in [field.x, field.y, field.z].into_iter().zip(expected) {
+                        assert!((got - want).norm() < 1e-12, "normal {normal}, tilt {tilt}");
+                    }
+                }
             }
         }
     }
