@@ -34,25 +34,20 @@ impl HeightMap {
         // a first pass for the centroid, a second for the moments about it, each row's sums kept
         // in lanes (see `valid_sums`).
         let xs: Vec<f64> = (0..self.nx()).map(|i| self.x_of(i)).collect();
+        let ys: Vec<f64> = (0..self.ny()).map(|j| self.y_of(j)).collect();
         let summary = self.summary();
         let (n, mean_x, mean_y, mean_z) = if summary.count == self.heights().len() {
             // Every point valid: the centroid of the grid, and the mean height known already.
-            let mean = |values: &mut dyn Iterator<Item = f64>, count: usize| {
-                values.sum::<f64>() / count as f64
-            };
-            (
-                summary.count as f64,
-                mean(&mut xs.iter().copied(), xs.len()),
-                mean(&mut (0..self.ny()).map(|j| self.y_of(j)), self.ny()),
-                summary.mean().unwrap_or(0.0),
-            )
+            let mean = |values: &[f64]| values.iter().sum::<f64>() / values.len() as f64;
+            let mean_z = summary.mean().unwrap_or(0.0);
+            (summary.count as f64, mean(&xs), mean(&ys), mean_z)
         } else {
             let (mut n, mut sx, mut sy, mut sz) = (0.0f64, 0.0, 0.0, 0.0);
-            for j in 0..self.ny() {
+            for (j, &y) in ys.iter().enumerate() {
                 let [count, sum_x, _, _, sum_z] = row_sums(self.row(j), &xs, 0.0);
                 n += count;
                 sx += sum_x;
-                sy += count * self.y_of(j);
+                sy += count * y;
                 sz += sum_z;
             }
             (n, sx / n, sy / n, sz / n)
@@ -66,8 +61,8 @@ impl HeightMap {
         let (mx, my, mz) = (mean_x, mean_y, mean_z);
         let xs: Vec<f64> = xs.iter().map(|x| x - mx).collect();
         let (mut sxx, mut syy, mut sxy, mut sxz, mut syz) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
-        for j in 0..self.ny() {
-            let y = self.y_of(j) - my;
+        for (j, &y) in ys.iter().enumerate() {
+            let y = y - my;
             let [count, sum_x, sum_xx, sum_xz, sum_z] = row_sums(self.row(j), &xs, mz);
             sxx += sum_xx;
             syy += count * y * y;
