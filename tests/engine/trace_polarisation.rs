@@ -67,30 +67,44 @@ fn groove_trace_with_roulette(
 /// with probability Rs / 0.5 and goes on with weight 0.5, and its field must be scaled with it,
 /// or its second reflection would give it back its unboosted energy (a fifth of the closed form).
 /// The survivors are a binomial sample of the rays: the reflectance is Rs(45)^2 within five of its
-/// standard errors.
+/// standard errors. Grooves along y with the field along y, and grooves along x with the field
+/// along x: between the walls the ray runs across the grooves, so a field component across them
+/// lies along the ray and the next reflection drops it; each component is boosted where it
+/// counts in one of the two.
 #[test]
 fn russian_roulette_keeps_polarised_light_unbiased() {
     let n = 1.5;
     let material = Material::dielectric(n).unwrap();
-    let map = v_grooves(45.0, 8);
+    let along_y = v_grooves(45.0, 8);
     // s light along the grooves stays s at both walls (p light's Rp(45)^2 = 7e-5 would drown in
     // the rays near the ridges that leave after one bounce).
     let (rs, _) = rs_rp(45.0, n);
-    let (phi, polarisation, r) = (0.0, Polarisation::S, rs);
+    let (polarisation, r) = (Polarisation::S, rs);
     let threshold = 0.5;
-    let result = groove_trace_with_roulette(&map, 0.0, phi, polarisation, material, threshold);
-    let survive = r / threshold;
-    let rays = result.rays as f64;
-    // The reflectance is (survivors / rays) x 0.5 x r; its relative error is the binomial one,
-    // besides the rays near the ridges (under 0.5 %, at most 0.2 each).
-    let relative_error = ((1.0 - survive) / (survive * rays)).sqrt();
-    let expected = r * r;
-    assert!(result.roulette_killed > 0, "the roulette was played");
-    assert!(
-        (result.reflectance - expected).abs() < 5.0 * relative_error * expected + 0.005 * 0.2,
-        "{polarisation:?}: {} vs {expected} (relative error {relative_error})",
-        result.reflectance
-    );
+    for (map, phi) in [(transposed(&along_y), 90.0), (along_y, 0.0)] {
+        let result = groove_trace_with_roulette(&map, 0.0, phi, polarisation, material, threshold);
+        let survive = r / threshold;
+        let rays = result.rays as f64;
+        // The reflectance is (survivors / rays) x 0.5 x r; its relative error is the binomial
+        // one, besides the rays near the ridges (under 0.5 %, at most 0.2 each).
+        let relative_error = ((1.0 - survive) / (survive * rays)).sqrt();
+        let expected = r * r;
+        assert!(result.roulette_killed > 0, "the roulette was played");
+        assert!(
+            (result.reflectance - expected).abs() < 5.0 * relative_error * expected + 0.005 * 0.2,
+            "phi {phi}: {} vs {expected} (relative error {relative_error})",
+            result.reflectance
+        );
+    }
+}
+
+/// `map` with x and y exchanged (grooves along y become grooves along x).
+fn transposed(map: &gonio::surface::HeightMap) -> gonio::surface::HeightMap {
+    let (nx, ny) = (map.nx(), map.ny());
+    let heights = (0..nx)
+        .flat_map(|i| (0..ny).map(move |j| map.get(i, j)))
+        .collect();
+    gonio::surface::HeightMap::new(ny, nx, map.dy(), map.dx(), heights).unwrap()
 }
 
 /// The energy each ray that left after exactly `bounces` reflections carries: every such path on
