@@ -199,6 +199,31 @@ mod tests {
         }
     }
 
+    /// A ray the lamp's spread turns out of the plane of incidence still carries its field across
+    /// itself: s is `across` with its part along the ray removed, p is s x d, both unit.
+    #[test]
+    fn a_turned_ray_keeps_s_across_itself() {
+        let across = DVec3::new(-0.6f64.sin(), 0.6f64.cos(), 0.0);
+        for d in [
+            DVec3::new(0.3, 0.4, -0.8),
+            DVec3::new(-0.5, 0.1, -0.2),
+            DVec3::new(0.05, -0.02, -1.0),
+        ] {
+            let d = d.normalize();
+            assert!(
+                across.dot(d).abs() > 1e-3,
+                "the ray has a part along across"
+            );
+            let expected = (across - d * across.dot(d)).normalize();
+            let real = |f: Field| DVec3::new(f.x.re, f.y.re, f.z.re);
+            let s = real(Field::incident(d, Polarisation::S, across).unwrap());
+            let p = real(Field::incident(d, Polarisation::P, across).unwrap());
+            assert!((s - expected).length() < 1e-15, "{d}: s {s} vs {expected}");
+            assert!((p - expected.cross(d)).length() < 1e-15, "{d}: p {p}");
+            assert!(s.dot(d).abs() < 1e-15 && p.dot(d).abs() < 1e-15);
+        }
+    }
+
     /// At normal incidence r_p = -r_s and p turns with the ray, so every field comes back as r_s
     /// times itself, whichever axis is taken for s; just off the normal the same, to 1e-12.
     #[test]
