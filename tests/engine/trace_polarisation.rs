@@ -98,6 +98,39 @@ fn russian_roulette_keeps_polarised_light_unbiased() {
     }
 }
 
+/// The same for a field that is p at both walls: on a metal, where Rp(45) is large, with the
+/// roulette played after the first wall (threshold above Rp(45)). Between the walls the p field
+/// stands vertical, so this is where the boost of its z component counts.
+#[test]
+fn russian_roulette_keeps_a_p_field_unbiased_on_a_metal() {
+    let index = Complex64::new(1.2, 7.0);
+    let material = Material::from_index(ComplexIndex::new(index.re, index.im)).unwrap();
+    // Rp(45) from Fresnel's amplitude with the complex index, written here.
+    let c = 45f64.to_radians().cos();
+    let w = (index * index - (1.0 - c * c)).sqrt();
+    let rp = ((index * index * c - w) / (index * index * c + w)).norm_sqr();
+    let threshold = 0.95;
+    assert!(rp < threshold && rp > 0.5, "Rp(45) = {rp}");
+    let result = groove_trace_with_roulette(
+        &v_grooves(45.0, 8),
+        0.0,
+        0.0,
+        Polarisation::P,
+        material,
+        threshold,
+    );
+    let survive = rp / threshold;
+    let relative_error = ((1.0 - survive) / (survive * result.rays as f64)).sqrt();
+    let expected = rp * rp;
+    assert!(result.roulette_killed > 0, "the roulette was played");
+    // Besides the binomial error, the rays near the ridges (under 0.5 %, at most Rp each).
+    assert!(
+        (result.reflectance - expected).abs() < 5.0 * relative_error * expected + 0.005 * rp,
+        "{} vs {expected} (relative error {relative_error})",
+        result.reflectance
+    );
+}
+
 /// `map` with x and y exchanged (grooves along y become grooves along x).
 fn transposed(map: &gonio::surface::HeightMap) -> gonio::surface::HeightMap {
     let (nx, ny) = (map.nx(), map.ny());
