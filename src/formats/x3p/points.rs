@@ -28,6 +28,7 @@ impl Columns {
     }
 }
 
+#[inline(always)]
 fn raw_value(data_type: DataType, bytes: &[u8]) -> Option<f64> {
     Some(match data_type {
         DataType::Int16 => f64::from(i16::from_le_bytes(bytes.try_into().ok()?)),
@@ -110,26 +111,16 @@ fn heights_only(header: &Header) -> Option<(Axis, DataType)> {
 fn push_heights(z: &mut Vec<f64>, points: usize, axis: &Axis, data_type: DataType, records: &[u8]) {
     let room = points - z.len();
     let records = records.chunks_exact(data_type.size()).take(room);
-    // One loop per type, so that the conversion is not chosen again for every point.
+    // One loop per type (`raw_value` with a constant type), so that the conversion is not chosen
+    // again for every point.
+    let metres = |data_type| {
+        move |b: &[u8]| raw_value(data_type, b).map_or(f64::NAN, |raw| axis.metres(raw))
+    };
     match data_type {
-        DataType::Float64 => z.extend(
-            records.map(|b| axis.metres(f64::from_le_bytes(b.try_into().expect("8 bytes")))),
-        ),
-        DataType::Float32 => z.extend(records.map(|b| {
-            axis.metres(f64::from(f32::from_le_bytes(
-                b.try_into().expect("4 bytes"),
-            )))
-        })),
-        DataType::Int32 => z.extend(records.map(|b| {
-            axis.metres(f64::from(i32::from_le_bytes(
-                b.try_into().expect("4 bytes"),
-            )))
-        })),
-        DataType::Int16 => z.extend(records.map(|b| {
-            axis.metres(f64::from(i16::from_le_bytes(
-                b.try_into().expect("2 bytes"),
-            )))
-        })),
+        DataType::Float64 => z.extend(records.map(metres(DataType::Float64))),
+        DataType::Float32 => z.extend(records.map(metres(DataType::Float32))),
+        DataType::Int32 => z.extend(records.map(metres(DataType::Int32))),
+        DataType::Int16 => z.extend(records.map(metres(DataType::Int16))),
     }
 }
 
