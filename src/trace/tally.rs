@@ -83,9 +83,12 @@ impl Tally {
         bounces: u32,
     ) {
         self.escaped += weight;
-        let b = bounces as usize;
-        if b >= 1 && b <= self.escaped_by_bounces.len() {
-            self.escaped_by_bounces[b - 1] += weight;
+        // An escaping ray has reflected 1 to max_bounces times: slot bounces - 1 (0 wraps off the end).
+        if let Some(slot) = self
+            .escaped_by_bounces
+            .get_mut((bounces as usize).wrapping_sub(1))
+        {
+            *slot += weight;
         }
         self.bounce_weighted += weight * bounces as f64;
         let (t_e, e_h, across) = geometry.decompose(e);
@@ -180,5 +183,61 @@ impl Tally {
 fn add(a: &mut [f64], b: &[f64]) {
     for (x, y) in a.iter_mut().zip(b) {
         *x += y;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::{DiskReceptor, HemisphereBins, Receptor};
+    use std::mem::{size_of, size_of_val};
+
+    /// The batch size of a trace rests on this count: every vector's contents, by their types.
+    #[test]
+    fn memory_bytes_counts_every_vector_by_its_element_size() {
+        let receptor = Receptor {
+            disk: Some(DiskReceptor {
+                radius: 1e-3,
+                distance: 0.1,
+                position: None,
+            }),
+            hemisphere: Some(HemisphereBins {
+                polar_bins: 7,
+                azimuth_bins: 11,
+            }),
+            ..Receptor::default()
+        };
+        let geometry = ReceptorGeometry::new(&receptor, 75f64.to_radians(), 0.0);
+        let tally = Tally::new(&geometry, 5);
+        let contents = size_of_val(&tally.escaped_by_bounces[..])
+            + size_of_val(&tally.bounce_histogram[..])
+            + size_of_val(&tally.cones[..])
+            + size_of_val(&tally.disk_indicatrix[..])
+            + size_of_val(&tally.hemisphere[..]);
+        let lengths = [
+            tally.escaped_by_bounces.len(),
+            tally.bounce_histogram.len(),
+            tally.cones.len(),
+            tally.disk_indicatrix.len(),
+            tally.hemisphere.len(),
+        ];
+        assert_eq!(lengths[..2], [5, 6]);
+        assert!(lengths.iter().all(|&n| n > 2), "{lengths:?}");
+        assert_eq!(tally.memory_bytes(), size_of::<Tally>() + contents);
+    }
+
+    /// Energy escaping after 0 bounces or more than the slots hold has no bounce class; after 1
+    /// to max_bounces it lands in its own.
+    #[test]
+    fn escaped_energy_lands_in_its_bounce_class() {
+        let geometry = ReceptorGeometry::new(&Receptor::default(), 0.3, 0.0);
+        let mut tally = Tally::new(&geometry, 3);
+        let up = DVec3::Z;
+        for (bounces, weight) in [(0, 1.0), (1, 2.0), (3, 4.0), (4, 8.0)] {
+            tally.escape(&geometry, up, DVec3::ZERO, weight, bounces);
+        }
+        assert_eq!(tally.escaped_by_bounces, [2.0, 0.0, 4.0]);
+        assert_eq!(tally.escaped, 15.0);
+        assert_eq!(tally.bounce_weighted, 2.0 + 12.0 + 32.0);
     }
 }
