@@ -99,6 +99,40 @@ fn flat_map_reflects_exactly_fresnel() {
     }
 }
 
+/// A tilted mirror sends the whole collimated lamp one way: the lobe's mean is the direction the
+/// law of reflection gives about the tilted normal, and both spreads are zero. (On a flat map the
+/// lobe sits on the specular angle, where a wrong sign or a lost term in the mean's offset from it
+/// cannot show.)
+#[test]
+fn a_tilted_mirror_turns_the_lobe_to_its_reflected_direction() {
+    let theta = 45f64.to_radians();
+    // The lamp at phi = 0 lies towards +x; V(t) = (-sin t, 0, cos t).
+    let incoming = -glam::DVec3::new(theta.sin(), 0.0, theta.cos());
+    for (slope_x, slope_y) in [(0.05, 0.0), (-0.03, 0.0), (0.0, 0.04), (-0.03, 0.02)] {
+        let map =
+            HeightMap::from_fn(128, 128, 1e-6, 1e-6, |x, y| slope_x * x + slope_y * y).unwrap();
+        let field = Heightfield::new(&map, EdgeMode::Clip).unwrap();
+        let mut c = config(45.0, 2_000, EdgeMode::Clip);
+        c.material = Material::perfect_mirror();
+        let r = trace(&field, &c).unwrap();
+        assert!((r.reflectance - 1.0).abs() < 1e-12, "{}", r.reflectance);
+        let normal = glam::DVec3::new(-slope_x, -slope_y, 1.0).normalize();
+        let e = incoming - 2.0 * incoming.dot(normal) * normal;
+        let t_e = (-e.x).atan2(e.z).to_degrees();
+        assert!(
+            (r.lobe.in_plane_mean_deg - t_e).abs() < 1e-9,
+            "slopes ({slope_x}, {slope_y}): mean {} against {t_e}",
+            r.lobe.in_plane_mean_deg
+        );
+        assert!(
+            r.lobe.in_plane_std_deg < 1e-5 && r.lobe.out_of_plane_std_deg < 1e-5,
+            "slopes ({slope_x}, {slope_y}): spreads {:?} (the exit leaves the plane by {} deg)",
+            r.lobe,
+            e.y.asin().to_degrees()
+        );
+    }
+}
+
 #[test]
 fn clip_edges_lose_a_spot_larger_than_the_map() {
     // A 63 um wide map under a lamp of radius 20 um at 75 deg: the spot (77 um long) overflows.
