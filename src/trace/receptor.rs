@@ -520,6 +520,76 @@ mod tests {
         assert_eq!(specular.disk_view, specular.view(1.2));
     }
 
+    /// A disk of radius r at distance d subtends the half-angle atan(r / d) from the map's
+    /// centre: an exit line from there crosses it within that angle of its axis and misses it
+    /// beyond (asin(r / d), the cone of a sphere of radius r, would be 30 deg here). From any
+    /// other point the line crosses the disk's plane at point + e (d - v . point) / (v . e), and
+    /// hits where that lies within r of the centre; lines leaving away from the disk, or from
+    /// beyond its plane, miss.
+    #[test]
+    fn the_disk_is_hit_where_the_exit_line_crosses_it() {
+        let disk = DiskReceptor {
+            radius: 0.5,
+            distance: 1.0,
+            position: Some(0.3),
+        };
+        let receptor = Receptor {
+            disk: Some(disk),
+            ..Receptor::default()
+        };
+        let g = ReceptorGeometry::new(&receptor, 1.0, 0.4);
+        let v = g.disk_view;
+        let side = v.cross(DVec3::Z).normalize();
+        let up = side.cross(v);
+        let half_angle = (disk.radius / disk.distance).atan().to_degrees();
+        for (degrees, hit) in [
+            (0.0, true),
+            (15.0, true),
+            (half_angle - 0.1, true),
+            (half_angle + 0.1, false),
+            (29.0, false),
+            (60.0, false),
+        ] {
+            let angle = f64::to_radians(degrees);
+            for across in [side, up, -side] {
+                let e = v * angle.cos() + across * angle.sin();
+                assert_eq!(
+                    g.disk_hit(&disk, v, DVec3::ZERO, e),
+                    hit,
+                    "{degrees} deg from the axis"
+                );
+            }
+        }
+        // From an off-centre point, aimed at points of the disk's plane inside and outside it.
+        let centre = v * disk.distance;
+        for point in [
+            side * 0.2 + DVec3::X * 0.05,
+            -up * 0.3,
+            DVec3::new(0.1, -0.2, 0.0),
+        ] {
+            for (offset, hit) in [(0.0, true), (0.45, true), (0.55, false), (0.9, false)] {
+                for direction in [side, up, (side + up).normalize()] {
+                    let target = centre + direction * offset;
+                    let e = (target - point).normalize();
+                    assert_eq!(
+                        g.disk_hit(&disk, v, point, e),
+                        hit,
+                        "from {point} to {offset} m off the centre"
+                    );
+                }
+            }
+            assert!(
+                !g.disk_hit(&disk, v, point, -v),
+                "leaving away from the disk"
+            );
+        }
+        let beyond = centre + v * 0.1;
+        assert!(
+            !g.disk_hit(&disk, v, beyond, v),
+            "from beyond the disk's plane"
+        );
+    }
+
     #[test]
     fn hemisphere_bins_have_equal_solid_angle_and_round_trip() {
         let bins = HemisphereBins::default();
