@@ -29,7 +29,7 @@ use grid::Along;
 use header::{Header, Storage};
 
 /// Name used in errors.
-const FORMAT: &str = "X3P";
+pub(super) const FORMAT: &str = "X3P";
 
 /// Whether the bytes look like an X3P archive: a zip (local header magic `PK\x03\x04`) that names a
 /// `main.xml` member (a zip without one is not X3P).

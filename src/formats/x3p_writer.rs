@@ -20,7 +20,20 @@ const POINTS: &str = "bindata/data.bin";
 const VALID: &str = "bindata/valid.bin";
 
 /// Serialises a map as an ISO 25178-72 X3P archive (float64, valid.bin, MD5 checksums).
+///
+/// Errors: a map of a single row or column ([`FormatError::NotAnArealMap`]): the X3P reader takes
+/// such a grid for a profile and refuses it, so it is not written either.
 pub fn x3p_bytes(map: &HeightMap) -> Result<Vec<u8>, FormatError> {
+    if map.nx() < 2 || map.ny() < 2 {
+        return Err(FormatError::not_areal(
+            super::x3p::FORMAT,
+            format!(
+                "its {} x {} grid is a single line of points, a profile",
+                map.nx(),
+                map.ny()
+            ),
+        ));
+    }
     let mut points = Vec::with_capacity(map.heights().len().saturating_mul(8));
     let mut valid = vec![0u8; map.heights().len().div_ceil(8)];
     for (index, &height) in map.heights().iter().enumerate() {

@@ -22,6 +22,7 @@ mod formats_x3p;
 mod grade_study;
 mod model_choice;
 mod optics_reference;
+mod properties;
 mod roughness_reference;
 mod speed_accuracy;
 mod stability;
