@@ -125,8 +125,9 @@ impl Receptor {
             }
         }
         if let Some(h) = &self.hemisphere {
-            if h.polar_bins == 0 || h.azimuth_bins == 0 || h.polar_bins * h.azimuth_bins > 4_000_000
-            {
+            // A checked product: bin counts from a file can be large enough to wrap it.
+            let bins = h.polar_bins.checked_mul(h.azimuth_bins);
+            if h.polar_bins == 0 || h.azimuth_bins == 0 || bins.is_none_or(|n| n > 4_000_000) {
                 return bad("hemisphere bins must be positive and at most 4 million".into());
             }
         }
@@ -397,6 +398,22 @@ mod tests {
         assert!(disk(&|d| d.position = Some(right)).is_err());
         assert!(disk(&|d| d.position = Some(right * 0.999)).is_ok());
         assert!(disk(&|d| d.position = Some(f64::NAN)).is_err());
+        // The hemisphere map: each count positive, at most 4 million bins, a product that
+        // overflows refused rather than wrapped.
+        let bins = |polar_bins, azimuth_bins| {
+            with(&|r| {
+                r.hemisphere = Some(HemisphereBins {
+                    polar_bins,
+                    azimuth_bins,
+                })
+            })
+        };
+        assert!(bins(0, 90).is_err());
+        assert!(bins(45, 0).is_err());
+        assert!(bins(2000, 2000).is_ok());
+        assert!(bins(2000, 2001).is_err());
+        assert!(bins(1 << 40, 1 << 40).is_err());
+        assert!(bins(1, 1).is_ok());
     }
 
     #[test]
