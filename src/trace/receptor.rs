@@ -433,6 +433,32 @@ mod tests {
         );
     }
 
+    /// The disk receptor's loop starts at `first_view_from(t)`: it must be the first viewing angle
+    /// at or above t (a later one would drop disks, an earlier one only costs time), the number
+    /// of angles above the last, and 0 below the first.
+    #[test]
+    fn first_view_from_is_the_first_angle_at_or_above() {
+        let receptor = Receptor {
+            view_min: (-30f64).to_radians(),
+            view_max: 60f64.to_radians(),
+            view_step: 0.5f64.to_radians(),
+            ..Receptor::default()
+        };
+        let g = ReceptorGeometry::new(&receptor, 1.0, 0.3);
+        let angles = receptor.view_angles();
+        let step = receptor.view_step;
+        // Points between the angles (a share of a step past each), and beyond both ends.
+        for k in -20..(angles.len() as i64 + 20) {
+            for share in [0.01, 0.37, 0.99] {
+                let t = receptor.view_min + (k as f64 + share) * step;
+                let first = angles.partition_point(|&a| a < t);
+                assert_eq!(g.first_view_from(t), first, "t = {t}");
+            }
+        }
+        assert_eq!(g.first_view_from(-3.0), 0);
+        assert_eq!(g.first_view_from(3.0), angles.len());
+    }
+
     #[test]
     fn cone_indices_match_brute_force() {
         let r = Receptor {
