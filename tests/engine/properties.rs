@@ -19,7 +19,7 @@ use proptest::test_runner::{Config, RngSeed};
 fn fixed(cases: u32) -> Config {
     Config {
         cases,
-        rng_seed: RngSeed::Fixed(0x676f_6e69_6f),
+        rng_seed: RngSeed::Fixed(0x67_6f6e_696f),
         failure_persistence: None,
         ..Config::default()
     }
