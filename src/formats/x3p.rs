@@ -29,7 +29,19 @@ use grid::Along;
 use header::{Header, Storage};
 
 /// Name used in errors.
-pub(super) const FORMAT: &str = "X3P";
+const FORMAT: &str = "X3P";
+
+/// The error for a grid of a single row or column, which X3P readers take for a profile: the
+/// reader refuses to read one and the writer to write one.
+pub(super) fn single_line(
+    size_x: impl std::fmt::Display,
+    size_y: impl std::fmt::Display,
+) -> FormatError {
+    FormatError::not_areal(
+        FORMAT,
+        format!("its {size_x} x {size_y} grid is a single line of points, a profile"),
+    )
+}
 
 /// Whether the bytes look like an X3P archive: a zip (local header magic `PK\x03\x04`) that names a
 /// `main.xml` member (a zip without one is not X3P).

@@ -25,14 +25,7 @@ const VALID: &str = "bindata/valid.bin";
 /// such a grid for a profile and refuses it, so it is not written either.
 pub fn x3p_bytes(map: &HeightMap) -> Result<Vec<u8>, FormatError> {
     if map.nx() < 2 || map.ny() < 2 {
-        return Err(FormatError::not_areal(
-            super::x3p::FORMAT,
-            format!(
-                "its {} x {} grid is a single line of points, a profile",
-                map.nx(),
-                map.ny()
-            ),
-        ));
+        return Err(super::x3p::single_line(map.nx(), map.ny()));
     }
     let mut points = Vec::with_capacity(map.heights().len().saturating_mul(8));
     let mut valid = vec![0u8; map.heights().len().div_ceil(8)];

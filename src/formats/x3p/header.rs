@@ -317,10 +317,7 @@ impl Header {
         };
         let points = limits.check_grid(FORMAT, size_x, size_y)?;
         if size_x < 2 || size_y < 2 {
-            return Err(FormatError::not_areal(
-                FORMAT,
-                format!("its {size_x} x {size_y} grid is a single line of points, a profile"),
-            ));
+            return Err(super::single_line(size_x, size_y));
         }
         let layers = count(document, "Record3/MatrixDimension/SizeZ")?.unwrap_or(1);
         if layers == 0 {
