@@ -130,3 +130,13 @@ pub fn gonio(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// `map` with x and y exchanged: point (i, j) becomes (j, i), and dx and dy swap (grooves along y
+/// become grooves along x).
+pub fn transposed(map: &gonio::surface::HeightMap) -> gonio::surface::HeightMap {
+    let (nx, ny) = (map.nx(), map.ny());
+    let heights = (0..nx)
+        .flat_map(|i| (0..ny).map(move |j| map.get(i, j)))
+        .collect();
+    gonio::surface::HeightMap::new(ny, nx, map.dy(), map.dx(), heights).unwrap()
+}

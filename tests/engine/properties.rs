@@ -6,6 +6,7 @@
 //! and the X3P writer's exact round trip. The inputs come from a fixed seed: the same on every
 //! run.
 
+use crate::common::transposed;
 use gonio::formats::{read_format, x3p_bytes, Format, FormatError, ReadOptions};
 use gonio::optics::{fresnel_complex, fresnel_p, fresnel_s, ComplexIndex, Material, Polarisation};
 use gonio::roughness::{amplitude, slopes};
@@ -50,16 +51,6 @@ fn any_map() -> impl Strategy<Value = HeightMap> {
                 .prop_map(move |heights| HeightMap::new(nx, ny, dx, dy, heights).unwrap())
         },
     )
-}
-
-/// The map with rows and columns swapped (point (i, j) becomes (j, i)) and dx, dy swapped.
-fn transposed(map: &HeightMap) -> HeightMap {
-    let (nx, ny) = (map.nx(), map.ny());
-    let heights = (0..nx)
-        .flat_map(|i| (0..ny).map(move |j| (i, j)))
-        .map(|(i, j)| map.get(i, j))
-        .collect();
-    HeightMap::new(ny, nx, map.dy(), map.dx(), heights).unwrap()
 }
 
 /// The map turned by 180 degrees in its plane (point (i, j) becomes (nx-1-i, ny-1-j)).

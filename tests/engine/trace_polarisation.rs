@@ -2,6 +2,7 @@
 //! closed forms where the planes of incidence coincide, and against a Jones-matrix product written
 //! here from first principles where they do not.
 
+use crate::common::transposed;
 use crate::trace_physics::v_grooves;
 use glam::DVec3;
 use gonio::optics::{ComplexIndex, Material, Polarisation};
@@ -129,15 +130,6 @@ fn russian_roulette_keeps_a_p_field_unbiased_on_a_metal() {
         "{} vs {expected} (relative error {relative_error})",
         result.reflectance
     );
-}
-
-/// `map` with x and y exchanged (grooves along y become grooves along x).
-fn transposed(map: &gonio::surface::HeightMap) -> gonio::surface::HeightMap {
-    let (nx, ny) = (map.nx(), map.ny());
-    let heights = (0..nx)
-        .flat_map(|i| (0..ny).map(move |j| map.get(i, j)))
-        .collect();
-    gonio::surface::HeightMap::new(ny, nx, map.dy(), map.dx(), heights).unwrap()
 }
 
 /// The energy each ray that left after exactly `bounces` reflections carries: every such path on
