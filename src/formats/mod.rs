@@ -413,20 +413,8 @@ pub fn read_format(
     bytes: &[u8],
     options: &ReadOptions,
 ) -> Result<HeightMap, FormatError> {
-    let single_channel = !matches!(
-        format,
-        Format::Nanoscope
-            | Format::Nid
-            | Format::Mi
-            | Format::Ibw
-            | Format::Opd
-            | Format::Plu
-            | Format::Gwy
-    );
-    if single_channel {
-        channel::check_single(format.name(), &options.channel)?;
-    }
-    let mut map = match format {
+    check_channel_choice(format, options)?;
+    let map = match format {
         Format::Al3d => al3d::read(bytes, options),
         Format::X3p => x3p::read(bytes, options),
         Format::Sur => sur::read(bytes, options),
@@ -446,6 +434,29 @@ pub fn read_format(
         Format::Xyz => xyz::read(bytes, options),
         Format::Png | Format::Tiff => height_image::read(bytes, options),
     }?;
+    checked_map(format, map)
+}
+
+/// Refuses a channel choice that a single-channel format cannot honour.
+fn check_channel_choice(format: Format, options: &ReadOptions) -> Result<(), FormatError> {
+    let single_channel = !matches!(
+        format,
+        Format::Nanoscope
+            | Format::Nid
+            | Format::Mi
+            | Format::Ibw
+            | Format::Opd
+            | Format::Plu
+            | Format::Gwy
+    );
+    if single_channel {
+        channel::check_single(format.name(), &options.channel)?;
+    }
+    Ok(())
+}
+
+/// The map a reader returned, refused when no point is valid, its source format recorded.
+fn checked_map(format: Format, mut map: HeightMap) -> Result<HeightMap, FormatError> {
     if map.valid_count() == 0 {
         return Err(FormatError::Surface {
             format: format.name(),
@@ -484,6 +495,40 @@ pub fn load(path: impl AsRef<Path>, options: &ReadOptions) -> Result<HeightMap, 
     let bytes = read_file(path)?;
     let extension = path.extension().and_then(|e| e.to_str());
     read_bytes(&bytes, extension, options)
+}
+
+/// Reads several files, one result per file: what [`load`] gives for each, faster for X3P files,
+/// whose checksums are computed together ([`x3p::read_together`]). A study reads its maps so, a few
+/// per thread.
+pub fn load_together<P: AsRef<Path>>(
+    paths: &[P],
+    options: &ReadOptions,
+) -> Vec<Result<HeightMap, FormatError>> {
+    let mut maps: Vec<Option<Result<HeightMap, FormatError>>> = Vec::with_capacity(paths.len());
+    let mut together: Vec<(usize, Vec<u8>)> = Vec::new();
+    for (k, path) in paths.iter().enumerate() {
+        let path = path.as_ref();
+        let extension = path.extension().and_then(|e| e.to_str());
+        let map = match read_file(path) {
+            Err(error) => Some(Err(error)),
+            Ok(bytes) => match detect_or_fail(&bytes, extension) {
+                Ok(Format::X3p) if check_channel_choice(Format::X3p, options).is_ok() => {
+                    together.push((k, bytes));
+                    None
+                }
+                Ok(format) => Some(read_format(format, &bytes, options)),
+                Err(error) => Some(Err(error)),
+            },
+        };
+        maps.push(map);
+    }
+    let bytes: Vec<&[u8]> = together.iter().map(|(_, bytes)| bytes.as_slice()).collect();
+    for ((k, _), map) in together.iter().zip(x3p::read_together(&bytes, options)) {
+        maps[*k] = Some(map.and_then(|map| checked_map(Format::X3p, map)));
+    }
+    maps.into_iter()
+        .map(|map| map.expect("every file has its result"))
+        .collect()
 }
 
 /// Helper for readers: builds the map, turning a surface error into a format error.

@@ -18,6 +18,7 @@ pub(super) mod checksum;
 mod document;
 mod grid;
 mod header;
+mod md5;
 pub(super) mod metadata;
 mod points;
 
@@ -52,122 +53,302 @@ pub(crate) fn detect(bytes: &[u8]) -> bool {
 
 /// Reads the first layer of an X3P surface as a height map in metres.
 pub(crate) fn read(bytes: &[u8], options: &ReadOptions) -> Result<HeightMap, FormatError> {
-    let mut archive = Archive::open(bytes, &options.limits)?;
-    let main = archive.main_xml()?;
-    let main_bytes = archive.read(main.index)?;
-    let document = Document::parse(document::xml_text(&main_bytes)?)?;
-    let header = Header::read(&document, &options.limits)?;
-    let mut warnings = Vec::new();
+    let mut maps = read_together(&[bytes], options);
+    maps.pop().expect("one file, one result")
+}
 
-    let checksum_link = document
-        .text("Record4/ChecksumFile")
-        .filter(|t| !t.is_empty())
-        .unwrap_or("md5checksum.hex");
-    match archive.find(&main.folder, checksum_link) {
-        Some(index) => {
-            let content = archive.read(index)?;
-            match checksum::digest_in_checksum_file(&content) {
-                Some(digest) => {
-                    checksum::verify("main.xml", Some(&digest), &main_bytes, &mut warnings)
-                }
-                None => warnings.push(format!(
-                    "the X3P checksum file {} holds no MD5 digest; main.xml was not checked",
-                    archive.name(index)
-                )),
-            }
-        }
-        None => warnings.push(format!(
-            "the X3P archive has no checksum file {checksum_link}; main.xml was not checked"
-        )),
-    }
+/// Reads several X3P files, one result per file: what [`read`] gives for each, faster. Their point
+/// data are inflated in turn, a piece of each file at a time, so that the pieces' MD5 digests are
+/// computed together ([`md5::Md5::update_together`]): hashing is as costly as inflating and one
+/// stream at a time leaves most of the CPU idle.
+pub(crate) fn read_together(
+    files: &[&[u8]],
+    options: &ReadOptions,
+) -> Vec<Result<HeightMap, FormatError>> {
+    let mut opened: Vec<Result<Opened, FormatError>> = files
+        .iter()
+        .map(|bytes| Opened::open(bytes, options))
+        .collect();
+    let failures = stream_together(&mut opened);
+    opened
+        .into_iter()
+        .zip(failures)
+        .map(|(opened, failure)| match failure {
+            Some(error) => Err(error),
+            None => opened.and_then(Opened::finish),
+        })
+        .collect()
+}
 
-    let mut columns = match &header.storage {
-        Storage::Binary {
-            points,
-            points_md5,
-            valid,
-            valid_md5,
-        } => {
-            let index = archive.find(&main.folder, points).ok_or_else(|| {
-                FormatError::corrupt(
-                    FORMAT,
-                    format!(
-                        "main.xml links the point data {}, which the archive does not hold",
-                        header::clip(points)
-                    ),
-                )
-            })?;
-            let size_hint = archive.declared_size(index);
-            let mut columns = match points::HeightsStream::new(&header, size_hint) {
-                // Heights only (the usual layout): inflated, checked and decoded piece by piece.
-                Some(mut heights) => {
-                    let declared = points_md5.as_deref();
-                    let mut digest = checksum::StreamedDigest::new(points, declared, &mut warnings);
-                    archive.stream(index, &mut |piece| {
-                        digest.update(piece);
-                        heights.push(piece);
-                    })?;
-                    digest.finish(&mut warnings);
-                    heights.finish(&header, &mut warnings)?
-                }
-                None => {
-                    let data = archive.read(index)?;
-                    checksum::verify(points, points_md5.as_deref(), &data, &mut warnings);
-                    points::decode_binary(&header, &data, &mut warnings)?
-                }
-            };
-            if let Some(valid) = valid {
-                match archive.find(&main.folder, valid) {
-                    Some(index) => {
-                        let bits = archive.read(index)?;
-                        checksum::verify(valid, valid_md5.as_deref(), &bits, &mut warnings);
-                        points::apply_valid_bits(&mut columns.z, &bits)?;
+/// An X3P file read up to its point data: [`Opened::open`] reads the document, its header and the
+/// checksum of `main.xml`, and decodes point data that are not heights only; heights-only data are
+/// then streamed ([`stream_together`]); [`Opened::finish`] applies the mask and builds the map.
+struct Opened<'a> {
+    archive: Archive<'a>,
+    folder: String,
+    header: Header,
+    metadata: crate::surface::Metadata,
+    warnings: Vec<String>,
+    points: Points,
+}
+
+/// The point data of an opened file.
+enum Points {
+    /// Already decoded: a text list, or records that are not heights only.
+    Decoded(points::Columns),
+    /// Heights only, still to be inflated from member `index` (named `name`, with the declared
+    /// MD5 digest `md5`) by `heights`.
+    Streamed {
+        index: usize,
+        name: String,
+        md5: Option<String>,
+        heights: points::HeightsStream,
+    },
+}
+
+impl<'a> Opened<'a> {
+    fn open(bytes: &'a [u8], options: &ReadOptions) -> Result<Self, FormatError> {
+        let mut archive = Archive::open(bytes, &options.limits)?;
+        let main = archive.main_xml()?;
+        let main_bytes = archive.read(main.index)?;
+        let document = Document::parse(document::xml_text(&main_bytes)?)?;
+        let header = Header::read(&document, &options.limits)?;
+        let mut warnings = Vec::new();
+
+        let checksum_link = document
+            .text("Record4/ChecksumFile")
+            .filter(|t| !t.is_empty())
+            .unwrap_or("md5checksum.hex");
+        match archive.find(&main.folder, checksum_link) {
+            Some(index) => {
+                let content = archive.read(index)?;
+                match checksum::digest_in_checksum_file(&content) {
+                    Some(digest) => {
+                        checksum::verify("main.xml", Some(&digest), &main_bytes, &mut warnings)
                     }
                     None => warnings.push(format!(
-                        "main.xml links the valid-point mask {}, which the archive does not hold; \
-                         every non-NaN point was taken as valid",
-                        header::clip(valid)
+                        "the X3P checksum file {} holds no MD5 digest; main.xml was not checked",
+                        archive.name(index)
                     )),
                 }
             }
-            columns
+            None => warnings.push(format!(
+                "the X3P archive has no checksum file {checksum_link}; main.xml was not checked"
+            )),
         }
-        Storage::Text => points::decode_text(&header, &document, &mut warnings)?,
-    };
 
-    if header.layers > 1 {
-        warnings.push(format!(
-            "the X3P file holds {} layers; only the first was read",
-            header.layers
-        ));
+        let points = match &header.storage {
+            Storage::Binary {
+                points, points_md5, ..
+            } => {
+                let index = archive.find(&main.folder, points).ok_or_else(|| {
+                    FormatError::corrupt(
+                        FORMAT,
+                        format!(
+                            "main.xml links the point data {}, which the archive does not hold",
+                            header::clip(points)
+                        ),
+                    )
+                })?;
+                let size_hint = archive.declared_size(index);
+                match points::HeightsStream::new(&header, size_hint) {
+                    // Heights only (the usual layout): inflated, checked and decoded piece by
+                    // piece, later.
+                    Some(heights) => Points::Streamed {
+                        index,
+                        name: points.clone(),
+                        md5: points_md5.clone(),
+                        heights,
+                    },
+                    None => {
+                        let data = archive.read(index)?;
+                        checksum::verify(points, points_md5.as_deref(), &data, &mut warnings);
+                        Points::Decoded(points::decode_binary(&header, &data, &mut warnings)?)
+                    }
+                }
+            }
+            Storage::Text => {
+                Points::Decoded(points::decode_text(&header, &document, &mut warnings)?)
+            }
+        };
+        let metadata = metadata::metadata(&document);
+        Ok(Self {
+            archive,
+            folder: main.folder,
+            header,
+            metadata,
+            warnings,
+            points,
+        })
     }
-    if header.rotated {
-        warnings.push(
-            "the X3P file places its data with a rotation (Record1/Axes/Rotation); heights are read \
-             in the instrument's own axes and the rotation is ignored"
-                .to_string(),
-        );
-    }
-    if let Some(data_type) = header.z.stored().filter(|t| t.is_float()) {
-        if header.z.increment != 1.0 {
+
+    /// The map, once the point data are decoded: the valid-point mask applied, the grid's
+    /// spacings read, the warnings of the whole read in its metadata.
+    fn finish(self) -> Result<HeightMap, FormatError> {
+        let Self {
+            mut archive,
+            folder,
+            header,
+            mut metadata,
+            mut warnings,
+            points,
+        } = self;
+        let mut columns = match points {
+            Points::Decoded(columns) => columns,
+            Points::Streamed { heights, .. } => heights.finish(&header, &mut warnings)?,
+        };
+        if let Storage::Binary {
+            valid: Some(valid),
+            valid_md5,
+            ..
+        } = &header.storage
+        {
+            match archive.find(&folder, valid) {
+                Some(index) => {
+                    let bits = archive.read(index)?;
+                    checksum::verify(valid, valid_md5.as_deref(), &bits, &mut warnings);
+                    points::apply_valid_bits(&mut columns.z, &bits)?;
+                }
+                None => warnings.push(format!(
+                    "main.xml links the valid-point mask {}, which the archive does not hold; \
+                     every non-NaN point was taken as valid",
+                    header::clip(valid)
+                )),
+            }
+        }
+
+        if header.layers > 1 {
             warnings.push(format!(
-                "CZ Increment {:e} was applied to the {} heights as ISO 25178-72 says; some writers \
-                 (x3ptools) store metres and leave another Increment, so check the height scale",
-                header.z.increment,
-                if data_type.code() == 'F' { "float32" } else { "float64" }
+                "the X3P file holds {} layers; only the first was read",
+                header.layers
             ));
         }
-    }
+        if header.rotated {
+            warnings.push(
+                "the X3P file places its data with a rotation (Record1/Axes/Rotation); heights are \
+                 read in the instrument's own axes and the rotation is ignored"
+                    .to_string(),
+            );
+        }
+        if let Some(data_type) = header.z.stored().filter(|t| t.is_float()) {
+            if header.z.increment != 1.0 {
+                warnings.push(format!(
+                    "CZ Increment {:e} was applied to the {} heights as ISO 25178-72 says; some \
+                     writers (x3ptools) store metres and leave another Increment, so check the \
+                     height scale",
+                    header.z.increment,
+                    if data_type.code() == 'F' {
+                        "float32"
+                    } else {
+                        "float64"
+                    }
+                ));
+            }
+        }
 
-    let dx = grid::spacing(&header.x, columns.x.as_deref(), header.nx, Along::Columns)?;
-    let dy = grid::spacing(&header.y, columns.y.as_deref(), header.nx, Along::Rows)?;
-    let heights = std::mem::take(&mut columns.z);
-    drop(columns);
-    let mut map = super::build_map(FORMAT, header.nx, header.ny, dx, dy, heights)?;
-    let mut meta = metadata::metadata(&document);
-    meta.warnings = warnings;
-    map.metadata = meta;
-    Ok(map)
+        let dx = grid::spacing(&header.x, columns.x.as_deref(), header.nx, Along::Columns)?;
+        let dy = grid::spacing(&header.y, columns.y.as_deref(), header.nx, Along::Rows)?;
+        let heights = std::mem::take(&mut columns.z);
+        drop(columns);
+        let mut map = super::build_map(FORMAT, header.nx, header.ny, dx, dy, heights)?;
+        metadata.warnings = warnings;
+        map.metadata = metadata;
+        Ok(map)
+    }
+}
+
+/// One file's heights-only point data being streamed by [`stream_together`].
+struct Stream<'o, 'a> {
+    /// The file's position among those read together.
+    file: usize,
+    member: archive::Member<'o, 'a>,
+    digest: checksum::StreamedDigest<'o>,
+    heights: &'o mut points::HeightsStream,
+    warnings: &'o mut Vec<String>,
+}
+
+/// Streams the heights-only point data of every opened file, a piece of each in turn: each piece
+/// is decoded, and the pieces' digests are computed together, while the pieces are in the cache.
+/// Returns, per file, the error that ended its stream.
+fn stream_together(opened: &mut [Result<Opened<'_>, FormatError>]) -> Vec<Option<FormatError>> {
+    let mut failures: Vec<Option<FormatError>> = opened.iter().map(|_| None).collect();
+    let mut streams: Vec<Stream> = Vec::new();
+    for (file, opened) in opened.iter_mut().enumerate() {
+        let Ok(Opened {
+            archive,
+            points:
+                Points::Streamed {
+                    index,
+                    name,
+                    md5,
+                    heights,
+                },
+            warnings,
+            ..
+        }) = opened
+        else {
+            continue;
+        };
+        match archive.member(*index) {
+            Ok(member) => {
+                let digest = checksum::StreamedDigest::new(name, md5.as_deref(), warnings);
+                streams.push(Stream {
+                    file,
+                    member,
+                    digest,
+                    heights,
+                    warnings,
+                });
+            }
+            Err(error) => failures[file] = Some(error),
+        }
+    }
+    let mut pieces: Vec<Vec<u8>> = streams
+        .iter()
+        .map(|_| vec![0u8; archive::PIECE_BYTES])
+        .collect();
+    let mut lengths = vec![0usize; streams.len()];
+    while !streams.is_empty() {
+        // Inflate and decode the next piece of every stream.
+        let mut k = 0;
+        while k < streams.len() {
+            match streams[k].member.fill(&mut pieces[k]) {
+                Ok(length) => {
+                    streams[k].heights.push(&pieces[k][..length]);
+                    lengths[k] = length;
+                    k += 1;
+                }
+                Err(error) => {
+                    let stream = streams.swap_remove(k);
+                    pieces.swap_remove(k);
+                    lengths.swap_remove(k);
+                    failures[stream.file] = Some(error);
+                }
+            }
+        }
+        // Hash the pieces together.
+        let (mut hashes, mut hashed): (Vec<&mut md5::Md5>, Vec<&[u8]>) = (Vec::new(), Vec::new());
+        for ((stream, piece), &length) in streams.iter_mut().zip(&pieces).zip(&lengths) {
+            if let Some(hash) = stream.digest.hash() {
+                hashes.push(hash);
+                hashed.push(&piece[..length]);
+            }
+        }
+        md5::Md5::update_together(&mut hashes, &hashed);
+        // A piece shorter than the buffer was its member's last.
+        let mut k = 0;
+        while k < streams.len() {
+            if lengths[k] < pieces[k].len() {
+                let stream = streams.swap_remove(k);
+                pieces.swap_remove(k);
+                lengths.swap_remove(k);
+                stream.digest.finish(stream.warnings);
+            } else {
+                k += 1;
+            }
+        }
+    }
+    failures
 }
 
 #[cfg(test)]

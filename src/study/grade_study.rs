@@ -86,6 +86,52 @@ impl MapSource {
         };
         map.into_levelled(Levelling::Plane).map_err(|e| failed(&e))
     }
+
+    /// The maps of `sources`, one result per source: what [`MapSource::load`] gives for each, with
+    /// the files read together ([`crate::formats::load_together`]).
+    pub fn load_together(
+        sources: &[MapSource],
+        read: &ReadOptions,
+    ) -> Vec<Result<HeightMap, StudyError>> {
+        let paths: Vec<&std::path::Path> = sources
+            .iter()
+            .filter_map(|source| match source {
+                MapSource::File(path) => Some(path.as_path()),
+                MapSource::Synthetic { .. } => None,
+            })
+            .collect();
+        let mut files = crate::formats::load_together(&paths, read).into_iter();
+        sources
+            .iter()
+            .map(|source| match source {
+                MapSource::File(_) => {
+                    let failed = |e: &dyn std::fmt::Display| {
+                        StudyError::Input(format!("{}: {e}", source.name()))
+                    };
+                    let map = files.next().expect("one result per file");
+                    map.map_err(|e| failed(&e))?
+                        .into_levelled(Levelling::Plane)
+                        .map_err(|e| failed(&e))
+                }
+                MapSource::Synthetic { .. } => source.load(read),
+            })
+            .collect()
+    }
+}
+
+/// Most maps one thread reads together (their checksums in one set of SIMD lanes).
+const MAPS_READ_TOGETHER: usize = 8;
+
+/// The maps `range` as groups that threads read together: as few groups as give every thread the
+/// same number, each of at most [`MAPS_READ_TOGETHER`] maps, their sizes differing by one at most.
+fn read_groups(range: std::ops::Range<usize>, threads: usize) -> Vec<std::ops::Range<usize>> {
+    let count = range.len();
+    let threads = threads.max(1);
+    let groups = (threads * count.div_ceil(threads * MAPS_READ_TOGETHER)).clamp(1, count.max(1));
+    (0..groups)
+        .map(|g| range.start + g * count / groups..range.start + (g + 1) * count / groups)
+        .filter(|group| !group.is_empty())
+        .collect()
 }
 
 /// Most bytes of map files (or synthetic heights) a cell reads before it traces them: a cell's
@@ -518,22 +564,30 @@ fn trace_cell(
     let mut traced: Vec<Option<super::gloss::MapGloss>> = Vec::with_capacity(cell.maps.len());
     for batch in batches(&cell.maps, rayon::current_num_threads(), budget) {
         let offset = batch.start;
-        let loaded: Vec<Option<HeightMap>> = cell.maps[batch]
-            .par_iter()
-            .map(|source| {
+        let groups = read_groups(batch, rayon::current_num_threads());
+        let loaded: Vec<Vec<Option<HeightMap>>> = groups
+            .into_par_iter()
+            .map(|group| {
                 if cancelled.load(Ordering::Relaxed) {
                     return Err(StudyError::Cancelled);
                 }
-                match source.load(read) {
-                    Ok(map) => Ok(Some(map)),
-                    Err(error) => {
-                        skip(source, error)?;
-                        on_map();
-                        Ok(None)
-                    }
-                }
+                let sources = &cell.maps[group];
+                let maps = MapSource::load_together(sources, read);
+                sources
+                    .iter()
+                    .zip(maps)
+                    .map(|(source, map)| match map {
+                        Ok(map) => Ok(Some(map)),
+                        Err(error) => {
+                            skip(source, error)?;
+                            on_map();
+                            Ok(None)
+                        }
+                    })
+                    .collect::<Result<Vec<_>, _>>()
             })
             .collect::<Result<_, _>>()?;
+        let loaded: Vec<Option<HeightMap>> = loaded.into_iter().flatten().collect();
         if lamp_and_config.is_none() {
             if let Some(first) = loaded.iter().flatten().next() {
                 let info = MapInfo::of(first);
@@ -648,6 +702,35 @@ mod tests {
             ny,
             seed: 1,
         }
+    }
+
+    #[test]
+    fn read_groups_cover_the_batch_evenly_in_groups_of_at_most_the_lane_count() {
+        for threads in [1, 2, 3, 8] {
+            for count in [0, 1, 2, 5, 8, 16, 17, 20, 100] {
+                let range = 7..7 + count;
+                let groups = read_groups(range.clone(), threads);
+                let covered: Vec<usize> = groups.iter().flat_map(|g| g.clone()).collect();
+                assert_eq!(
+                    covered,
+                    range.collect::<Vec<_>>(),
+                    "{threads} threads, {count} maps"
+                );
+                let sizes: Vec<usize> = groups.iter().map(|g| g.len()).collect();
+                let (smallest, largest) = (sizes.iter().min(), sizes.iter().max());
+                if let (Some(&smallest), Some(&largest)) = (smallest, largest) {
+                    assert!(
+                        largest <= MAPS_READ_TOGETHER && largest - smallest <= 1,
+                        "{sizes:?}"
+                    );
+                    if count >= threads {
+                        assert_eq!(sizes.len() % threads, 0, "every thread as many: {sizes:?}");
+                    }
+                }
+            }
+        }
+        // The paper's cell on two threads: four groups of five.
+        assert_eq!(read_groups(0..20, 2), vec![0..5, 5..10, 10..15, 15..20]);
     }
 
     #[test]

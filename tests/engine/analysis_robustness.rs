@@ -99,7 +99,7 @@ fn mutants(text: &[u8], sections: &[(usize, usize)]) -> Vec<(String, Vec<u8>)> {
 /// An X3P archive rebuilt with `main_xml` and its MD5 (so that the checksum does not reject it
 /// before the header is parsed); every other entry copied.
 fn rezip_x3p(original: &[u8], main_xml: &[u8]) -> Vec<u8> {
-    use md5::{Digest, Md5};
+    use md5_reference::{Digest, Md5};
     let mut archive = zip::ZipArchive::new(std::io::Cursor::new(original)).expect("a zip");
     let mut out = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let options = zip::write::SimpleFileOptions::default();

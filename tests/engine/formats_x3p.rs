@@ -4,7 +4,8 @@
 //! REFERENCE-VALUES.md, x3p/x3pio/README.md) and from decoding the raw members independently here.
 
 use gonio::formats::{
-    detect_format, load, read_format, write_x3p, x3p_bytes, Format, FormatError, ReadOptions,
+    detect_format, load, load_together, read_format, write_x3p, x3p_bytes, Format, FormatError,
+    ReadOptions,
 };
 use gonio::surface::HeightMap;
 use std::io::{Read, Write};
@@ -58,8 +59,8 @@ fn rezip(members: &[(String, Vec<u8>)]) -> Vec<u8> {
 }
 
 fn md5_hex(bytes: &[u8]) -> String {
-    use md5::Digest;
-    md5::Md5::digest(bytes)
+    use md5_reference::Digest;
+    md5_reference::Md5::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
@@ -755,4 +756,94 @@ fn heike_samples_keep_their_rows_and_columns() {
             );
         }
     }
+}
+
+/// A map large enough for its point data to span several pieces of the streamed inflate, so that
+/// maps read together have their digests computed in SIMD lanes.
+fn larger_map(seed: u64) -> HeightMap {
+    let s = seed as f64;
+    HeightMap::from_fn(300, 200, 0.5e-6, 0.5e-6, |x, y| {
+        1e-7 * ((x * (2.1e5 + 1e4 * s)).sin()
+            + (y * 3.3e5).cos()
+            + (x * y * 1e11 * (1.0 + s)).sin())
+    })
+    .unwrap()
+}
+
+#[test]
+fn reading_files_together_gives_what_reading_each_gives() {
+    let folder = tempfile::tempdir().unwrap();
+    let mut paths: Vec<PathBuf> = Vec::new();
+    let mut samples = Vec::new();
+    all_samples(&data(""), &mut samples);
+    paths.extend(samples.iter().map(|relative| data(relative)));
+    // Other formats, a missing file and an empty one among them.
+    paths.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/sur/sur-2.sur"));
+    paths.push(folder.path().join("missing.x3p"));
+    std::fs::write(folder.path().join("empty.x3p"), b"").unwrap();
+    paths.push(folder.path().join("empty.x3p"));
+    // Ten larger maps, more than one set of lanes holds: one with a flipped height byte (a
+    // checksum warning), one cut short (an error on opening), one with damaged compressed data in
+    // the middle of its point data (an error while streaming), the others intact.
+    for seed in 0..10u64 {
+        let bytes = x3p_bytes(&larger_map(seed)).unwrap();
+        let bytes = match seed {
+            3 => {
+                let mut edited = members(&bytes);
+                for (name, content) in &mut edited {
+                    if name == "bindata/data.bin" {
+                        content[8 * 4321 + 2] ^= 0x10;
+                    }
+                }
+                rezip(&edited)
+            }
+            6 => bytes[..bytes.len() / 2].to_vec(),
+            8 => {
+                let mut damaged = bytes;
+                let middle = damaged.len() / 2;
+                damaged[middle..middle + 64].fill(0xff);
+                damaged
+            }
+            _ => bytes,
+        };
+        let path = folder.path().join(format!("larger-{seed}.x3p"));
+        std::fs::write(&path, bytes).unwrap();
+        paths.push(path);
+    }
+    let options = ReadOptions::default();
+    let together = load_together(&paths, &options);
+    assert_eq!(together.len(), paths.len());
+    let mut warned = 0;
+    for (path, map) in paths.iter().zip(&together) {
+        let what = path.display().to_string();
+        match (load(path, &options), map) {
+            (Ok(alone), Ok(map)) => {
+                assert_same_heights(&alone, map, &what);
+                assert_eq!(alone.metadata, map.metadata, "{what}: metadata");
+                warned += usize::from(map.metadata.warnings.iter().any(|w| w.contains("MD5")));
+            }
+            (Err(alone), Err(error)) => assert_eq!(alone.to_string(), error.to_string(), "{what}"),
+            (alone, map) => panic!("{what}: alone {alone:?}, together {:?}", map.as_ref().err()),
+        }
+    }
+    let edited = &together[paths.len() - 7];
+    assert!(
+        edited.as_ref().unwrap().metadata.warnings[0].contains("MD5 checksum mismatch"),
+        "the edited map is reported"
+    );
+    assert!(
+        together[paths.len() - 4].is_err(),
+        "the cut map is an error"
+    );
+    assert!(
+        together[paths.len() - 2].is_err(),
+        "the damaged map is an error"
+    );
+    assert!(together[paths.len() - 1]
+        .as_ref()
+        .unwrap()
+        .metadata
+        .warnings
+        .is_empty());
+    assert!(warned >= 1);
 }

@@ -144,14 +144,22 @@ impl<'a> Archive<'a> {
         index: usize,
         sink: &mut dyn FnMut(&[u8]),
     ) -> Result<u64, FormatError> {
+        let mut member = self.member(index)?;
+        let mut piece = vec![0u8; PIECE_BYTES];
+        loop {
+            let length = member.fill(&mut piece)?;
+            sink(&piece[..length]);
+            if length < piece.len() {
+                return Ok(member.total);
+            }
+        }
+    }
+
+    /// Member `index` opened for decompression, within the limit of [`Archive::read`].
+    pub fn member(&mut self, index: usize) -> Result<Member<'_, 'a>, FormatError> {
         let limit = self.max_member_bytes;
         let name = self.name(index).to_string();
-        let too_large = |size: u64| FormatError::DecompressionLimit {
-            format: FORMAT,
-            what: format!("member {name} ({size} bytes or more)"),
-            limit,
-        };
-        let mut member = self.zip.by_index(index).map_err(|error| {
+        let member = self.zip.by_index(index).map_err(|error| {
             FormatError::corrupt(FORMAT, format!("member {name} cannot be read: {error}"))
         })?;
         if member.encrypted() {
@@ -161,37 +169,66 @@ impl<'a> Archive<'a> {
             ));
         }
         let declared = member.size();
+        let member = Member {
+            reader: member.take(limit.saturating_add(1)),
+            name,
+            limit,
+            total: 0,
+        };
         if declared > limit {
-            return Err(too_large(declared));
+            return Err(member.too_large(declared));
         }
-        let mut reader = (&mut member).take(limit.saturating_add(1));
-        let mut piece = vec![0u8; PIECE_BYTES];
-        let mut total = 0u64;
-        loop {
-            let length = match reader.read(&mut piece) {
+        Ok(member)
+    }
+}
+
+/// A member being decompressed: [`Member::fill`] hands out its content in order.
+pub(super) struct Member<'m, 'a> {
+    /// The inflating reader, cut at one byte past the limit so that a member over it is seen
+    /// without inflating more.
+    reader: std::io::Take<zip::read::ZipFile<'m, Cursor<&'a [u8]>>>,
+    name: String,
+    limit: u64,
+    /// Bytes handed out so far.
+    pub total: u64,
+}
+
+impl Member<'_, '_> {
+    /// Fills `piece` with the next bytes of the member; fewer than its length only at the end.
+    pub fn fill(&mut self, piece: &mut [u8]) -> Result<usize, FormatError> {
+        let mut filled = 0;
+        while filled < piece.len() {
+            match self.reader.read(&mut piece[filled..]) {
                 Ok(0) => break,
-                Ok(length) => length,
+                Ok(length) => filled += length,
                 Err(error) if error.kind() == std::io::ErrorKind::Interrupted => continue,
                 Err(error) if error.kind() == std::io::ErrorKind::UnexpectedEof => {
                     return Err(FormatError::truncated(
                         FORMAT,
-                        format!("member {name} ends before its compressed data does"),
+                        format!("member {} ends before its compressed data does", self.name),
                     ))
                 }
                 Err(error) => {
                     return Err(FormatError::corrupt(
                         FORMAT,
-                        format!("member {name} is damaged: {error}"),
+                        format!("member {} is damaged: {error}", self.name),
                     ))
                 }
-            };
-            total += length as u64;
-            if total > limit {
-                return Err(too_large(total));
             }
-            sink(&piece[..length]);
         }
-        Ok(total)
+        self.total += filled as u64;
+        if self.total > self.limit {
+            return Err(self.too_large(self.total));
+        }
+        Ok(filled)
+    }
+
+    fn too_large(&self, size: u64) -> FormatError {
+        FormatError::DecompressionLimit {
+            format: FORMAT,
+            what: format!("member {} ({size} bytes or more)", self.name),
+            limit: self.limit,
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! MD5 checksums of the X3P members (ISO 25178-72 Record3 and Record4). A mismatch is reported as a
 //! warning, never as an error: the data may still be what the user wants to see.
 
-use md5::{Digest, Md5};
+use super::md5::Md5;
 
 /// Lower-case hexadecimal MD5 digest of `bytes`.
 pub(crate) fn md5_hex(bytes: &[u8]) -> String {
@@ -64,6 +64,12 @@ impl<'a> StreamedDigest<'a> {
         if let Some((_, hash)) = &mut self.check {
             hash.update(piece);
         }
+    }
+
+    /// The running hash, for hashing several streams together ([`Md5::update_together`]); `None`
+    /// when nothing is checked.
+    pub fn hash(&mut self) -> Option<&mut Md5> {
+        self.check.as_mut().map(|(_, hash)| hash)
     }
 
     /// Compares the content's digest with the declared one, pushing a warning on mismatch.
