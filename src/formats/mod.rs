@@ -498,8 +498,8 @@ pub fn load(path: impl AsRef<Path>, options: &ReadOptions) -> Result<HeightMap, 
 }
 
 /// Reads several files, one result per file: what [`load`] gives for each, faster for X3P files,
-/// whose checksums are computed together ([`x3p::read_together`]). A study reads its maps so, a few
-/// per thread.
+/// whose checksums are computed together (in SIMD lanes). Every file is held in memory
+/// until all are read, so pass a few at a time: a study passes at most eight per thread.
 pub fn load_together<P: AsRef<Path>>(
     paths: &[P],
     options: &ReadOptions,
