@@ -130,7 +130,7 @@ impl Md5 {
             .unwrap_or(0);
         let mut in_step: Vec<usize> = Vec::with_capacity(pieces.len());
         for k in 0..pieces.len() {
-            if common > 0 && aligned[k] && pieces[k].len() == common {
+            if aligned[k] && pieces[k].len() == common {
                 in_step.push(k);
             } else {
                 hashers[k].update(pieces[k]);
@@ -391,9 +391,10 @@ mod tests {
                 .collect();
             let mut hashers: Vec<Md5> = (0..streams).map(|_| Md5::new()).collect();
             let mut offsets = vec![0usize; streams];
-            // An odd first piece puts stream 2 off a block boundary for the rest of its content.
+            // An odd first piece puts every third stream off a block boundary for the rest of its
+            // content: enough of them to fill lanes, were they taken for aligned ones.
             let first: Vec<usize> = (0..streams)
-                .map(|k| if k == 2 { 7 } else { 4096 })
+                .map(|k| if k % 3 == 2 { 7 } else { 4096 })
                 .collect();
             let mut round = 0;
             while offsets.iter().zip(&contents).any(|(&o, c)| o < c.len()) {
