@@ -73,18 +73,16 @@ impl MapSource {
 
     /// The map, levelled by its least-squares mean plane (as the paper's parameters are).
     pub fn load(&self, read: &ReadOptions) -> Result<HeightMap, StudyError> {
-        let failed = |e: &dyn std::fmt::Display| StudyError::Input(format!("{}: {e}", self.name()));
-        let map = match self {
-            MapSource::File(path) => crate::formats::load(path, read).map_err(|e| failed(&e))?,
+        match self {
+            MapSource::File(path) => self.levelled(crate::formats::load(path, read)),
             MapSource::Synthetic {
                 grade,
                 objective,
                 nx,
                 ny,
                 seed,
-            } => paper(*grade, objective, *nx, *ny, *seed).map_err(|e| failed(&e))?,
-        };
-        map.into_levelled(Levelling::Plane).map_err(|e| failed(&e))
+            } => self.levelled(paper(*grade, objective, *nx, *ny, *seed)),
+        }
     }
 
     /// The maps of `sources`, one result per source: what [`MapSource::load`] gives for each, with
@@ -104,18 +102,21 @@ impl MapSource {
         sources
             .iter()
             .map(|source| match source {
-                MapSource::File(_) => {
-                    let failed = |e: &dyn std::fmt::Display| {
-                        StudyError::Input(format!("{}: {e}", source.name()))
-                    };
-                    let map = files.next().expect("one result per file");
-                    map.map_err(|e| failed(&e))?
-                        .into_levelled(Levelling::Plane)
-                        .map_err(|e| failed(&e))
-                }
+                MapSource::File(_) => source.levelled(files.next().expect("one result per file")),
                 MapSource::Synthetic { .. } => source.load(read),
             })
             .collect()
+    }
+
+    /// The map read from this source, levelled; an error names the source.
+    fn levelled<E: std::fmt::Display>(
+        &self,
+        map: Result<HeightMap, E>,
+    ) -> Result<HeightMap, StudyError> {
+        let failed = |e: &dyn std::fmt::Display| StudyError::Input(format!("{}: {e}", self.name()));
+        map.map_err(|e| failed(&e))?
+            .into_levelled(Levelling::Plane)
+            .map_err(|e| failed(&e))
     }
 }
 
