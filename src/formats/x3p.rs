@@ -265,6 +265,9 @@ struct Stream<'o, 'a> {
     digest: checksum::StreamedDigest<'o>,
     heights: &'o mut points::HeightsStream,
     warnings: &'o mut Vec<String>,
+    /// The last piece inflated: `piece[..length]`.
+    piece: Vec<u8>,
+    length: usize,
 }
 
 /// Streams the heights-only point data of every opened file, a piece of each in turn: each piece
@@ -298,50 +301,41 @@ fn stream_together(opened: &mut [Result<Opened<'_>, FormatError>]) -> Vec<Option
                     digest,
                     heights,
                     warnings,
+                    piece: vec![0u8; archive::PIECE_BYTES],
+                    length: 0,
                 });
             }
             Err(error) => failures[file] = Some(error),
         }
     }
-    let mut pieces: Vec<Vec<u8>> = streams
-        .iter()
-        .map(|_| vec![0u8; archive::PIECE_BYTES])
-        .collect();
-    let mut lengths = vec![0usize; streams.len()];
     while !streams.is_empty() {
         // Inflate and decode the next piece of every stream.
         let mut k = 0;
         while k < streams.len() {
-            match streams[k].member.fill(&mut pieces[k]) {
+            let stream = &mut streams[k];
+            match stream.member.fill(&mut stream.piece) {
                 Ok(length) => {
-                    streams[k].heights.push(&pieces[k][..length]);
-                    lengths[k] = length;
+                    stream.heights.push(&stream.piece[..length]);
+                    stream.length = length;
                     k += 1;
                 }
-                Err(error) => {
-                    let stream = streams.swap_remove(k);
-                    pieces.swap_remove(k);
-                    lengths.swap_remove(k);
-                    failures[stream.file] = Some(error);
-                }
+                Err(error) => failures[streams.swap_remove(k).file] = Some(error),
             }
         }
         // Hash the pieces together.
         let (mut hashes, mut hashed): (Vec<&mut md5::Md5>, Vec<&[u8]>) = (Vec::new(), Vec::new());
-        for ((stream, piece), &length) in streams.iter_mut().zip(&pieces).zip(&lengths) {
+        for stream in &mut streams {
             if let Some(hash) = stream.digest.hash() {
                 hashes.push(hash);
-                hashed.push(&piece[..length]);
+                hashed.push(&stream.piece[..stream.length]);
             }
         }
         md5::Md5::update_together(&mut hashes, &hashed);
         // A piece shorter than the buffer was its member's last.
         let mut k = 0;
         while k < streams.len() {
-            if lengths[k] < pieces[k].len() {
+            if streams[k].length < streams[k].piece.len() {
                 let stream = streams.swap_remove(k);
-                pieces.swap_remove(k);
-                lengths.swap_remove(k);
                 stream.digest.finish(stream.warnings);
             } else {
                 k += 1;

@@ -123,8 +123,15 @@ impl<'a> Archive<'a> {
         // The declared size may lie: it only sizes the first allocation, capped at 64 MiB.
         let capacity = self.declared_size(index).min(64 << 20) as usize;
         let mut bytes = Vec::with_capacity(capacity);
-        self.stream(index, &mut |piece| bytes.extend_from_slice(piece))?;
-        Ok(bytes)
+        let mut member = self.member(index)?;
+        let mut piece = vec![0u8; PIECE_BYTES];
+        loop {
+            let length = member.fill(&mut piece)?;
+            bytes.extend_from_slice(&piece[..length]);
+            if length < piece.len() {
+                return Ok(bytes);
+            }
+        }
     }
 
     /// The uncompressed size the archive declares for member `index` (0 when it cannot say). It
@@ -135,27 +142,9 @@ impl<'a> Archive<'a> {
             .map_or(0, |member| member.size())
     }
 
-    /// Decompresses member `index` piece by piece (at most [`PIECE_BYTES`] at a time), handing
-    /// each piece to `sink`, so that a large member need not be held whole: the pieces stay in
-    /// the CPU's cache while the checksum and the decoder read them. The same limit as
-    /// [`Archive::read`]. Returns the member's size.
-    pub fn stream(
-        &mut self,
-        index: usize,
-        sink: &mut dyn FnMut(&[u8]),
-    ) -> Result<u64, FormatError> {
-        let mut member = self.member(index)?;
-        let mut piece = vec![0u8; PIECE_BYTES];
-        loop {
-            let length = member.fill(&mut piece)?;
-            sink(&piece[..length]);
-            if length < piece.len() {
-                return Ok(member.total);
-            }
-        }
-    }
-
-    /// Member `index` opened for decompression, within the limit of [`Archive::read`].
+    /// Member `index` opened for decompression, within the limit of [`Archive::read`]: a large
+    /// member need not be held whole, its pieces stay in the CPU's cache while the checksum and
+    /// the decoder read them.
     pub fn member(&mut self, index: usize) -> Result<Member<'_, 'a>, FormatError> {
         let limit = self.max_member_bytes;
         let name = self.name(index).to_string();
@@ -190,7 +179,7 @@ pub(super) struct Member<'m, 'a> {
     name: String,
     limit: u64,
     /// Bytes handed out so far.
-    pub total: u64,
+    total: u64,
 }
 
 impl Member<'_, '_> {
@@ -232,7 +221,7 @@ impl Member<'_, '_> {
     }
 }
 
-/// Bytes inflated at a time by [`Archive::stream`]: well inside a core's L2 cache, beside the
+/// Bytes inflated at a time by [`Archive::read`] and the point data's stream: well inside a core's L2 cache, beside the
 /// inflater's 32 KiB window.
 pub(super) const PIECE_BYTES: usize = 64 << 10;
 
